@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.kinelab-installed
 SAMPLE := data_samples/dancer_30s.c3d
 OUT    ?= out/demo
 
-.PHONY: help install demo test lint format samples bench bench-quick fuzz clean
+.PHONY: help install demo test lint format samples bench bench-quick fuzz cite-check clean
 
 help:
 	@echo "make demo     set up .venv and run kinelab on the bundled sample (outputs in $(OUT))"
@@ -18,6 +18,7 @@ help:
 	@echo "make bench    speed, memory and accuracy benchmarks (ratios against same-run baselines)"
 	@echo "make bench-quick  the same on short recordings only (1 min), a few minutes in all"
 	@echo "make fuzz     fuzz every reader for FUZZ_MINUTES (default 5); failures kept in tests/"
+	@echo "make cite-check  validate CITATION.cff with cffconvert (installed in its own environment)"
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "kinelab needs Python >= 3.10")'
@@ -65,6 +66,13 @@ bench-quick: $(STAMP)
 FUZZ_MINUTES ?= 5
 fuzz: $(STAMP)
 	$(BIN)/python fuzz/run.py --minutes $(FUZZ_MINUTES)
+
+# cffconvert pins jsonschema < 4, which the Jupyter stack cannot share: it gets a venv of its own.
+CFF_TOOL := $(VENV)/tools/cffconvert
+cite-check: $(STAMP)
+	test -x $(CFF_TOOL)/bin/cffconvert || ( $(PYTHON) -m venv $(CFF_TOOL) && \
+		$(CFF_TOOL)/bin/python -m pip install --quiet cffconvert==2.0.0 )
+	$(CFF_TOOL)/bin/cffconvert --validate -i CITATION.cff
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis
