@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.kinelab-installed
 SAMPLE := data_samples/dancer_30s.c3d
 OUT    ?= out/demo
 
-.PHONY: help install demo test lint format samples bench bench-quick fuzz cite-check clean
+.PHONY: help install demo test lint format samples bench bench-quick fuzz docs docs-clean cite-check clean
 
 help:
 	@echo "make demo     set up .venv and run kinelab on the bundled sample (outputs in $(OUT))"
@@ -18,6 +18,7 @@ help:
 	@echo "make bench    speed, memory and accuracy benchmarks (ratios against same-run baselines)"
 	@echo "make bench-quick  the same on short recordings only (1 min), a few minutes in all"
 	@echo "make fuzz     fuzz every reader for FUZZ_MINUTES (default 5); failures kept in tests/"
+	@echo "make docs     build the documentation site offline into docs/_build/html (warnings are errors)"
 	@echo "make cite-check  validate CITATION.cff with cffconvert (installed in its own environment)"
 
 $(STAMP): pyproject.toml
@@ -67,6 +68,21 @@ FUZZ_MINUTES ?= 5
 fuzz: $(STAMP)
 	$(BIN)/python fuzz/run.py --minutes $(FUZZ_MINUTES)
 
+# The documentation site: Sphinx + MyST-NB + PyData theme (the `docs` extra), built offline with
+# warnings as errors; the notebooks are executed on the short sample while it builds. Then the
+# site's own tests (internal links, every public function has a page, it opens in Chromium).
+DOCS_STAMP := $(VENV)/.kinelab-docs-installed
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(BIN)/python -m pip install --quiet -e ".[notebook,test,docs]"
+	@touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -n -q docs docs/_build/html
+	KINELAB_DOCS_BUILT=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_docs_site.py
+
+docs-clean:
+	rm -rf docs/_build docs/_generated
+
 # cffconvert pins jsonschema < 4, which the Jupyter stack cannot share: it gets a venv of its own.
 CFF_TOOL := $(VENV)/tools/cffconvert
 cite-check: $(STAMP)
@@ -75,4 +91,4 @@ cite-check: $(STAMP)
 	$(CFF_TOOL)/bin/cffconvert --validate -i CITATION.cff
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis docs/_build docs/_generated

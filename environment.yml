@@ -25,5 +25,9 @@ dependencies:
   - ruff>=0.5
   - c3d>=0.5
   - playwright>=1.40
+  - sphinx>=7.2
+  - myst-nb>=1.1
+  - pydata-sphinx-theme>=0.15
+  - numpydoc>=1.6
   - pip:
       - -e .
