@@ -92,6 +92,10 @@ def test_notebook_starts_with_a_title_and_ends_with_try_this(path):
     assert re.match(rf"# {number} · \S", first.source), first.source.splitlines()[0]
     assert "**What this notebook shows.**" in first.source
     assert last.cell_type == "markdown"
+    if last.source.startswith("## What to explore next"):
+        # converted notebooks: exercises with solutions, then where to go next
+        # (tests/test_notebook_text.py checks both)
+        return
     assert "Try this" in last.source.splitlines()[0]
     assert last.source.count("\n- ") >= 2, "Try this should suggest a few things"
 

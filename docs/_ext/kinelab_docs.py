@@ -362,8 +362,31 @@ def _exists(target: str, docname: str) -> bool:
     return any(_lookup(c) is not None or _instance_attribute(c) for c in candidates)
 
 
+#: A link from one notebook to another, as Jupyter needs it: ``[text](02_joint_centres.ipynb)``.
+NOTEBOOK_LINK = re.compile(r"\[([^\]\\\n]+)\]\((\d\d_\w+)\.ipynb(#[\w-]+)?\)")
+
+
+def notebook_links(app, docname, source):
+    """Rewrite links between notebooks as document references (Sphinx ``source-read``).
+
+    ``docs/notebooks`` links to the repository's ``notebooks/``, so the notebooks run in their
+    own folder; MyST resolves path links through that link, outside the source folder, so a
+    plain ``02_joint_centres.ipynb`` would not be found. A ``{doc}`` role names the document
+    instead. The notebooks themselves keep the links Jupyter follows.
+    """
+    if not docname.startswith("notebooks/"):
+        return
+
+    def doc_role(match: re.Match) -> str:
+        target = f"/notebooks/{match.group(2)}"
+        return f"{{doc}}`{match.group(1)} <{target}>`"
+
+    source[0] = NOTEBOOK_LINK.sub(doc_role, source[0])
+
+
 def setup(app):
     """Register the generator with Sphinx."""
     app.connect("builder-inited", generate)
+    app.connect("source-read", notebook_links)
     app.connect("missing-reference", resolve_module_paths)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
