@@ -31,6 +31,7 @@ from kinelab.io import load, readers, register_reader, save
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
 from kinelab.kinematics import speed
+from kinelab.markersets import Recognition, recognise
 from kinelab.plot import plot_pose, plot_speed_bells, plot_timeline
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
 from kinelab.sample_data import SyntheticRecording, synthetic_dancer
@@ -50,6 +51,7 @@ __all__ = [
     "KinelabWarning",
     "MissingMarkersError",
     "OutputError",
+    "Recognition",
     "Segmentation",
     "Skeleton",
     "SyntheticRecording",
@@ -69,6 +71,7 @@ __all__ = [
     "plot_timeline",
     "prune",
     "readers",
+    "recognise",
     "register_reader",
     "register_rule",
     "rule_parameters",

@@ -26,9 +26,12 @@ EXIT_INTERNAL = 1
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from kinelab.io import load
+    from kinelab.markersets import describe_recognition
 
     ds = load(args.file, **({"format": args.format} if args.format else {}))
     print(describe(ds))
+    print()
+    print(describe_recognition(ds))  # which joint model matched, with which markers, why
     return 0
 
 

@@ -24,6 +24,9 @@ A JSON object with the keys
   marker listed twice counts twice (a weighted mean, as the MoCap Toolbox allows);
 - ``"edges"`` (list of ``[parent, child]`` joint-name pairs, optional): the skeleton.
 
+The short form ``{"joint": ["marker", ...], ...}`` (no ``"joints"`` key) is accepted too; its
+model is named after the file.
+
 Labels are matched exactly; a label written ``"Subject:Marker"`` also answers to
 ``"Marker"`` when that is unambiguous (Vicon subject prefixes).
 """
@@ -283,6 +286,10 @@ def _joint_centres(
     resolve = _resolver(labels)
     if isinstance(model, str) and model == "auto":
         model = _choose_model(ds, resolve)
+        if not isinstance(model, (str, dict)):  # a recognised marker set: kinelab.markersets
+            from kinelab.markersets import recognised_joint_centres
+
+            return recognised_joint_centres(ds, model)
     if isinstance(model, str) and model == PIG_NAME:
         return _plug_in_gait(ds, resolve, measurements)
     if measurements is not None:
@@ -399,7 +406,12 @@ def _used(tokens: Sequence[str], resolve: _Resolver, labels: Sequence[str]) -> l
     return list(dict.fromkeys(out))
 
 
-def _choose_model(ds: xr.Dataset, resolve: _Resolver) -> str | dict[str, Any]:
+def _choose_model(ds: xr.Dataset, resolve: _Resolver) -> Any:
+    from kinelab.markersets import recognise  # the alias table (models/aliases.json)
+
+    if str(ds.attrs.get("format", "")).lower() == "bvh" and "joint_model" not in ds.attrs:
+        recognised = recognise(ds)  # BVH joint names: the canonical joints, as they are
+        return recognised if recognised.model != MARKERS_NAME else MARKERS_NAME
     if ds.attrs.get("kind") == "joints" or str(ds.attrs.get("format", "")).lower() == "bvh":
         return MARKERS_NAME
     pig_ok = [j for j, req in _PIG_REQUIRES.items() if not _missing(req, resolve)]
@@ -412,13 +424,17 @@ def _choose_model(ds: xr.Dataset, resolve: _Resolver) -> str | dict[str, Any]:
             candidates.append((len(markers), mapping["name"], mapping))
     if candidates:
         return max(candidates, key=lambda c: (c[0], c[1]))[2]
+    recognised = recognise(ds)
+    if recognised.model not in (MARKERS_NAME, PIG_NAME):
+        return recognised
     if len(pig_ok) >= 3:
         return PIG_NAME
     labels = [str(m) for m in ds["marker"].values]
     shown = ", ".join(labels[:6]) + (", ..." if len(labels) > 6 else "")
     warnings.warn(
         f"{_where(ds)}no joint model matches these markers ({shown}); "
-        "using the markers as joints (pass model= to choose)",
+        "using the markers as joints (pass model= to choose; `kinelab info FILE` "
+        "says why each model does not fit)",
         KinelabWarning,
         stacklevel=4,
     )
@@ -444,7 +460,7 @@ def _read_shipped_mappings() -> dict[str, dict[str, Any]]:
     found: dict[str, dict[str, Any]] = {}
     folder = resources.files("kinelab") / "models"
     for entry in sorted(folder.iterdir(), key=lambda p: p.name):
-        if entry.name.endswith(".json"):
+        if entry.name.endswith(".json") and entry.name != "aliases.json":  # markersets
             mapping = _parse_mapping_json(entry.read_text(encoding="utf-8"), entry.name)
             found[mapping["name"]] = mapping
     return found
@@ -489,6 +505,9 @@ def _parse_mapping_json(text: str, path: str | os.PathLike[str]) -> dict[str, An
         raise FileReadError(path, f"not valid JSON ({exc.msg} at line {exc.lineno})") from exc
     if not isinstance(spec, dict):
         raise FileReadError(path, "a joint mapping must be a JSON object")
+    if "joints" not in spec and spec and all(isinstance(v, (list, str)) for v in spec.values()):
+        # the short form {"joint": [markers]}, named after the file
+        spec = {"name": Path(os.fspath(path)).stem or "custom", "joints": spec}
     problems = _mapping_problems(spec, need_name=True)
     if problems:
         raise FileReadError(path, "invalid joint mapping: " + "; ".join(problems))

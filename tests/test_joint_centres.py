@@ -495,7 +495,7 @@ def test_markers_model_is_identity(dance):
 
 def test_bvh_joints_pass_through_with_their_skeleton():
     bvh = kinelab.load(shared_file("bvh11/131_01.bvh"), units="cm")
-    joints = joint_centres(bvh)
+    joints = joint_centres(bvh, model="markers")
     assert joints.attrs["joint_model"] == "markers"
     xr.testing.assert_equal(joints["position"], bvh["position"])
     edges = skeleton(joints).edges
@@ -503,9 +503,22 @@ def test_bvh_joints_pass_through_with_their_skeleton():
     assert edges == skeleton(bvh).edges  # read from the reader's parent/child lists
 
 
+def test_auto_recognises_bvh_joint_names_and_keeps_their_positions():
+    bvh = kinelab.load(shared_file("bvh11/131_01.bvh"), units="cm")
+    joints = joint_centres(bvh)
+    assert joints.attrs["joint_model"] == "bvh"
+    taken = {"RElbow": "RightElbow", "LHand": "lhand", "Thorax": "Chest", "Pelvis": "Hips"}
+    for joint, label in taken.items():
+        np.testing.assert_array_equal(
+            joints["position"].sel(marker=joint).values, bvh["position"].sel(marker=label).values
+        )
+    assert joints.sizes["marker"] == 20
+    edges = skeleton(joints).edges
+    assert ("RElbow", "RWrist") in edges and ("Pelvis", "RHip") in edges
+
+
 def test_auto_falls_back_to_markers_with_a_warning():
-    with pytest.warns(KinelabWarning, match="no data in the whole trial"):
-        ds = kinelab.load(shared_file("UE_ADLdatabase/ADL001FR1.csv"))
+    ds = kinelab.make_positions(np.zeros((3, 3, 3)), ["Marker_1", "Marker_2", "Marker_3"], 30.0)
     with pytest.warns(KinelabWarning, match="no joint model matches"):
         joints = joint_centres(ds)
     assert joints.attrs["joint_model"] == "markers"
