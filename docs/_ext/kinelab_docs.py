@@ -39,7 +39,10 @@ GROUPS: list[tuple[str, list[str]]] = [
             "to_units",
         ],
     ),
-    ("Step 1 · joint centres", ["joint_centres", "joint_models", "joint_skeleton", "Skeleton"]),
+    (
+        "Step 1 · joint centres",
+        ["joint_centres", "joint_models", "joint_skeleton", "Skeleton", "recognise", "Recognition"],
+    ),
     ("Step 2 · speed", ["bridge_gaps", "low_pass", "velocity", "speed"]),
     ("Step 3 · extrema (Osaki et al. 2000)", ["find_extrema"]),
     ("Step 4 · bell-shaped waveforms", ["find_bells"]),
