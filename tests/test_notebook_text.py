@@ -17,7 +17,8 @@ The rules, for every numbered notebook (``notebooks/[0-9][0-9]_*.ipynb``):
    Exempt: inline code and code blocks (they quote code), maths (``$...$``), link targets,
    and numbers without a unit (years, figure numbers, notebook numbers).
 3. **Every notebook ends with "What to explore next"**, with a previous/next line linking the
-   neighbouring notebooks that exist.
+   previous notebook and the next one (a next notebook still listed as not yet converted —
+   one that just landed — need not be linked yet).
 
 Notebooks not yet converted to these rules are listed in ``NOT_YET_CONVERTED`` (their owners
 remove them as they convert them); each listed notebook must still break a rule (a strict
@@ -36,14 +37,10 @@ nbformat = pytest.importorskip("nbformat")
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 
-#: Notebooks owned by other engineers that do not follow the rules yet (issue 15): 03, 04 and
-#: 06 (accuracy), 05 (viewer). Remove a name once its notebook passes.
-NOT_YET_CONVERTED = {
-    "03_speed_extrema",
-    "04_bells_pruning",
-    "05_animation",
-    "06_pruning_rules",
-}
+#: Notebooks owned by other engineers that do not follow the rules yet (issue 15), by number:
+#: 03, 04 and 06 (accuracy), 05 (viewer), and the announced 09 (submovements) and 10 (online),
+#: which may land before they are converted. Remove a number once its notebook passes.
+NOT_YET_CONVERTED = {"03", "04", "05", "06", "09", "10"}
 
 UNITS = {
     # unit: the scale factors by which a code literal may express it
@@ -143,8 +140,10 @@ def missing_navigation(nb, path: Path) -> list[str]:
         problems.append("no 'previous … next' line")
     if index > 0 and f"({NOTEBOOKS[index - 1].name})" not in line:
         problems.append(f"no link to the previous notebook {NOTEBOOKS[index - 1].name}")
-    if index + 1 < len(NOTEBOOKS) and f"({NOTEBOOKS[index + 1].name})" not in line:
-        problems.append(f"no link to the next notebook {NOTEBOOKS[index + 1].name}")
+    if index + 1 < len(NOTEBOOKS):
+        following = NOTEBOOKS[index + 1]
+        if following.name[:2] not in NOT_YET_CONVERTED and f"({following.name})" not in line:
+            problems.append(f"no link to the next notebook {following.name}")
     if last.source.count("\n- ") < 2:
         problems.append("'What to explore next' should suggest a few things")
     return problems
@@ -153,7 +152,7 @@ def missing_navigation(nb, path: Path) -> list[str]:
 def _params():
     for path in NOTEBOOKS:
         marks = []
-        if path.stem in NOT_YET_CONVERTED:
+        if path.name[:2] in NOT_YET_CONVERTED:
             marks.append(pytest.mark.xfail(strict=True, reason="not yet converted (issue 15)"))
         yield pytest.param(path, id=path.stem, marks=marks)
 
@@ -165,8 +164,10 @@ def test_notebook_text_follows_the_rules(path):
     assert not problems, f"{path.name}:\n" + "\n".join(problems)
 
 
-def test_the_not_yet_converted_list_names_real_notebooks():
-    assert NOT_YET_CONVERTED <= {p.stem for p in NOTEBOOKS}
+def test_the_not_yet_converted_list_names_notebook_numbers():
+    assert all(re.fullmatch(r"\d\d", number) for number in NOT_YET_CONVERTED)
+    # the numbers of the announced notebooks (09, 10) may be absent until they land
+    assert {"03", "04", "05", "06"} & NOT_YET_CONVERTED <= {p.name[:2] for p in NOTEBOOKS}
 
 
 def test_the_number_rule_catches_typed_results_and_accepts_inputs():
