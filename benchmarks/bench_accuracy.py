@@ -9,7 +9,7 @@ Part 1 -- the synthetic dancer (:func:`kinelab.synthetic_dancer`: Plug-in Gait m
 100 Hz, 0.5 mm noise, 10 occlusion gaps per recording, head nods; a second set adds
 left-hand reaches). For each pruning rule: precision / recall / F1 of the kept right-hand
 (RHand, RWrist) bells' starts and ends against the true reaches' at +-50 and +-100 ms
-(:func:`kinelab.scoring.evaluate_dancer`: starts against starts, ends against ends, the
+(:func:`kinelab.evaluation.evaluate_dancer`: starts against starts, ends against ends, the
 boundary between two overlapping reaches at their true speed minimum), the same scored as
 one set of unique times, and against the literal truth (overlaps not merged); kept bells
 on joints that never move on their own; the fraction of true reach time covered by kept
@@ -98,7 +98,7 @@ def dancers(seeds: int, duration: float, distractors: tuple[str, ...]) -> list[A
 
 def dancer_scores(recs: list[Any], **kw: Any) -> list[dict[str, Any]]:
     from kinelab import segment
-    from kinelab.scoring import evaluate_dancer
+    from kinelab.evaluation import evaluate_dancer
 
     out = []
     for r in recs:
@@ -110,7 +110,7 @@ def dancer_scores(recs: list[Any], **kw: Any) -> list[dict[str, Any]]:
 
 
 def dancer_summary(evs: list[dict[str, Any]]) -> dict[str, Any]:
-    from kinelab.scoring import pooled_scores
+    from kinelab.evaluation import pooled_scores
 
     out: dict[str, Any] = {}
     for key in ("scores", "unique", "literal"):
@@ -229,7 +229,7 @@ def part1(seeds: int, duration: float, distractors: tuple[str, ...]) -> dict[str
 # ------------------------------------------------------------------------------ part 2
 def load_runs(data: Path) -> list[tuple[int, Any, Any]] | None:
     from kinelab import KinelabWarning, load
-    from kinelab.scoring import read_labelled_segments
+    from kinelab.evaluation import read_labelled_segments
 
     folder = data / VMCI_DIR
     paths = [folder / f"subject1_run{r}.tsv" for r in RUNS]
@@ -248,7 +248,7 @@ def load_runs(data: Path) -> list[tuple[int, Any, Any]] | None:
 def real_found(runs: list[tuple[int, Any, Any]], **kw: Any) -> list[tuple[np.ndarray, str]]:
     """Kept hand-bell boundaries of each run, and the joint model used."""
     from kinelab import segment
-    from kinelab.scoring import segment_boundaries
+    from kinelab.evaluation import segment_boundaries
 
     out = []
     for _, ds, _ in runs:
@@ -260,7 +260,7 @@ def real_found(runs: list[tuple[int, Any, Any]], **kw: Any) -> list[tuple[np.nda
 def minima_found(runs: list[tuple[int, Any, Any]], *, ends: bool = False) -> list[np.ndarray]:
     """Baseline: every local minimum of the 6 Hz filtered hand speed (+ recording ends)."""
     from kinelab import joint_centres, speed
-    from kinelab.scoring import speed_minima
+    from kinelab.evaluation import speed_minima
 
     out = []
     for _, ds, _ in runs:
@@ -290,7 +290,7 @@ def raw_minima_found(runs: list[tuple[int, Any, Any]]) -> list[np.ndarray]:
 def score_runs(
     runs: list[tuple[int, Any, Any]], found: list[np.ndarray]
 ) -> dict[str, dict[float, list[dict[str, float]]]]:
-    from kinelab.scoring import evaluate_labelled
+    from kinelab.evaluation import evaluate_labelled
 
     per: dict[str, dict[float, list[dict[str, float]]]] = {
         lv: {t: [] for t in REAL_TOLS} for lv in LEVELS
@@ -311,13 +311,13 @@ def score_runs(
 
 
 def pooled(per: dict[str, dict[float, list[dict[str, float]]]]) -> dict[str, dict[float, Any]]:
-    from kinelab.scoring import pooled_scores
+    from kinelab.evaluation import pooled_scores
 
     return {lv: {t: pooled_scores(per[lv][t]) for t in REAL_TOLS} for lv in LEVELS}
 
 
 def part2(runs: list[tuple[int, Any, Any]]) -> dict[str, Any]:
-    from kinelab.scoring import labelled_boundaries
+    from kinelab.evaluation import labelled_boundaries
 
     print("\n== Hand-labelled pick-and-place, vMCI subject 1, runs 1-9 (Qualisys, 60 Hz)")
     methods: dict[str, list[np.ndarray]] = {}

@@ -44,11 +44,11 @@ if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks._common import RESULTS  # noqa: E402
-from kinelab.animation import AttentionAnimator  # noqa: E402
-from kinelab.dataset import make_positions  # noqa: E402
-from kinelab.sample_data import synthetic_dancer  # noqa: E402
-from kinelab.segmentation import segment  # noqa: E402
-from kinelab.skeleton import Skeleton  # noqa: E402
+from kinelab.model.positions import make_positions  # noqa: E402
+from kinelab.model.skeleton import Skeleton  # noqa: E402
+from kinelab.pipeline import segment  # noqa: E402
+from kinelab.synthetic.dancer import synthetic_dancer  # noqa: E402
+from kinelab.viz.animation import AttentionAnimator  # noqa: E402
 
 
 def forty_joint_result(n_joints: int = 40, duration: float = 10.0, seed: int = 1):

@@ -44,7 +44,7 @@ OPTIONAL = ("kinelab_ezc3d",)
 
 def data_file(minutes: float) -> Path:
     """Generate (if absent) the float C3D of ``minutes`` x 39 markers x 120 Hz."""
-    from kinelab.io._c3d_binary import _write_float_c3d, read_c3d_header, read_c3d_parameters
+    from kinelab.io.c3d.decoder import _write_float_c3d, read_c3d_header, read_c3d_parameters
 
     frames = int(round(minutes * 60 * RATE))
     path = DATA / f"float_{minutes:g}min_{MARKERS}mk_{RATE:g}hz.c3d"

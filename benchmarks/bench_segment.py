@@ -18,7 +18,7 @@ For each duration, in a fresh process, a synthetic dancer (``kinelab.synthetic_d
 - peak memory (tracemalloc, Python + numpy allocations, measured in separate runs so the
   tracing does not slow the timed ones) of ``segment`` and of each stage, against the
   size of the position array;
-- ``segment_chunked`` (``kinelab.batch``) on the dask-backed dataset
+- ``segment_chunked`` (``kinelab.pipeline``) on the dask-backed dataset
   ``ds.chunk({"marker": 5})``, sync scheduler: time and peak memory.
 
 Goals: ``segment`` within 1.5x one sosfiltfilt pass, peak memory < 3x the position array,
@@ -76,13 +76,13 @@ def worker(minutes: float, repeats: int) -> None:
     from scipy.signal import butter, sosfiltfilt
 
     import kinelab
-    from kinelab.batch import segment_chunked
+    from kinelab.pipeline import segment_chunked
+    from kinelab.bells import find_bells
     from kinelab.extrema import find_extrema
     from kinelab.joint_centres import joint_centres, skeleton
-    from kinelab.kinematics import speed
+    from kinelab.model.contracts import validate_positions
     from kinelab.pruning import prune
-    from kinelab.validation import validate_positions
-    from kinelab.waveforms import find_bells
+    from kinelab.speed import speed
 
     started = time.perf_counter()
     ds = kinelab.synthetic_dancer(duration=minutes * 60.0, rate=RATE, seed=1).positions

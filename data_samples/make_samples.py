@@ -16,7 +16,7 @@ from pathlib import Path
 
 import kinelab
 from kinelab._atomic import atomic_path
-from kinelab.sample_data import synthetic_dancer
+from kinelab.synthetic.dancer import synthetic_dancer
 
 HERE = Path(__file__).resolve().parent
 

@@ -13,9 +13,9 @@ The method, one module per step (each usable alone from a notebook):
    :func:`export_animation` show the attention points (matplotlib is imported only then).
 """
 
-from kinelab.animation import AttentionAnimator, animate
-from kinelab.batch import run_batch, segment_chunked
-from kinelab.dataset import make_positions, to_units
+from kinelab._version import __version__ as __version__
+from kinelab.batch import run_batch
+from kinelab.bells import find_bells
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -25,22 +25,21 @@ from kinelab.errors import (
     UnsupportedFormatError,
     ValidationError,
 )
-from kinelab.export import export_animation
 from kinelab.extrema import find_extrema
 from kinelab.io import load, readers, register_reader, save
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
-from kinelab.kinematics import speed
-from kinelab.plot import plot_pose, plot_speed_bells, plot_timeline
+from kinelab.model.contracts import validate_positions
+from kinelab.model.positions import make_positions, to_units
+from kinelab.model.skeleton import Skeleton
+from kinelab.pipeline import Segmentation, segment, segment_chunked
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
-from kinelab.sample_data import SyntheticRecording, synthetic_dancer
-from kinelab.segmentation import Segmentation, segment
-from kinelab.skeleton import Skeleton
-from kinelab.validation import validate_positions
-from kinelab.waveforms import find_bells
-from kinelab.widgets import AttentionPlayer
-
-__version__ = "0.1.0"
+from kinelab.speed import speed
+from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
+from kinelab.viz.animation import AttentionAnimator, animate
+from kinelab.viz.export import export_animation
+from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
+from kinelab.viz.widgets import AttentionPlayer
 
 __all__ = [
     "AttentionAnimator",

@@ -1,14 +1,9 @@
-"""Many recordings at once on dask.distributed, and segmentation of dask-backed datasets.
+"""Many recordings at once on dask.distributed.
 
 :func:`run_batch` segments every recording of a folder (or glob) in parallel on a
 :mod:`dask.distributed` cluster — a local one by default, or any running cluster by its
 scheduler address (HPC, cloud) — writing per-file outputs and a ``summary.csv``. It is
 resumable: a file whose outputs are complete and up to date is skipped.
-
-:func:`segment_chunked` is :func:`kinelab.segment` for a dataset whose ``position`` is a
-dask array (chunked along ``marker``, e.g. ``xr.open_dataset(..., chunks={"marker": 5})``):
-joint centres and speed are computed a few joints at a time, so the whole marker array is
-never held in memory.
 
 Output layout of :func:`run_batch`
 ----------------------------------
@@ -51,10 +46,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import xarray as xr
 
 from kinelab._atomic import atomic_path
+from kinelab._params import jsonable
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, OutputError
+from kinelab.outputs import check_output_folder
 
 __all__ = [
     "run_batch",
@@ -62,7 +58,6 @@ __all__ = [
     "find_inputs",
     "BatchInput",
     "check_batch_output",
-    "segment_chunked",
     "SUMMARY_COLUMNS",
 ]
 
@@ -255,8 +250,6 @@ def check_batch_output(
         If ``out`` is an input, equals or lies inside a folder holding inputs (or an input
         folder), holds an input, or exists and is not a folder.
     """
-    from kinelab.cli_segment import check_output_folder
-
     out = Path(out)
     check_output_folder(out, [i.path for i in inputs])
     target = out.resolve()
@@ -295,13 +288,11 @@ def _sha256(path: Path) -> str:
 
 def _plain_json(value: Any) -> Any:
     """A JSON round trip of the options (tuples → lists, numpy → Python), for comparisons."""
-    from kinelab.segmentation import _jsonable
-
-    return json.loads(json.dumps(_jsonable(value), sort_keys=True))
+    return json.loads(json.dumps(jsonable(value), sort_keys=True))
 
 
 def _options_key(options: dict[str, Any], read_format: str | None) -> dict[str, Any]:
-    from kinelab import __version__
+    from kinelab._version import __version__
 
     model = options.get("model")
     model_file = None
@@ -371,7 +362,7 @@ def process_file(
 
     The task each dask worker runs. Old outputs in ``folder`` are removed first; then
     ``segments.csv`` and ``params.json`` are written (atomically, by
-    :func:`kinelab.cli_segment.segment_file`) and ``params.json`` is rewritten with its
+    :func:`kinelab.pipeline.segment_file`) and ``params.json`` is rewritten with its
     ``"batch"`` record, last. On any failure the folder's outputs are removed again.
 
     Parameters
@@ -393,7 +384,7 @@ def process_file(
         when ok). A :class:`kinelab.KinelabError` gives its message; an ``OSError`` while
         writing gives ``cannot write outputs``; anything else is an ``internal error``.
     """
-    from kinelab.cli_segment import segment_file
+    from kinelab.pipeline import segment_file
 
     start = time.perf_counter()
     path, folder = Path(path), Path(folder)
@@ -473,8 +464,8 @@ def _full_options(options: dict[str, Any]) -> dict[str, Any]:
     """
     import inspect
 
-    from kinelab.pruning import _bind, _resolve
-    from kinelab.segmentation import segment
+    from kinelab.pipeline import segment
+    from kinelab.pruning import bind_rule_params, resolve_rule
 
     sig = inspect.signature(segment)
     named = {
@@ -484,8 +475,8 @@ def _full_options(options: dict[str, Any]) -> dict[str, Any]:
     }
     full = {**named, **{k: v for k, v in options.items() if k in named}}
     rule_params = {k: v for k, v in options.items() if k not in named}
-    func, name = _resolve(full["rule"])
-    full["rule_params"] = _bind(func, name, rule_params)
+    func, name = resolve_rule(full["rule"])
+    full["rule_params"] = bind_rule_params(func, name, rule_params)
     return full
 
 
@@ -703,200 +694,3 @@ def _summary_table(items: Sequence[BatchInput], rows: dict[int, dict[str, Any]])
         table[name] = pd.to_numeric(table[name], errors="coerce").astype("Int64")
     table["error"] = table["error"].fillna("").astype(str)
     return table
-
-
-# --------------------------------------------------------------------------------------
-# Dask-backed datasets
-# --------------------------------------------------------------------------------------
-
-
-def _group_joints(sub: xr.Dataset, model: Any, names: list[str]) -> xr.Dataset:
-    """Joint centres ``names`` from the in-memory markers ``sub`` they need."""
-    from kinelab.joint_centres import joint_centres
-
-    with warnings.catch_warnings():
-        # joints the markers of this group cannot make are reported once, by the probe
-        warnings.simplefilter("ignore", KinelabWarning)
-        joints = joint_centres(sub, model=model)
-    return joints.sel(marker=names)
-
-
-def _group_speed(
-    sub: xr.Dataset, model: Any, names: list[str], speed_kw: dict
-) -> xr.DataArray | None:
-    """Speed of the joints ``names``; None when the markers ``sub`` hold ±inf.
-
-    (The caller raises the error: a :class:`kinelab.ValidationError` raised in a task
-    would not survive the pickling of a distributed scheduler intact.)
-    """
-    from kinelab.kinematics import _speed
-
-    if np.isinf(sub["position"].values).any():
-        return None
-    return _speed(_group_joints(sub, model, names), **speed_kw)
-
-
-def _joint_inputs(probe: xr.Dataset, labels: list[str], resolved: Any) -> list[list[str]]:
-    """The input markers each joint of ``probe`` is computed from."""
-    from kinelab.joint_centres import MARKERS_NAME
-
-    names = [str(m) for m in probe["marker"].values]
-    if isinstance(resolved, str) and resolved == MARKERS_NAME:
-        return [[n] for n in names]
-    known = set(labels)
-    sources = [str(s) for s in np.atleast_1d(probe.attrs.get("joint_markers", []))]
-    out = []
-    for i, name in enumerate(names):
-        prefix = f"{name}="
-        used = sources[i][len(prefix) :].split("+") if i < len(sources) else []
-        if i >= len(sources) or not sources[i].startswith(prefix) or not set(used) <= known:
-            used = list(labels)  # cannot tell: give this joint every marker (still correct)
-        out.append(used)
-    return out
-
-
-def segment_chunked(
-    ds: xr.Dataset,
-    /,
-    *,
-    model: Any = "auto",
-    rule: Any = "paper",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
-    rest_speed: float | None = None,
-    min_distance: float | None = None,
-    edges: bool = True,
-    joints_per_chunk: int = 4,
-    scheduler: Any = None,
-    **rule_params: Any,
-) -> Any:
-    """:func:`kinelab.segment` without loading the whole (dask-backed) position array.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A position dataset whose ``position`` may be a dask array (chunked along
-        ``marker`` and/or ``time``); an in-memory dataset works too. Not modified.
-    model, rule, cutoff, max_gap, rest_speed, min_distance, edges, **rule_params
-        As for :func:`kinelab.segment` (cut-off in Hz, gaps in s, speeds in m/s,
-        distances in m).
-    joints_per_chunk : int, default 4
-        Joints computed per task: each task loads only the markers those joints need.
-    scheduler : str, optional
-        Dask scheduler for the joint/speed tasks (``"threads"``, ``"sync"``, ...); default:
-        dask's current one. ``"sync"`` holds one task's data at a time (least memory).
-
-    Returns
-    -------
-    kinelab.Segmentation
-        Equal to ``kinelab.segment(ds.compute(), ...)``: same speed, extrema, bells and
-        params. Its ``joints`` is dask-backed (one chunk per task, computed on demand).
-
-    Raises
-    ------
-    kinelab.KinelabError
-        As :func:`kinelab.segment`, and for ``joints_per_chunk`` < 1.
-
-    Notes
-    -----
-    1. The joint model, joint names, skeleton and warnings come from
-       :func:`kinelab.joint_centres.joint_centres` on the first frame alone (they depend
-       on the labels only); its ``joint_markers`` attribute tells which markers each joint
-       is computed from.
-    2. Joints are split into groups of ``joints_per_chunk`` (in output order). Per group,
-       one task selects the group's markers (over the whole time axis: trial constants
-       such as the Plug-in Gait pelvis size and the filters need it), computes their joint
-       centres and the group's speed with :func:`kinelab.kinematics.speed`, and keeps only
-       the speed. Both stages work joint by joint, so the values equal those of the
-       in-memory pipeline.
-    3. Extrema, bells and pruning run on the assembled speed (time × joints, a sixth of
-       the marker array for 39 markers and 20 joints).
-
-    4. ±inf, which :func:`kinelab.validation.validate_positions` does not look for in dask
-       data (it would have to compute them), is checked on the data as they are computed:
-       each task checks its markers, and the markers no joint uses are checked in the same
-       ``dask.compute`` call, so the check adds no pass over the data. Any ±inf raises the
-       :class:`kinelab.ValidationError` that the same data in memory raise. (A task does not
-       raise it itself: the error would not survive a distributed scheduler's pickling.)
-
-    Memory: the speed array plus, per running task, the markers and joints of one group.
-
-    Examples
-    --------
-    >>> from kinelab.testing import Reach, reach_positions
-    >>> from kinelab.segmentation import segment
-    >>> ds = reach_positions([Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RElbow", "RHand"))],
-    ...                      joints=["RElbow", "RHand", "LHand"])
-    >>> lazy = ds.chunk({"marker": 1})
-    >>> seg = segment_chunked(lazy, joints_per_chunk=1)
-    >>> seg.bells.equals(segment(ds).bells), type(seg.joints.position.data).__name__
-    (True, 'Array')
-    """
-    from kinelab.segmentation import _Request
-    from kinelab.validation import validate_positions
-
-    validate_positions(ds)
-    if isinstance(joints_per_chunk, bool) or not isinstance(joints_per_chunk, int):
-        raise KinelabError(f"joints_per_chunk must be an integer >= 1, got {joints_per_chunk!r}")
-    if joints_per_chunk < 1:
-        raise KinelabError(f"joints_per_chunk must be an integer >= 1, got {joints_per_chunk!r}")
-    request = _Request.check(
-        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
-    )
-    return _segment_chunked(ds, request, joints_per_chunk=joints_per_chunk, scheduler=scheduler)
-
-
-def _segment_chunked(ds: xr.Dataset, request: Any, *, joints_per_chunk: int, scheduler: Any) -> Any:
-    """:func:`segment_chunked` of a validated dataset, its settings checked (``request``)."""
-    import dask
-    import dask.array as da
-
-    from kinelab.joint_centres import _choose_model, _resolver, joint_centres
-    from kinelab.kinematics import _is_dask, _raise_if_inf
-
-    model = request.model
-    labels = [str(m) for m in ds["marker"].values]
-    probe = joint_centres(ds.isel(time=slice(0, 1)).compute(), model=model)
-    resolved = model
-    if isinstance(model, str) and model == "auto":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", KinelabWarning)  # the probe has warned already
-            resolved = _choose_model(ds, _resolver(labels))
-    names = [str(m) for m in probe["marker"].values]
-    needs = _joint_inputs(probe, labels, resolved)
-    index = {label: i for i, label in enumerate(labels)}
-    speed_kw = {"cutoff": request.cutoff, "max_gap": request.max_gap}
-
-    groups = [
-        (names[b : b + joints_per_chunk], needs[b : b + joints_per_chunk])
-        for b in range(0, len(names), joints_per_chunk)
-    ]
-    speed_tasks, joint_chunks, group_markers = [], [], []
-    n_time = ds.sizes["time"]
-    for group, group_needs in groups:
-        markers = sorted({index[m] for ms in group_needs for m in ms})
-        group_markers.append(markers)
-        sub = ds.isel(marker=markers)
-        speed_tasks.append(dask.delayed(_group_speed)(sub, resolved, group, speed_kw))
-        positions = dask.delayed(_group_joints)(sub, resolved, group)["position"].data
-        joint_chunks.append(
-            da.from_delayed(positions, shape=(n_time, len(group), 3), dtype=np.float64)
-        )
-    used = {i for markers in group_markers for i in markers}
-    unused = [i for i in range(len(labels)) if i not in used]
-    checks = []
-    if unused and _is_dask(ds["position"]):  # in memory, validate_positions looked already
-        checks.append(da.isinf(ds["position"].data[:, unused, :]).any())
-    results = dask.compute(*speed_tasks, *checks, scheduler=scheduler)
-    parts = results[: len(speed_tasks)]
-    bad = [markers for markers, part in zip(group_markers, parts, strict=True) if part is None]
-    if checks and bool(results[-1]):
-        bad.append(unused)
-    for markers in bad:  # raise the in-memory error (the values are read again)
-        _raise_if_inf(ds, np.asarray(ds["position"].data[:, markers, :]), marker=markers)
-    v = xr.concat(parts, dim="marker", combine_attrs="override")
-
-    joints = probe.drop_vars("position").assign_coords(time=ds["time"].copy(deep=True))
-    joints["position"] = (("time", "marker", "axis"), da.concatenate(joint_chunks, axis=1))
-    joints["position"].attrs = dict(probe["position"].attrs)
-    return request.finish(ds, joints, v)

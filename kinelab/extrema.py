@@ -3,7 +3,7 @@
 :func:`find_extrema` marks, per joint, the speed maxima, the minima between them, the
 arrivals at and departures from rest, and the edges of the recording; consecutive
 boundary–maximum–boundary triples are the bell-shaped waveforms of
-:func:`kinelab.waveforms.find_bells`.
+:func:`kinelab.bells.find_bells`.
 """
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from kinelab.errors import KinelabError, ValidationError
-from kinelab.kinematics import valid_runs
+from kinelab.errors import KinelabError
+from kinelab.model.contracts import validate_speed
+from kinelab.speed import valid_runs
 
 __all__ = ["find_extrema", "EXTREMA_COLUMNS", "KINDS", "START_KINDS", "END_KINDS"]
 
@@ -50,7 +51,7 @@ def find_extrema(
     ----------
     speed : xarray.DataArray
         Speed on dims ``("time", "marker")`` in m/s, as returned by
-        :func:`kinelab.kinematics.speed`; NaN where unknown.
+        :func:`kinelab.speed.speed`; NaN where unknown.
     rest_speed : float, default 0.05
         Speed in m/s below which a joint counts as at rest ("zero" speed).
     min_distance : float, default 0.02
@@ -117,7 +118,7 @@ def find_extrema(
     signal into runs that are treated independently: each gets its own edges, no rest,
     sign change or merge looks across a NaN, and no row ever points at a NaN sample. A
     run of one sample yields one edge; an all-NaN joint yields no rows. A movement cut by
-    a gap therefore ends (or starts) at an edge, and :func:`kinelab.waveforms.find_bells`
+    a gap therefore ends (or starts) at an edge, and :func:`kinelab.bells.find_bells`
     never forms a bell across the gap. A peak that lies in the gap itself (speed only
     falling away from both of its edges) is not observed and yields no max.
 
@@ -125,7 +126,7 @@ def find_extrema(
     ``vMCI_segmentation/subject1_run*.tsv`` (Qualisys, 60 Hz; speed of the centroid of the
     three hand markers, 6 Hz filter; 96 labelled boundaries of top-level segments, 33
     pauses between consecutive movements; scored with
-    :func:`kinelab.testing.score_boundaries` at ±0.15 s, ``min_distance = 0.01``):
+    :func:`kinelab.synthetic.reaches.score_boundaries` at ±0.15 s, ``min_distance = 0.01``):
 
     ==========  ================  =================  ==================  ====  ====  ====
     rest m/s    pauses → 2 rests  arrival − label    departure − label   P     R     F1
@@ -163,7 +164,7 @@ def find_extrema(
     >>> find_extrema(v)[["index", "kind"]].to_records(index=False).tolist()
     [(0, 'edge'), (101, 'rest-end'), (150, 'max'), (199, 'rest-start'), (299, 'edge')]
     """
-    values, times, joints = _check_speed(speed)
+    values, times, joints = validate_speed(speed)
     rest = _non_negative(rest_speed, "rest_speed", "m/s")
     min_dist = _non_negative(min_distance, "min_distance", "m")
 
@@ -207,33 +208,6 @@ def _empty() -> pd.DataFrame:
             "speed": pd.Series([], dtype=np.float64),
         }
     )
-
-
-def _check_speed(speed: xr.DataArray) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Validate a speed array; return (values (time, marker), times, joint names)."""
-    what = "speed array"
-    if not isinstance(speed, xr.DataArray):
-        raise ValidationError([f"expected an xarray.DataArray, got {type(speed).__name__}"], what)
-    problems = []
-    if speed.dims != ("time", "marker"):
-        problems.append(f"dims are {speed.dims}, expected ('time', 'marker')")
-    if "time" not in speed.coords:
-        problems.append("no 'time' coordinate (seconds)")
-    if "marker" not in speed.coords:
-        problems.append("no 'marker' coordinate (joint names)")
-    if not np.issubdtype(speed.dtype, np.number):
-        problems.append(f"dtype is {speed.dtype}, expected floats (m/s)")
-    if problems:
-        raise ValidationError(problems, what)
-    times = np.asarray(speed["time"].values, dtype=np.float64)
-    if times.size > 1 and not (np.diff(times) > 0).all():
-        raise ValidationError(["time is not strictly increasing"], what)
-    values = np.asarray(speed.values, dtype=np.float64)
-    if np.isinf(values).any():
-        raise ValidationError(["speed holds ±inf values (use NaN for unknown)"], what)
-    if (values < 0).any():
-        raise ValidationError(["speed holds negative values (expected m/s >= 0)"], what)
-    return values, times, [str(m) for m in speed["marker"].values]
 
 
 def _non_negative(value: float, name: str, unit: str) -> float:

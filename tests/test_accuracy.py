@@ -18,7 +18,7 @@ import xarray as xr
 
 import kinelab
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning
-from kinelab.scoring import (
+from kinelab.evaluation import (
     coverage,
     evaluate_dancer,
     evaluate_labelled,
@@ -31,7 +31,7 @@ from kinelab.scoring import (
     segment_boundaries,
     speed_minima,
 )
-from kinelab.testing import score_boundaries
+from kinelab.synthetic.reaches import score_boundaries
 from tests.conftest import shared_file
 
 # Synthetic dancer: 2 seeds x 30 s, 100 Hz, 0.5 mm noise, 5 gaps, head nods (55 reaches).

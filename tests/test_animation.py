@@ -1,4 +1,4 @@
-"""kinelab.animation and kinelab.export: precomputed frames, artists reused, files as promised."""
+"""kinelab.viz.animation and .export: precomputed frames, artists reused, files as promised."""
 
 from __future__ import annotations
 
@@ -18,18 +18,18 @@ from matplotlib.animation import FuncAnimation  # noqa: E402
 from matplotlib.collections import PathCollection  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from kinelab.animation import AttentionAnimator, animate  # noqa: E402
 from kinelab.errors import KinelabError, OutputError  # noqa: E402
-from kinelab.export import FFMPEG_MISSING, export_animation  # noqa: E402
-from kinelab.plot import (  # noqa: E402
+from kinelab.pipeline import segment  # noqa: E402
+from kinelab.synthetic.dancer import synthetic_dancer  # noqa: E402
+from kinelab.viz.animation import AttentionAnimator, animate  # noqa: E402
+from kinelab.viz.export import FFMPEG_MISSING, export_animation  # noqa: E402
+from kinelab.viz.figures import (  # noqa: E402
     BASE_SIZE,
     GREY,
     HIGHLIGHT_MAX_SIZE,
     joint_colours,
     plot_timeline,
 )
-from kinelab.sample_data import synthetic_dancer  # noqa: E402
-from kinelab.segmentation import segment  # noqa: E402
 
 #: The HTML size budget for the 30 s sample, in bytes.
 HTML_BUDGET = 10_000_000

@@ -16,7 +16,9 @@ pytest.importorskip("distributed")
 
 import kinelab  # noqa: E402
 import kinelab.batch as kb  # noqa: E402
-from kinelab import cli, cli_batch, cli_segment  # noqa: E402
+import kinelab.chunked as kc  # noqa: E402
+from kinelab import cli, outputs  # noqa: E402
+from kinelab.cli import batch as cli_batch  # noqa: E402
 from kinelab.batch import SUMMARY_COLUMNS, find_inputs, process_file, run_batch  # noqa: E402
 from kinelab.errors import KinelabError, OutputError  # noqa: E402
 
@@ -90,7 +92,7 @@ def test_summary_rows_and_statuses(first_run):
     assert list(back["status"]) == list(table["status"])
     assert list(back["error"]) == list(table["error"])
     expected = {"summary.csv"} | {
-        f"{OUTPUT_OF[f]}/{n}" for f in GOOD for n in cli_segment.OUTPUT_FILES
+        f"{OUTPUT_OF[f]}/{n}" for f in GOOD for n in outputs.OUTPUT_FILES
     }
     files = {p for p in _tree(out) if (out / p).is_file()}
     assert files == expected  # nothing for the bad files, no temporary files
@@ -293,15 +295,15 @@ def dancer():
 )
 def test_segment_chunked_equals_in_memory(dancer, chunks, scheduler, monkeypatch):
     loaded = []
-    spy = kb._group_speed
+    spy = kc._group_speed
 
     def recording(sub, *args):
         loaded.append(sub.sizes["marker"])
         return spy(sub, *args)
 
-    monkeypatch.setattr(kb, "_group_speed", recording)
+    monkeypatch.setattr(kc, "_group_speed", recording)
     lazy = dancer.chunk(chunks)
-    seg = kb.segment_chunked(lazy, scheduler=scheduler)
+    seg = kinelab.segment_chunked(lazy, scheduler=scheduler)
     ref = kinelab.segment(dancer)
     assert len(ref.bells) > 20 and ref.bells["kept"].sum() > 5
     pd.testing.assert_frame_equal(seg.bells, ref.bells)
@@ -317,15 +319,15 @@ def test_segment_chunked_equals_in_memory(dancer, chunks, scheduler, monkeypatch
 
 def test_segment_chunked_joints_input_and_warnings(dancer):
     joints = kinelab.joint_centres(dancer).chunk({"marker": 3})
-    seg = kb.segment_chunked(joints, rule="chain", joints_per_chunk=6, max_links=2)
+    seg = kinelab.segment_chunked(joints, rule="chain", joints_per_chunk=6, max_links=2)
     ref = kinelab.segment(joints.compute(), rule="chain", max_links=2)
     pd.testing.assert_frame_equal(seg.bells, ref.bells)
     assert seg.params == ref.params
     partial = dancer.drop_sel(marker=["RFIN"]).chunk({"marker": 4})
     with pytest.warns(kinelab.KinelabWarning, match="skipped 1 joint.*RHand") as record:
-        seg = kb.segment_chunked(partial)
+        seg = kinelab.segment_chunked(partial)
     assert len(record) == 1 and "RHand" not in seg.joint_names  # warned once, not per task
     with pytest.raises(KinelabError, match="unknown pruning rule"):
-        kb.segment_chunked(partial, rule="nosuch")
+        kinelab.segment_chunked(partial, rule="nosuch")
     with pytest.raises(KinelabError, match="joints_per_chunk"):
-        kb.segment_chunked(partial, joints_per_chunk=0)
+        kinelab.segment_chunked(partial, joints_per_chunk=0)

@@ -9,8 +9,8 @@ import xarray as xr
 
 from kinelab.errors import KinelabError, ValidationError
 from kinelab.extrema import EXTREMA_COLUMNS, find_extrema
-from kinelab.kinematics import speed
-from kinelab.testing import Reach, reach_positions, reach_speed
+from kinelab.speed import speed
+from kinelab.synthetic.reaches import Reach, reach_positions, reach_speed
 
 RATE = 100.0
 

@@ -12,7 +12,6 @@ import pytest
 import xarray as xr
 
 import kinelab
-from kinelab.dataset import make_positions, to_units
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -28,6 +27,7 @@ from kinelab.joint_centres import (
     joint_models,
     skeleton,
 )
+from kinelab.model.positions import make_positions, to_units
 from tests.conftest import shared_file
 
 PIG_JOINTS = [
@@ -315,7 +315,7 @@ def test_time_coordinate_is_kept_when_sliced(tennis):
 
 @pytest.fixture(scope="module")
 def dancer():
-    from kinelab.sample_data import synthetic_dancer
+    from kinelab.synthetic.dancer import synthetic_dancer
 
     return synthetic_dancer(
         duration=20.0, rate=50.0, seed=5, noise=0.5, gaps=10, distractors=("head_nod", "left_reach")

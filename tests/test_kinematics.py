@@ -1,6 +1,8 @@
-"""Tests of kinelab.kinematics.speed: units, filtering, gaps, runs, purity."""
+"""Tests of kinelab.speed.speed: units, filtering, gaps, runs, purity."""
 
 from __future__ import annotations
+
+import importlib
 
 import numpy as np
 import pytest
@@ -9,11 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import kinelab.kinematics as kinematics
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError, ValidationError
-from kinelab.kinematics import speed, valid_runs
-from kinelab.testing import Reach, reach_positions, reach_speed, with_gaps
+from kinelab.model.positions import make_positions
+from kinelab.speed import speed, valid_runs
+from kinelab.synthetic.reaches import Reach, reach_positions, reach_speed, with_gaps
+
+# the module (kinelab.speed is also the function, which `import ... as` would give)
+kinematics = importlib.import_module("kinelab.speed")
 
 REACH = Reach(0.5, 1.0, (0.3, 0.1, 0.0))
 

@@ -1,4 +1,4 @@
-"""kinelab.plot: the figures' artists hold exactly the segmentation's numbers."""
+"""kinelab.viz.figures: the figures' artists hold exactly the segmentation's numbers."""
 
 from __future__ import annotations
 
@@ -18,9 +18,11 @@ import pytest  # noqa: E402
 from matplotlib.collections import PathCollection  # noqa: E402
 from mpl_toolkits.mplot3d import proj3d  # noqa: E402
 
-from kinelab.dataset import make_positions  # noqa: E402
 from kinelab.errors import KinelabError  # noqa: E402
-from kinelab.plot import (  # noqa: E402
+from kinelab.model.positions import make_positions  # noqa: E402
+from kinelab.pipeline import Segmentation, segment  # noqa: E402
+from kinelab.synthetic.dancer import synthetic_dancer  # noqa: E402
+from kinelab.viz.figures import (  # noqa: E402
     BASE_SIZE,
     DEFAULT_VIEW,
     GREY,
@@ -35,8 +37,6 @@ from kinelab.plot import (  # noqa: E402
     plot_timeline,
     view_angles,
 )
-from kinelab.sample_data import synthetic_dancer  # noqa: E402
-from kinelab.segmentation import Segmentation, segment  # noqa: E402
 
 JOINT_PALETTE_RGBA = {name: matplotlib.colors.to_rgba(c) for name, c in JOINT_PALETTE.items()}
 SAMPLE = Path(__file__).resolve().parents[1] / "data_samples" / "dancer_30s.c3d"
@@ -81,7 +81,7 @@ def _with_joints(result: Segmentation, joints) -> Segmentation:
 
 def test_importing_kinelab_and_the_plot_modules_does_not_import_pyplot():
     code = (
-        "import sys, kinelab, kinelab.plot, kinelab.animation, kinelab.export; "
+        "import sys, kinelab, kinelab.viz.figures, kinelab.viz.animation, kinelab.viz.export; "
         "print('matplotlib.pyplot' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -487,8 +487,8 @@ def _facecolour(collection) -> tuple:
 
 
 def test_a_joint_has_one_colour_in_every_figure_and_after_resegmentation(dancer):
-    from kinelab.animation import AttentionAnimator
     from kinelab.pruning import register_rule
+    from kinelab.viz.animation import AttentionAnimator
 
     @register_rule("test-plot-head-only", replace=True)
     def head_only(bells, speed, /, *, skeleton=None):

@@ -11,8 +11,8 @@ import pytest
 import xarray as xr
 
 from kinelab.errors import KinelabError
+from kinelab.model.skeleton import Skeleton
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
-from kinelab.skeleton import Skeleton
 
 RATE = 100.0
 

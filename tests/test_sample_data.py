@@ -13,7 +13,8 @@ from scipy.signal import find_peaks
 
 import kinelab
 from kinelab.errors import KinelabError
-from kinelab.sample_data import (
+from kinelab.model.skeleton import Skeleton
+from kinelab.synthetic.dancer import (
     GEOMETRY,
     JOINTS,
     MARKERS,
@@ -21,7 +22,6 @@ from kinelab.sample_data import (
     minimum_jerk,
     synthetic_dancer,
 )
-from kinelab.skeleton import Skeleton
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "data_samples"

@@ -11,9 +11,9 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError, KinelabWarning, OutputError
-from kinelab.segmentation import CSV_COLUMNS, Segmentation, segment
+from kinelab.model.positions import make_positions
+from kinelab.pipeline import CSV_COLUMNS, Segmentation, segment
 from tests.conftest import shared_file
 
 RATE = 100.0
@@ -345,8 +345,8 @@ def test_vmci_reaches_attention_on_the_hand_and_chain_keeps_a_superset():
 
 def test_segment_head_nod_during_a_reach_paper_versus_chain():
     from kinelab.joint_centres import PIG_EDGES
-    from kinelab.skeleton import Skeleton
-    from kinelab.testing import Reach, reach_positions
+    from kinelab.model.skeleton import Skeleton
+    from kinelab.synthetic.reaches import Reach, reach_positions
 
     names = ["Head", "Neck", "Thorax", "RShoulder", "RElbow", "RWrist", "RHand"]
     plan = [
@@ -385,18 +385,18 @@ def test_segment_head_nod_during_a_reach_paper_versus_chain():
 
 @pytest.fixture(scope="module")
 def dancer():
-    from kinelab.sample_data import synthetic_dancer
+    from kinelab.synthetic.dancer import synthetic_dancer
 
     return synthetic_dancer(duration=12.0, seed=5, gaps=8).positions  # 39 PiG markers
 
 
 def test_dask_input_takes_the_chunked_path_and_equals_the_in_memory_result(dancer, monkeypatch):
     pytest.importorskip("dask")
-    import kinelab.batch as kb
+    import kinelab.pipeline as kp
 
-    chunked = kb._segment_chunked
+    chunked = kp._segment_dask
     calls = []
-    monkeypatch.setattr(kb, "_segment_chunked", lambda *a, **k: calls.append(k) or chunked(*a, **k))
+    monkeypatch.setattr(kp, "_segment_dask", lambda *a, **k: calls.append(k) or chunked(*a, **k))
     lazy = dancer.chunk({"marker": 5})
     seg = segment(lazy, rule="chain", max_links=2, rest_speed=0.04)
     ref = segment(dancer, rule="chain", max_links=2, rest_speed=0.04)
@@ -434,7 +434,7 @@ def test_inf_in_dask_input_raises_the_in_memory_error(dancer, marker, frame):
 def test_peak_memory_is_a_fraction_of_the_position_array():
     import tracemalloc
 
-    from kinelab.sample_data import synthetic_dancer
+    from kinelab.synthetic.dancer import synthetic_dancer
 
     ds = synthetic_dancer(duration=120.0, rate=120.0, seed=1).positions  # 14 400 frames
     segment(ds.isel(time=slice(0, 600)))  # imports and caches, outside the measurement

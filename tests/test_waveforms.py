@@ -1,4 +1,4 @@
-"""Tests of kinelab.waveforms.find_bells, the known-answer factories and boundary scoring.
+"""Tests of kinelab.bells.find_bells, the known-answer factories and boundary scoring.
 
 End to end (positions → speed → extrema → bells) on minimum-jerk reaches with known
 answers, degenerate inputs, gaps, noise, and the hand-labelled vMCI reaches.
@@ -13,11 +13,12 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from kinelab.dataset import make_positions
+from kinelab.bells import BELL_COLUMNS, find_bells
 from kinelab.errors import KinelabWarning, MissingMarkersError, ValidationError
 from kinelab.extrema import find_extrema
-from kinelab.kinematics import speed
-from kinelab.testing import (
+from kinelab.model.positions import make_positions
+from kinelab.speed import speed
+from kinelab.synthetic.reaches import (
     Reach,
     boundary_times,
     minimum_jerk,
@@ -27,7 +28,6 @@ from kinelab.testing import (
     score_boundaries,
     with_gaps,
 )
-from kinelab.waveforms import BELL_COLUMNS, find_bells
 from tests.conftest import shared_file
 
 RATE = 100.0
@@ -207,7 +207,7 @@ def test_inputs_are_checked_and_not_mutated():
         find_bells(ext.assign(index=ext["index"] + 1000), v)
 
 
-# --- the known-answer factories and scoring (kinelab.testing) -------------------------
+# --- the known-answer factories and scoring (kinelab.synthetic.reaches) -------------------------
 
 
 def test_minimum_jerk_factories():

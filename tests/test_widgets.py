@@ -1,4 +1,4 @@
-"""The notebook player (kinelab.widgets.AttentionPlayer), driven programmatically."""
+"""The notebook player (kinelab.viz.widgets.AttentionPlayer), driven programmatically."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ pytest.importorskip("ipywidgets")
 
 import kinelab  # noqa: E402
 from kinelab.errors import KinelabError  # noqa: E402
-from kinelab.plot import view_angles  # noqa: E402
-from kinelab.widgets import AttentionPlayer  # noqa: E402
+from kinelab.viz.figures import view_angles  # noqa: E402
+from kinelab.viz.widgets import AttentionPlayer  # noqa: E402
 
 FPS = 5.0
 
@@ -169,7 +169,7 @@ def test_resegmentation_reuses_the_animator_its_axes_and_artists(player, result)
 def test_timeline_and_trails_share_the_joint_colours(player):
     from matplotlib.colors import to_rgba
 
-    from kinelab.plot import joint_colours
+    from kinelab.viz.figures import joint_colours
 
     colours = joint_colours(player.result.joint_names)
     before = {j: tuple(c.get_facecolor()[0]) for j, c in player.bars.items()}

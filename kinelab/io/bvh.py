@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, ValidationError
 from kinelab.io.registry import register_reader
+from kinelab.model.positions import make_positions
 
 __all__ = ["read_bvh", "BVH_UNITS_TO_MM", "CHANNEL_NAMES"]
 

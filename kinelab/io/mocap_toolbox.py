@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import FileReadError, KinelabWarning, ValidationError
 from kinelab.io.registry import register_reader
+from kinelab.model.positions import make_positions
 
 __all__ = ["read_mocap_toolbox", "mocap_structs"]
 

@@ -38,7 +38,7 @@ import xarray as xr
 from kinelab.errors import FileReadError, KinelabError, OutputError, ValidationError
 from kinelab.io.registry import register_reader
 from kinelab.io.writers import register_writer
-from kinelab.validation import validate_positions
+from kinelab.model.contracts import validate_positions
 
 __all__ = ["read_netcdf", "write_netcdf", "encode_attr", "decode_attr", "JSON_PREFIX"]
 

@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import FileReadError
 from kinelab.io import _text
 from kinelab.io.registry import register_reader
+from kinelab.model.positions import make_positions
 
 __all__ = ["read_qualisys"]
 

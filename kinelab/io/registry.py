@@ -19,7 +19,7 @@ from typing import Any, Protocol
 import xarray as xr
 
 from kinelab.errors import FileReadError, KinelabError, UnsupportedFormatError
-from kinelab.validation import validate_positions
+from kinelab.model.contracts import validate_positions
 
 __all__ = ["Reader", "ReaderFunction", "register_reader", "readers", "load", "find_reader"]
 

@@ -10,7 +10,7 @@ import xarray as xr
 
 from kinelab._atomic import atomic_path
 from kinelab.errors import OutputError
-from kinelab.validation import validate_positions
+from kinelab.model.contracts import validate_positions
 
 __all__ = ["save", "register_writer"]
 

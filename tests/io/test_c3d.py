@@ -19,8 +19,8 @@ import xarray as xr
 
 import kinelab
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, OutputError
-from kinelab.io._c3d_binary import _write_float_c3d
-from kinelab.io.c3d import MAX_FRAMES, write_c3d
+from kinelab.io.c3d.decoder import _write_float_c3d
+from kinelab.io.c3d.reader import MAX_FRAMES, write_c3d
 from tests.conftest import shared_file
 
 SAMPLE01 = "kineticstoolkit/c3d_test_suite/Sample01/"
@@ -610,7 +610,7 @@ def test_scale_and_header_disagreeing_is_refused(tmp_path):
 CHILD = """
 import hashlib, json, sys, warnings
 warnings.simplefilter("ignore")
-from kinelab.io.c3d import read_c3d
+from kinelab.io.c3d.reader import read_c3d
 from kinelab.errors import FileReadError
 out = {}
 for engine in sys.argv[1].split(","):

@@ -1,4 +1,4 @@
-"""The fast C3D decoder (kinelab.io._c3d_binary) against ezc3d, py-c3d and corrupt files."""
+"""The fast C3D decoder (kinelab.io.c3d.decoder) against ezc3d, py-c3d and corrupt files."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kinelab.errors import FileReadError, KinelabWarning
-from kinelab.io import _c3d_binary as cb
+from kinelab.io.c3d import decoder as cb
 from tests.conftest import shared_file
 
 SUITE = "kineticstoolkit/c3d_test_suite/"

@@ -114,7 +114,7 @@ def load_outcome(
 ) -> Outcome:
     """Run ``kinelab.load(path, **options)`` and describe the result (never raises)."""
     import kinelab
-    from kinelab.validation import validate_positions
+    from kinelab.model.contracts import validate_positions
 
     path = os.fspath(path)
     started_tracing = not tracemalloc.is_tracing()

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 import kinelab
 from kinelab import KinelabError, KinelabWarning, MissingMarkersError, ValidationError
-from kinelab.testing import Reach, reach_positions, with_gaps
+from kinelab.synthetic.reaches import Reach, reach_positions, with_gaps
 
 JOINTS = ["RHand", "LHand", "Head", "RElbow"]
 RATES = [60.0, 100.0, 120.0]
@@ -229,7 +229,7 @@ def test_constant_positions_give_no_bells():
 
 @pytest.mark.parametrize("n_frames", [1, 2, 3, 5, 8])
 def test_recordings_shorter_than_the_filter_fall_back_to_no_speed(n_frames):
-    """Documented fallback (kinelab.kinematics.speed Notes, step 4): runs shorter than
+    """Documented fallback (kinelab.speed.speed Notes, step 4): runs shorter than
     max(3, ceil(0.5 rate / cutoff)) samples (9 at 100 Hz, 6 Hz) are left NaN: no bells."""
     ds = _two_reaches()
     seg = _segment(_joints(ds["position"].values[:n_frames], ["RHand", "LHand", "Head"]))

@@ -28,7 +28,7 @@ import pandas as pd
 import pytest
 
 import kinelab
-from kinelab.segmentation import CSV_COLUMNS
+from kinelab.pipeline import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[2]
 MARK = "KINELAB-TEST: inside an atomic write"

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 
 import kinelab
-from kinelab.segmentation import CSV_COLUMNS
+from kinelab.pipeline import CSV_COLUMNS
 from tests.conftest import shared_file
 
 ROOT = Path(__file__).resolve().parents[2]

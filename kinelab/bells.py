@@ -11,7 +11,8 @@ import pandas as pd
 import xarray as xr
 
 from kinelab.errors import MissingMarkersError, ValidationError
-from kinelab.extrema import END_KINDS, EXTREMA_COLUMNS, START_KINDS, _check_speed
+from kinelab.extrema import END_KINDS, EXTREMA_COLUMNS, START_KINDS
+from kinelab.model.contracts import validate_speed
 
 __all__ = ["find_bells", "BELL_COLUMNS"]
 
@@ -86,7 +87,7 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
     >>> round(float(bells.distance.iloc[0]), 3)  # ≈ 2/π m: a 1 s half-sine of 1 m/s, minus the rest
     0.636
     """
-    values, times, joints = _check_speed(speed)
+    values, times, joints = validate_speed(speed)
     if not isinstance(extrema, pd.DataFrame):
         raise ValidationError(
             [f"expected a pandas.DataFrame, got {type(extrema).__name__}"], "extrema table"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinelab.cli_segment import add_segment_options, segment_options
+from kinelab.cli.segment import add_segment_options, segment_options
 from kinelab.errors import OutputError
 
 __all__ = ["register"]
@@ -45,9 +45,9 @@ def _view(text: str):
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    from kinelab.export import export_animation
     from kinelab.io import load
-    from kinelab.segmentation import segment
+    from kinelab.pipeline import segment
+    from kinelab.viz.export import export_animation
 
     path, out = Path(args.input), Path(args.out)
     if out.resolve() == path.resolve():

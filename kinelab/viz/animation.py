@@ -1,11 +1,11 @@
 """The attention-point animation: a 3-D stick figure whose moving joints light up.
 
 :class:`AttentionAnimator` builds the figure once — a 3-D stick figure on top, the attention
-timeline (:func:`kinelab.plot.plot_timeline`) below with a time cursor — and precomputes
+timeline (:func:`kinelab.viz.figures.plot_timeline`) below with a time cursor — and precomputes
 everything each frame needs (positions in metres, point sizes and colours, trails, texts).
 Its :meth:`~AttentionAnimator.update` then only moves existing artists, so a frame costs
 one redraw. :func:`animate` wraps it in a :class:`matplotlib.animation.FuncAnimation`;
-:func:`kinelab.export.export_animation` renders it to HTML, GIF or MP4.
+:func:`kinelab.viz.export.export_animation` renders it to HTML, GIF or MP4.
 
 matplotlib is imported inside the functions only (``import kinelab`` stays pyplot-free).
 """
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
-from kinelab.plot import (
+from kinelab.viz.figures import (
     BAR_HALF_HEIGHT,
     BONE_COLOUR,
     OVERLAP_COLOUR,
@@ -192,15 +192,15 @@ class AttentionAnimator:
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to animate (not modified).
     fps : float, default 25
         Frames per second of the animation; frame *i* shows time ``start + i / fps`` s.
     view : str or (float, float), default "front"
         ``"front"``, ``"back"``, ``"side"``, ``"left"``, ``"top"`` or ``(azimuth,
-        elevation)`` in degrees; see :func:`kinelab.plot.view_angles` (the front is
+        elevation)`` in degrees; see :func:`kinelab.viz.figures.view_angles` (the front is
         inferred from left/right shoulder or hip joints, with
-        :data:`kinelab.plot.DEFAULT_VIEW` as the fallback).
+        :data:`kinelab.viz.figures.DEFAULT_VIEW` as the fallback).
     trail : float, default 0.3
         Length in s of the path drawn behind each active joint (0 for none).
     start, stop : float, optional
@@ -208,7 +208,7 @@ class AttentionAnimator:
     joints : str or iterable of str, optional
         Rows of the timeline; default: every joint with a kept bell.
     truth : pandas.DataFrame, optional
-        Known movements drawn on the timeline (see :func:`kinelab.plot.plot_timeline`).
+        Known movements drawn on the timeline (see :func:`kinelab.viz.figures.plot_timeline`).
     timeline : bool, default True
         Draw the timeline axes with a cursor below the stick figure.
     style : {"floor", "axes"}, default "floor"
@@ -217,8 +217,8 @@ class AttentionAnimator:
     labels : bool, default True
         Write each highlighted joint's name beside it, in its joint colour.
     key : bool, default True
-        Draw, top right, the recording and rule (:func:`kinelab.plot.describe`) and the
-        key of the highlight's size and colour (:func:`kinelab.plot.progress_key`).
+        Draw, top right, the recording and rule (:func:`kinelab.viz.figures.describe`) and the
+        key of the highlight's size and colour (:func:`kinelab.viz.figures.progress_key`).
     figsize : (float, float), default (6.4, 7.2)
         Figure size in inches (ignored when ``figure`` is given).
     dpi : float, default 100
@@ -233,7 +233,7 @@ class AttentionAnimator:
     ax : mpl_toolkits.mplot3d.axes3d.Axes3D
         The stick-figure axes (display frame, metres, z up).
     timeline_ax : matplotlib.axes.Axes or None
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation shown (replaced by :meth:`set_result`).
     times : numpy.ndarray
         Time in s of each frame.
@@ -247,7 +247,7 @@ class AttentionAnimator:
         (n_frames, joint, 4).
     joint_colours : dict
         ``{joint: RGBA}`` of trails, labels and timeline bars
-        (:func:`kinelab.plot.joint_colours` of the full joint list).
+        (:func:`kinelab.viz.figures.joint_colours` of the full joint list).
     artists : dict
         ``"skeleton"`` (Line3D), ``"points"`` (Path3DCollection), ``"trails"`` {joint:
         Line3D}, ``"labels"`` {joint: Text3D}, ``"time_text"``, ``"active_text"``,
@@ -267,8 +267,8 @@ class AttentionAnimator:
 
     Examples
     --------
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> anim = AttentionAnimator(segment(synthetic_dancer(duration=2).positions), fps=10)
     >>> anim.n_frames
     20
@@ -599,7 +599,7 @@ class AttentionAnimator:
 
         Parameters
         ----------
-        result : kinelab.segmentation.Segmentation
+        result : kinelab.pipeline.Segmentation
             E.g. ``segment(animator.result.joints, rule="chain")``: the same joint names
             and time axis as the current result.
 
@@ -682,7 +682,7 @@ def animate(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to animate.
     fps : float, default 25
         Frames per second (also the playback rate: one frame every 1000 / fps ms).

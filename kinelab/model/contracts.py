@@ -13,7 +13,14 @@ import xarray as xr
 
 from kinelab.errors import ValidationError
 
-__all__ = ["validate_positions", "UNITS_TO_METRES", "DIMS"]
+__all__ = [
+    "validate_positions",
+    "validate_speed",
+    "is_dask",
+    "raise_if_inf",
+    "UNITS_TO_METRES",
+    "DIMS",
+]
 
 #: Length units of the data model and their size in metres.
 UNITS_TO_METRES: dict[str, float] = {"mm": 1e-3, "m": 1.0}
@@ -172,3 +179,88 @@ def _check_time(time: np.ndarray, rate: float | None) -> list[str]:
                     f"(steps differ from {expected:.6g} s by up to {worst:.3g} s)"
                 )
     return problems
+
+
+def is_dask(array: xr.DataArray) -> bool:
+    """True when ``array`` holds a chunked (dask) array, whose values are computed on demand.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> is_dask(xr.DataArray(np.zeros(3))), is_dask(xr.DataArray(np.zeros(3)).chunk())
+    (False, True)
+    """
+    return array.chunks is not None
+
+
+def raise_if_inf(ds: xr.Dataset, values: np.ndarray, /, **where: slice | list[int]) -> None:
+    """Raise :func:`validate_positions`' error when computed ``values`` hold ±inf.
+
+    ``values`` are ``ds["position"].isel(**where)`` of a dask-backed ``ds``, computed. This
+    is the check :func:`validate_positions` skips for such data (it would have to compute
+    them), made on values computed anyway, and it raises the in-memory message.
+
+    Raises
+    ------
+    kinelab.ValidationError
+        When ``values`` hold ±inf (the message of :func:`validate_positions`).
+    """
+    if np.isinf(values).any():
+        part = ds[["position"]].isel(where)
+        validate_positions(part.copy(data={"position": values}))
+
+
+def validate_speed(speed: xr.DataArray, /) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Validate a speed array; return (values (time, marker), times, joint names).
+
+    The contract of the speed stage (:func:`kinelab.speed`): an ``xarray.DataArray`` on
+    ``("time", "marker")`` with both coordinates, times strictly increasing (s), values
+    floats in m/s, >= 0 or NaN (unknown).
+
+    Parameters
+    ----------
+    speed : xarray.DataArray
+        The speed array to check.
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray, list of str)
+        The values (float64, time × marker, m/s), the times (s) and the joint names.
+
+    Raises
+    ------
+    kinelab.ValidationError
+        Listing every problem of the array's structure, or its first value problem.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> v = xr.DataArray(np.zeros((3, 1)), dims=("time", "marker"),
+    ...                  coords={"time": [0.0, 0.1, 0.2], "marker": ["RHand"]})
+    >>> values, times, joints = validate_speed(v)
+    >>> values.shape, joints
+    ((3, 1), ['RHand'])
+    """
+    what = "speed array"
+    if not isinstance(speed, xr.DataArray):
+        raise ValidationError([f"expected an xarray.DataArray, got {type(speed).__name__}"], what)
+    problems = []
+    if speed.dims != ("time", "marker"):
+        problems.append(f"dims are {speed.dims}, expected ('time', 'marker')")
+    if "time" not in speed.coords:
+        problems.append("no 'time' coordinate (seconds)")
+    if "marker" not in speed.coords:
+        problems.append("no 'marker' coordinate (joint names)")
+    if not np.issubdtype(speed.dtype, np.number):
+        problems.append(f"dtype is {speed.dtype}, expected floats (m/s)")
+    if problems:
+        raise ValidationError(problems, what)
+    times = np.asarray(speed["time"].values, dtype=np.float64)
+    if times.size > 1 and not (np.diff(times) > 0).all():
+        raise ValidationError(["time is not strictly increasing"], what)
+    values = np.asarray(speed.values, dtype=np.float64)
+    if np.isinf(values).any():
+        raise ValidationError(["speed holds ±inf values (use NaN for unknown)"], what)
+    if (values < 0).any():
+        raise ValidationError(["speed holds negative values (expected m/s >= 0)"], what)
+    return values, times, [str(m) for m in speed["marker"].values]

@@ -143,9 +143,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError
-from kinelab.skeleton import Skeleton
+from kinelab.model.positions import make_positions
+from kinelab.model.skeleton import Skeleton
 
 __all__ = [
     "BodyGeometry",
@@ -776,7 +776,7 @@ def synthetic_dancer(
 ) -> SyntheticRecording:
     """Simulate a standing Plug-in Gait subject reaching with the right hand.
 
-    The geometry, the motion and the truth are described in :mod:`kinelab.sample_data`.
+    The geometry, the motion and the truth are described in :mod:`kinelab.synthetic.dancer`.
 
     Parameters
     ----------

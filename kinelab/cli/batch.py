@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from kinelab.cli_segment import add_segment_options, segment_options
+from kinelab.cli.segment import add_segment_options, segment_options
 from kinelab.errors import KinelabError
 
 __all__ = ["register", "EXIT_FAILED"]

@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError
-from kinelab.validation import UNITS_TO_METRES, validate_positions
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.model.positions import make_positions
 
 __all__ = [
     "Reach",

@@ -1,6 +1,6 @@
 """Export the attention-point animation to HTML, GIF or MP4.
 
-:func:`export_animation` renders an :class:`kinelab.animation.AttentionAnimator` frame by
+:func:`export_animation` renders an :class:`kinelab.viz.animation.AttentionAnimator` frame by
 frame (with a tqdm progress bar) and writes, atomically:
 
 - ``.html``/``.htm`` — one self-contained page: the frames embedded as base64 PNG (or
@@ -61,7 +61,7 @@ def export_animation(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to animate.
     path : str or pathlib.Path
         Output file; its suffix selects the format: ``.html``/``.htm``, ``.gif`` or
@@ -82,7 +82,7 @@ def export_animation(
     autoplay : bool, default True
         HTML only: start playing when the page opens.
     **kwargs
-        Passed on to :class:`kinelab.animation.AttentionAnimator`: ``view``, ``trail``
+        Passed on to :class:`kinelab.viz.animation.AttentionAnimator`: ``view``, ``trail``
         (s), ``start``, ``stop`` (s), ``joints``, ``truth``, ``timeline``, ``style``,
         ``labels``, ``key``, ``figsize`` (in).
 
@@ -111,8 +111,8 @@ def export_animation(
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> result = segment(synthetic_dancer(duration=1).positions)
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "dancer.html"
     >>> export_animation(result, out, fps=5, progress=False).stat().st_size < 200_000
@@ -138,7 +138,7 @@ def export_animation(
     if not dpi > 0:
         raise KinelabError(f"dpi must be positive, got {dpi}")
 
-    from kinelab.animation import AttentionAnimator
+    from kinelab.viz.animation import AttentionAnimator
 
     animator = AttentionAnimator(result, fps=fps, dpi=dpi, **kwargs)
     with atomic_path(path) as tmp:

@@ -1,11 +1,11 @@
 """Measuring how right a segmentation is: reference boundaries, pooled scores, coverage.
 
-The boundary matcher itself is :func:`kinelab.testing.score_boundaries` (one-to-one
+The boundary matcher itself is :func:`kinelab.synthetic.reaches.score_boundaries` (one-to-one
 matching within ±tolerance). This module builds what it is compared against and sums the
 results:
 
 - :func:`movement_boundaries` — the boundaries a velocity-based method should find in the
-  truth table of :func:`kinelab.sample_data.synthetic_dancer` (overlapping reaches share
+  truth table of :func:`kinelab.synthetic.dancer.synthetic_dancer` (overlapping reaches share
   one boundary, at the speed minimum between them);
 - :func:`read_labelled_segments` and :func:`labelled_boundaries` — hand-labelled segments
   (the ``*_manually_segmented.json`` files of the vMCI pick-and-place recordings) and the
@@ -32,9 +32,9 @@ import pandas as pd
 import xarray as xr
 
 from kinelab.errors import FileReadError, KinelabError
-from kinelab.kinematics import valid_runs
-from kinelab.testing import score_boundaries
-from kinelab.validation import UNITS_TO_METRES, validate_positions
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.speed import valid_runs
+from kinelab.synthetic.reaches import score_boundaries
 
 __all__ = [
     "LEVELS",
@@ -77,7 +77,7 @@ def movement_bounds(
         The joint whose movements are taken.
     joint_centres : xarray.Dataset, optional
         The true (noiseless) joint-centre positions, in mm or m (``.joint_centres`` of a
-        :class:`kinelab.sample_data.SyntheticRecording`); used to place the boundary
+        :class:`kinelab.synthetic.dancer.SyntheticRecording`); used to place the boundary
         between two overlapping movements at their speed minimum.
 
     Returns
@@ -386,7 +386,7 @@ def speed_minima(speed: xr.DataArray, /, *, joint: str | None = None) -> np.ndar
     ----------
     speed : xarray.DataArray
         Speed in m/s, dims ``("time",)`` or ``("time", "marker")`` (then ``joint`` picks
-        the column), e.g. :func:`kinelab.kinematics.speed` output.
+        the column), e.g. :func:`kinelab.speed.speed` output.
     joint : str, optional
         The marker/joint to use when ``speed`` has a ``marker`` dimension.
 
@@ -432,7 +432,7 @@ def pooled_scores(scores: Iterable[Mapping[str, Any]], /) -> dict[str, float]:
     Parameters
     ----------
     scores : iterable of dict
-        Results of :func:`kinelab.testing.score_boundaries` (``n_found``, ``n_truth``,
+        Results of :func:`kinelab.synthetic.reaches.score_boundaries` (``n_found``, ``n_truth``,
         ``n_matched``; ``mean_abs_error`` in s is pooled by match count when present).
 
     Returns
@@ -586,9 +586,9 @@ def evaluate_dancer(
 
     Parameters
     ----------
-    recording : kinelab.sample_data.SyntheticRecording
+    recording : kinelab.synthetic.dancer.SyntheticRecording
         The recording (``truth``, ``joint_centres``, ``params``).
-    segmentation : kinelab.segmentation.Segmentation
+    segmentation : kinelab.pipeline.Segmentation
         ``segment(recording.positions, ...)``.
     tolerances : sequence of float, default (0.05, 0.1)
         Matching tolerances in s.

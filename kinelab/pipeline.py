@@ -19,12 +19,13 @@ import pandas as pd
 import xarray as xr
 
 from kinelab._atomic import atomic_path
+from kinelab._params import jsonable as _jsonable
 from kinelab.errors import KinelabError, OutputError
-from kinelab.pruning import _bind, _resolve, prune
-from kinelab.skeleton import Skeleton
-from kinelab.validation import validate_positions
+from kinelab.model.contracts import is_dask, validate_positions
+from kinelab.model.skeleton import Skeleton
+from kinelab.pruning import bind_rule_params, prune, resolve_rule
 
-__all__ = ["segment", "Segmentation", "CSV_COLUMNS"]
+__all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_COLUMNS"]
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
 CSV_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on")
@@ -38,7 +39,7 @@ class Segmentation:
     ----------
     joints : xarray.Dataset
         Joint-centre positions (stage 1; ``marker`` holds joint names).
-    skeleton : kinelab.skeleton.Skeleton
+    skeleton : kinelab.model.skeleton.Skeleton
         Parent → child links between the joints.
     speed : xarray.DataArray
         Joint speed in m/s on ``("time", "marker")`` (stage 2).
@@ -262,7 +263,7 @@ def segment(
     A hand and elbow reaching together (the elbow travels less), then a separate
     left-hand movement:
 
-    >>> from kinelab.testing import Reach, reach_positions
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
     >>> ds = reach_positions(
     ...     [Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RElbow", "RHand")),
     ...      Reach(0.5, 1.0, (0.2, 0.0, 0.1), ("RHand",)),
@@ -278,9 +279,9 @@ def segment(
 
     Notes
     -----
-    Stages: :func:`~kinelab.validation.validate_positions`,
-    :func:`~kinelab.joint_centres.joint_centres`, :func:`~kinelab.kinematics.speed`,
-    :func:`~kinelab.extrema.find_extrema`, :func:`~kinelab.waveforms.find_bells`,
+    Stages: :func:`~kinelab.model.contracts.validate_positions`,
+    :func:`~kinelab.joint_centres.joint_centres`, :func:`~kinelab.speed.speed`,
+    :func:`~kinelab.extrema.find_extrema`, :func:`~kinelab.bells.find_bells`,
     :func:`~kinelab.pruning.prune` (with the joint model's skeleton).
 
     **Cost.** Every stage is linear in the duration: joint centres are computed in blocks
@@ -292,32 +293,136 @@ def segment(
 
     **Dask-backed input** (``position`` a dask array, e.g. from
     ``xr.open_dataset(..., chunks={"marker": 5})``) goes to
-    :func:`kinelab.batch.segment_chunked` (4 joints per task, dask's current scheduler): the
+    :func:`kinelab.pipeline.segment_chunked` (4 joints per task, dask's current scheduler): the
     whole marker array is never loaded, the result is equal to that of the same data in
     memory, and its ``joints`` stay dask-backed. ±inf raises the in-memory
     :class:`kinelab.ValidationError`, found as the chunks are computed (see
-    :func:`~kinelab.batch.segment_chunked`).
+    :func:`~kinelab.pipeline.segment_chunked`).
     """
-    from kinelab.joint_centres import _joint_centres
-    from kinelab.kinematics import _is_dask, _speed
+    from kinelab.joint_centres import joint_centres_unchecked
+    from kinelab.speed import speed_unchecked
 
     validate_positions(ds)  # for dask data, ±inf is checked as the chunks are computed
     request = _Request.check(
         model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
     )
-    if _is_dask(ds["position"]):
-        from kinelab.batch import _segment_chunked
+    if is_dask(ds["position"]):
+        return _segment_dask(ds, request, joints_per_chunk=4, scheduler=None)
+    joints = joint_centres_unchecked(
+        ds, model=model
+    )  # ds validated above; joints by make_positions
+    return request.finish(ds, joints, speed_unchecked(joints, cutoff=cutoff, max_gap=max_gap))
 
-        return _segment_chunked(ds, request, joints_per_chunk=4, scheduler=None)
-    joints = _joint_centres(ds, model=model)  # ds validated above; joints by make_positions
-    return request.finish(ds, joints, _speed(joints, cutoff=cutoff, max_gap=max_gap))
+
+def segment_chunked(
+    ds: xr.Dataset,
+    /,
+    *,
+    model: Any = "auto",
+    rule: Any = "paper",
+    cutoff: float = 6.0,
+    max_gap: float = 0.1,
+    rest_speed: float | None = None,
+    min_distance: float | None = None,
+    edges: bool = True,
+    joints_per_chunk: int = 4,
+    scheduler: Any = None,
+    **rule_params: Any,
+) -> Any:
+    """:func:`kinelab.segment` without loading the whole (dask-backed) position array.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset whose ``position`` may be a dask array (chunked along
+        ``marker`` and/or ``time``); an in-memory dataset works too. Not modified.
+    model, rule, cutoff, max_gap, rest_speed, min_distance, edges, **rule_params
+        As for :func:`kinelab.segment` (cut-off in Hz, gaps in s, speeds in m/s,
+        distances in m).
+    joints_per_chunk : int, default 4
+        Joints computed per task: each task loads only the markers those joints need.
+    scheduler : str, optional
+        Dask scheduler for the joint/speed tasks (``"threads"``, ``"sync"``, ...); default:
+        dask's current one. ``"sync"`` holds one task's data at a time (least memory).
+
+    Returns
+    -------
+    kinelab.Segmentation
+        Equal to ``kinelab.segment(ds.compute(), ...)``: same speed, extrema, bells and
+        params. Its ``joints`` is dask-backed (one chunk per task, computed on demand).
+
+    Raises
+    ------
+    kinelab.KinelabError
+        As :func:`kinelab.segment`, and for ``joints_per_chunk`` < 1.
+
+    Notes
+    -----
+    1. The joint model, joint names, skeleton and warnings come from
+       :func:`kinelab.joint_centres.joint_centres` on the first frame alone (they depend
+       on the labels only); its ``joint_markers`` attribute tells which markers each joint
+       is computed from.
+    2. Joints are split into groups of ``joints_per_chunk`` (in output order). Per group,
+       one task selects the group's markers (over the whole time axis: trial constants
+       such as the Plug-in Gait pelvis size and the filters need it), computes their joint
+       centres and the group's speed with :func:`kinelab.speed.speed`, and keeps only
+       the speed. Both stages work joint by joint, so the values equal those of the
+       in-memory pipeline.
+    3. Extrema, bells and pruning run on the assembled speed (time × joints, a sixth of
+       the marker array for 39 markers and 20 joints).
+
+    4. ±inf, which :func:`kinelab.model.contracts.validate_positions` does not look for in dask
+       data (it would have to compute them), is checked on the data as they are computed:
+       each task checks its markers, and the markers no joint uses are checked in the same
+       ``dask.compute`` call, so the check adds no pass over the data. Any ±inf raises the
+       :class:`kinelab.ValidationError` that the same data in memory raise. (A task does not
+       raise it itself: the error would not survive a distributed scheduler's pickling.)
+
+    Memory: the speed array plus, per running task, the markers and joints of one group.
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RElbow", "RHand"))],
+    ...                      joints=["RElbow", "RHand", "LHand"])
+    >>> lazy = ds.chunk({"marker": 1})
+    >>> seg = segment_chunked(lazy, joints_per_chunk=1)
+    >>> seg.bells.equals(segment(ds).bells), type(seg.joints.position.data).__name__
+    (True, 'Array')
+    """
+    validate_positions(ds)
+    if isinstance(joints_per_chunk, bool) or not isinstance(joints_per_chunk, int):
+        raise KinelabError(f"joints_per_chunk must be an integer >= 1, got {joints_per_chunk!r}")
+    if joints_per_chunk < 1:
+        raise KinelabError(f"joints_per_chunk must be an integer >= 1, got {joints_per_chunk!r}")
+    request = _Request.check(
+        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
+    )
+    return _segment_dask(ds, request, joints_per_chunk=joints_per_chunk, scheduler=scheduler)
+
+
+def _segment_dask(
+    ds: xr.Dataset, request: _Request, *, joints_per_chunk: int, scheduler: Any
+) -> Segmentation:
+    """:func:`segment_chunked` of a validated dataset, its settings checked (``request``)."""
+    from kinelab.chunked import joints_and_speed
+
+    joints, v = joints_and_speed(
+        ds,
+        model=request.model,
+        cutoff=request.cutoff,
+        max_gap=request.max_gap,
+        joints_per_chunk=joints_per_chunk,
+        scheduler=scheduler,
+    )
+    return request.finish(ds, joints, v)
 
 
 @dataclass(frozen=True)
 class _Request:
     """The settings of one :func:`segment` call, the pruning rule checked.
 
-    Shared by the in-memory and the chunked (:func:`kinelab.batch.segment_chunked`) paths:
+    Shared by the in-memory and the chunked (:func:`kinelab.pipeline.segment_chunked`) paths:
     :meth:`finish` runs the stages after speed and records the parameters.
     """
 
@@ -349,17 +454,17 @@ class _Request:
 
         The arguments are :func:`segment`'s settings, in its order.
         """
-        rule_func, rule_name = _resolve(rule)
-        used = _bind(rule_func, rule_name, rule_params)
+        rule_func, rule_name = resolve_rule(rule)
+        used = bind_rule_params(rule_func, rule_name, rule_params)
         settings = (model, rule, cutoff, max_gap, rest_speed, min_distance, edges)
         return cls(*settings, dict(rule_params), rule_name, used)
 
     def finish(self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray) -> Segmentation:
         """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record."""
-        from kinelab import __version__
+        from kinelab._version import __version__
+        from kinelab.bells import find_bells
         from kinelab.extrema import find_extrema
         from kinelab.joint_centres import skeleton
-        from kinelab.waveforms import find_bells
 
         sk = skeleton(joints)
         extrema_kw: dict[str, Any] = {"edges": bool(self.edges)}
@@ -392,22 +497,29 @@ class _Request:
         )
 
 
-def _jsonable(value: Any) -> Any:
-    """A JSON-friendly copy of a parameter value (paths → str, numpy → Python, else repr)."""
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (int, float)):
-        return value
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if callable(value):
-        return getattr(value, "__name__", repr(value))
-    return repr(value)
+def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: str | None = None):
+    """Load, segment and write ``segments.csv`` and ``params.json`` into ``out`` (atomically).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The recording.
+    out : pathlib.Path
+        Output folder (created if missing).
+    options : dict
+        Keyword arguments for :func:`kinelab.segment`.
+    read_format : str, optional
+        Force a reader.
+
+    Returns
+    -------
+    kinelab.Segmentation
+        The result.
+    """
+    from kinelab.io import load
+    from kinelab.outputs import write_result
+
+    ds = load(path, **({"format": read_format} if read_format else {}))
+    result = segment(ds, **options)
+    write_result(result, out, input=path)
+    return result

@@ -72,7 +72,7 @@ def _cmd_formats(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    from kinelab import __version__
+    from kinelab._version import __version__
 
     parser = argparse.ArgumentParser(
         prog="kinelab",
@@ -99,9 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Further sub-commands (segment, ...) live in their own modules; each has a register(sub).
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from kinelab import cli_animate, cli_batch, cli_segment
+    from kinelab.cli import animate, batch, segment
 
-    return [cli_segment.register, cli_animate.register, cli_batch.register]
+    return [segment.register, animate.register, batch.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

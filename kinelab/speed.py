@@ -13,9 +13,9 @@ import numpy as np
 import xarray as xr
 
 from kinelab.errors import KinelabError
-from kinelab.validation import UNITS_TO_METRES, validate_positions
+from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
 
-__all__ = ["speed", "valid_runs"]
+__all__ = ["speed", "speed_unchecked", "valid_runs"]
 
 # Upper bound on the number of values of a dask-backed input computed at once (joints are
 # processed one at a time; numpy input is read in place).
@@ -124,7 +124,7 @@ def speed(
     Examples
     --------
     >>> import numpy as np
-    >>> from kinelab.dataset import make_positions
+    >>> from kinelab.model.positions import make_positions
     >>> t = np.arange(200) / 100.0
     >>> xyz = np.zeros((200, 1, 3))
     >>> xyz[:, 0, 0] = 250.0 * t  # 250 mm/s along x
@@ -135,13 +135,27 @@ def speed(
     0.25
     """
     validate_positions(joints)
-    return _speed(joints, cutoff=cutoff, order=order, max_gap=max_gap)
+    return speed_unchecked(joints, cutoff=cutoff, order=order, max_gap=max_gap)
 
 
-def _speed(
+def speed_unchecked(
     joints: xr.Dataset, *, cutoff: float | None = 6.0, order: int = 2, max_gap: float = 0.1
 ) -> xr.DataArray:
-    """:func:`speed` of a validated dataset."""
+    """:func:`speed` of a dataset already validated (no second validation pass).
+
+    For callers that ran :func:`kinelab.validate_positions` on ``joints`` (or built it
+    with :func:`kinelab.make_positions`); same parameters, result and errors otherwise.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab.model.positions import make_positions
+    >>> xyz = np.zeros((100, 1, 3))
+    >>> xyz[:, 0, 0] = 2.5 * np.arange(100)  # 250 mm/s at 100 Hz
+    >>> v = speed_unchecked(make_positions(xyz, ["RHand"], rate=100.0, units="mm"))
+    >>> round(float(v.median()), 6)
+    0.25
+    """
     rate = float(joints.attrs["rate"])
     factor = UNITS_TO_METRES[joints.attrs["units"]]
     source = str(joints.attrs.get("source", ""))
@@ -355,23 +369,6 @@ def _interpolate_short_gaps(chans: np.ndarray, valid: np.ndarray, fill: np.ndarr
 # --------------------------------------------------------------------------------------
 
 
-def _is_dask(array: xr.DataArray) -> bool:
-    """True when ``array`` holds a chunked (dask) array, whose values are computed on demand."""
-    return array.chunks is not None
-
-
-def _raise_if_inf(ds: xr.Dataset, values: np.ndarray, /, **where: slice | list[int]) -> None:
-    """Raise :func:`validate_positions`' error when computed ``values`` hold ±inf.
-
-    ``values`` are ``ds["position"].isel(**where)`` of a dask-backed ``ds``, computed. This
-    is the check :func:`validate_positions` skips for such data (it would have to compute
-    them), made on values computed anyway, and it raises the in-memory message.
-    """
-    if np.isinf(values).any():
-        part = ds[["position"]].isel(where)
-        validate_positions(part.copy(data={"position": values}))
-
-
 def _marker_blocks(ds: xr.Dataset) -> Iterator[tuple[int, np.ndarray]]:
     """Yield ``(first, positions[:, first:first + k])`` in memory, k markers at a time.
 
@@ -379,7 +376,7 @@ def _marker_blocks(ds: xr.Dataset) -> Iterator[tuple[int, np.ndarray]]:
     at a time, within marker chunks, each block checked for ±inf.
     """
     position = ds["position"]
-    if not _is_dask(position):
+    if not is_dask(position):
         yield 0, np.asarray(position.data)
         return
     data = position.data
@@ -389,6 +386,6 @@ def _marker_blocks(ds: xr.Dataset) -> Iterator[tuple[int, np.ndarray]]:
         for a in range(start, start + size, per_block):
             b = min(start + size, a + per_block)
             values = np.asarray(data[:, a:b])
-            _raise_if_inf(ds, values, marker=slice(a, b))
+            raise_if_inf(ds, values, marker=slice(a, b))
             yield a, values
         start += size

@@ -9,8 +9,8 @@ are first turned into joints. Three kinds of joint model exist:
 Mapping models
     ``{"joint": ["marker", ...]}``: each joint is the mean of the listed markers, as in the
     MoCap Toolbox's ``mcm2j``, so any marker set works. Mappings shipped with kinelab (see
-    :func:`joint_models`) live in ``kinelab/models/*.json``; a mapping can also be a JSON
-    file of the same schema or a plain ``dict``.
+    :func:`joint_models`) live in ``kinelab/joint_centres/models/*.json``; a mapping can also
+    be a JSON file of the same schema or a plain ``dict``.
 ``"markers"``
     The markers as they are (BVH joints, datasets that are already joint centres).
 
@@ -42,7 +42,6 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -50,11 +49,22 @@ from kinelab.errors import (
     MissingMarkersError,
     ValidationError,
 )
-from kinelab.kinematics import _is_dask, _raise_if_inf
-from kinelab.skeleton import Skeleton
-from kinelab.validation import UNITS_TO_METRES, validate_positions
+from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
+from kinelab.model.positions import make_positions
+from kinelab.model.skeleton import Skeleton
 
-__all__ = ["joint_centres", "skeleton", "joint_models", "PIG_MEASUREMENTS", "PIG_EDGES"]
+__all__ = [
+    "joint_centres",
+    "joint_centres_unchecked",
+    "skeleton",
+    "joint_models",
+    "choose_model",
+    "label_resolver",
+    "PIG_MEASUREMENTS",
+    "PIG_EDGES",
+    "MARKERS_NAME",
+    "PIG_NAME",
+]
 
 #: Default Plug-in Gait subject measurements in mm (typical adult values). Override any of
 #: them with ``joint_centres(ds, model="plug-in-gait", measurements={...})``.
@@ -245,7 +255,7 @@ def joint_centres(
     per frame; PW, PD and the elbow axis are trial constants
     (subject measurements), so they depend on the whole trial's markers.
 
-    **Accuracy.** On :func:`kinelab.sample_data.synthetic_dancer` (0.5 mm marker noise),
+    **Accuracy.** On :func:`kinelab.synthetic.dancer.synthetic_dancer` (0.5 mm marker noise),
     whose markers follow these rules' geometry, head, neck, thorax, pelvis, hips, knees,
     ankles, wrists and hands come out within the noise (mean 0.4-1.3 mm); the shoulder
     chord lies ~1 cm medial of the dancer's shoulder (mean 8 mm), the elbows follow it
@@ -260,7 +270,7 @@ def joint_centres(
     Examples
     --------
     >>> import numpy as np
-    >>> from kinelab.dataset import make_positions
+    >>> from kinelab.model.positions import make_positions
     >>> ds = make_positions(np.arange(12.0).reshape(1, 4, 3), ["a", "b", "c", "d"], 100.0)
     >>> joints = joint_centres(ds, model={"RElbow": ["a", "b"], "RWrist": ["c", "d"]})
     >>> list(joints.marker.values), joints.position.values[0, 0].tolist()
@@ -269,20 +279,31 @@ def joint_centres(
     ('joints', 'custom')
     """
     validate_positions(ds)
-    return _joint_centres(ds, model=model, measurements=measurements)
+    return joint_centres_unchecked(ds, model=model, measurements=measurements)
 
 
-def _joint_centres(
+def joint_centres_unchecked(
     ds: xr.Dataset,
     *,
     model: str | os.PathLike[str] | Mapping[str, Any] = "auto",
     measurements: Mapping[str, float] | None = None,
 ) -> xr.Dataset:
-    """:func:`joint_centres` of a validated dataset (its warnings name the caller's caller)."""
+    """:func:`joint_centres` of a dataset already validated (no second validation pass).
+
+    Same parameters, result and errors as :func:`joint_centres` (its warnings name the
+    caller's caller), for callers that ran :func:`kinelab.validate_positions` already.
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.2, 0.5, (0.1, 0.0, 0.0))], joints=["RHand"])
+    >>> joint_centres_unchecked(ds).attrs["joint_model"]
+    'markers'
+    """
     labels = [str(m) for m in ds["marker"].values]
-    resolve = _resolver(labels)
+    resolve = label_resolver(labels)
     if isinstance(model, str) and model == "auto":
-        model = _choose_model(ds, resolve)
+        model = choose_model(ds, resolve)
     if isinstance(model, str) and model == PIG_NAME:
         return _plug_in_gait(ds, resolve, measurements)
     if measurements is not None:
@@ -304,13 +325,13 @@ def skeleton(joints: xr.Dataset, /) -> Skeleton:
 
     Returns
     -------
-    kinelab.skeleton.Skeleton
+    kinelab.model.skeleton.Skeleton
         Built from ``attrs["skeleton_edges"]``; empty when no skeleton is recorded.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from kinelab.dataset import make_positions
+    >>> from kinelab.model.positions import make_positions
     >>> ds = make_positions(np.zeros((2, 2, 3)), ["RElbow", "RWrist"], 50.0,
     ...                     attrs={"skeleton_edges": ["RElbow>RWrist"]})
     >>> skeleton(ds).edges
@@ -338,8 +359,8 @@ def joint_models() -> list[str]:
     Returns
     -------
     list of str
-        ``"markers"``, ``"plug-in-gait"`` and the shipped mappings (``kinelab/models/*.json``),
-        each usable as ``joint_centres(ds, model=name)``.
+        ``"markers"``, ``"plug-in-gait"`` and the shipped mappings
+        (``kinelab/joint_centres/models/*.json``), each usable as ``joint_centres(ds, model=name)``.
 
     Examples
     --------
@@ -357,8 +378,25 @@ def joint_models() -> list[str]:
 _Resolver = Callable[[str], "int | None"]
 
 
-def _resolver(labels: Sequence[str]) -> _Resolver:
-    """Label → index; ``"Subject:Marker"`` also answers to an unambiguous ``"Marker"``."""
+def label_resolver(labels: Sequence[str]) -> _Resolver:
+    """Label → index; ``"Subject:Marker"`` also answers to an unambiguous ``"Marker"``.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The marker labels of a dataset, in order.
+
+    Returns
+    -------
+    callable
+        ``resolve(name) -> int | None``: the index of the marker ``name``, or None.
+
+    Examples
+    --------
+    >>> resolve = label_resolver(["Ann:LSHO", "Ann:RSHO", "Bob:LSHO"])
+    >>> resolve("Ann:LSHO"), resolve("RSHO"), resolve("LSHO")
+    (0, 1, None)
+    """
     exact = {label: i for i, label in enumerate(labels)}
     short: dict[str, list[int]] = {}
     for i, label in enumerate(labels):
@@ -399,7 +437,33 @@ def _used(tokens: Sequence[str], resolve: _Resolver, labels: Sequence[str]) -> l
     return list(dict.fromkeys(out))
 
 
-def _choose_model(ds: xr.Dataset, resolve: _Resolver) -> str | dict[str, Any]:
+def choose_model(ds: xr.Dataset, resolve: _Resolver, /) -> str | dict[str, Any]:
+    """The joint model ``model="auto"`` picks for a dataset (may warn: markers as joints).
+
+    Joints (``kind="joints"``) or BVH data: ``"markers"``; every Plug-in Gait joint
+    possible: ``"plug-in-gait"``; else the shipped mapping using the most markers, all
+    present; else Plug-in Gait when three of its joints are possible; else ``"markers"``,
+    with a :class:`kinelab.KinelabWarning`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A validated position dataset.
+    resolve : callable
+        Its :func:`label_resolver`.
+
+    Returns
+    -------
+    str or dict
+        A model name, or a shipped mapping (dict).
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> ds = synthetic_dancer(duration=1.0, rate=50.0, seed=0).positions
+    >>> choose_model(ds, label_resolver([str(m) for m in ds["marker"].values]))
+    'plug-in-gait'
+    """
     if ds.attrs.get("kind") == "joints" or str(ds.attrs.get("format", "")).lower() == "bvh":
         return MARKERS_NAME
     pig_ok = [j for j, req in _PIG_REQUIRES.items() if not _missing(req, resolve)]
@@ -442,7 +506,7 @@ def _shipped_mappings() -> dict[str, dict[str, Any]]:
 @functools.lru_cache(maxsize=1)
 def _read_shipped_mappings() -> dict[str, dict[str, Any]]:
     found: dict[str, dict[str, Any]] = {}
-    folder = resources.files("kinelab") / "models"
+    folder = resources.files("kinelab.joint_centres") / "models"
     for entry in sorted(folder.iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".json"):
             mapping = _parse_mapping_json(entry.read_text(encoding="utf-8"), entry.name)
@@ -929,13 +993,13 @@ def _frame_blocks(ds: xr.Dataset) -> Iterator[tuple[slice, np.ndarray]]:
     """
     position = ds["position"]
     chunks = (position.sizes["time"],)
-    if _is_dask(position):
+    if is_dask(position):
         chunks = position.data.chunks[0]
     start = 0
     for size in chunks:
-        if _is_dask(position):
+        if is_dask(position):
             values = np.asarray(position.data[start : start + size])
-            _raise_if_inf(ds, values, time=slice(start, start + size))
+            raise_if_inf(ds, values, time=slice(start, start + size))
         else:
             values = np.asarray(position.data)[start : start + size]
         for t0 in range(0, size, _BLOCK_FRAMES):

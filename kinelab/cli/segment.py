@@ -8,17 +8,17 @@ from pathlib import Path
 from typing import Any
 
 from kinelab._atomic import atomic_path
-from kinelab.errors import KinelabError, OutputError
+from kinelab.errors import KinelabError
+from kinelab.outputs import OUTPUT_FILES, check_output_folder
 
 __all__ = [
     "register",
-    "check_output_folder",
+    "add_segment_options",
     "parse_rule_params",
-    "segment_file",
+    "segment_options",
     "write_figures",
 ]
 
-OUTPUT_FILES = ("segments.csv", "params.json")
 FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
 
 
@@ -89,35 +89,6 @@ def parse_rule_params(items: list[str]) -> dict[str, Any]:
     return params
 
 
-def check_output_folder(out: Path, inputs: list[Path]) -> None:
-    """Refuse an output folder that is an input file or holds one (nothing may be overwritten).
-
-    Parameters
-    ----------
-    out : pathlib.Path
-        The requested output folder.
-    inputs : list of pathlib.Path
-        The input recordings.
-
-    Raises
-    ------
-    kinelab.OutputError
-        If ``out`` is an existing file, an input file, or a folder that holds an input.
-    """
-    resolved = out.resolve()
-    for path in inputs:
-        src = path.resolve()
-        if src == resolved:
-            raise OutputError(f"{str(out)!r}: --out is the input file; choose an output folder")
-        if src.parent == resolved:
-            raise OutputError(
-                f"{str(out)!r}: --out is the folder holding the input {path.name!r}; "
-                "choose a separate output folder so that no input can be overwritten"
-            )
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"{str(out)!r}: --out exists and is not a folder")
-
-
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword arguments for :func:`kinelab.segment` from parsed command-line options."""
     options: dict[str, Any] = {
@@ -133,41 +104,6 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
         options["min_distance"] = args.min_distance
     options.update(parse_rule_params(args.rule_param))
     return options
-
-
-def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: str | None = None):
-    """Load, segment and write ``segments.csv`` and ``params.json`` into ``out`` (atomically).
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The recording.
-    out : pathlib.Path
-        Output folder (created if missing).
-    options : dict
-        Keyword arguments for :func:`kinelab.segment`.
-    read_format : str, optional
-        Force a reader.
-
-    Returns
-    -------
-    kinelab.Segmentation
-        The result.
-    """
-    from kinelab.io import load
-    from kinelab.segmentation import segment
-
-    ds = load(path, **({"format": read_format} if read_format else {}))
-    result = segment(ds, **options)
-    out.mkdir(parents=True, exist_ok=True)
-    # params.json is written last and an older one removed first: a params.json beside
-    # segments.csv always describes that table (an interrupted run leaves no mismatched pair).
-    (out / "params.json").unlink(missing_ok=True)
-    result.to_csv(out / "segments.csv")
-    params = dict(result.params, input=str(path))
-    with atomic_path(out / "params.json") as tmp:
-        tmp.write_text(json.dumps(params, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    return result
 
 
 def write_figures(
@@ -197,8 +133,8 @@ def write_figures(
     matplotlib.use("Agg")  # the command line never opens windows
     import matplotlib.pyplot as plt
 
-    from kinelab.export import export_animation
-    from kinelab.plot import plot_speed_bells, plot_timeline
+    from kinelab.viz.export import export_animation
+    from kinelab.viz.figures import plot_speed_bells, plot_timeline
 
     written = []
     kept = result.segments
@@ -223,6 +159,8 @@ def _cmd_segment(args: argparse.Namespace) -> int:
     path, out = Path(args.input), Path(args.out)
     check_output_folder(out, [path])
     options = segment_options(args)
+    from kinelab.pipeline import segment_file
+
     result = segment_file(path, out, options, args.format)
     written = [out / name for name in OUTPUT_FILES]
     if args.figures:

@@ -1,15 +1,15 @@
 """The interactive attention-point player for Jupyter notebooks (ipywidgets).
 
-:class:`AttentionPlayer` puts a :class:`kinelab.animation.AttentionAnimator` behind
+:class:`AttentionPlayer` puts a :class:`kinelab.viz.animation.AttentionAnimator` behind
 notebook controls:
 
 - **playback**: a Play button (:class:`ipywidgets.Play`) linked to a frame slider, a
   playback-speed choice, and a view control (named views plus azimuth/elevation sliders);
 - **research**: a pruning-rule dropdown fed by :func:`kinelab.pruning.rules` and sliders for
   the speed filter's cut-off, the rest speed and the minimum distance. Changing one
-  re-runs :func:`kinelab.segmentation.segment` on the result's joints and updates the
+  re-runs :func:`kinelab.pipeline.segment` on the result's joints and updates the
   figure *in place*: the animator gets the new result
-  (:meth:`kinelab.animation.AttentionAnimator.set_result`: same 3-D axes and artists) and
+  (:meth:`kinelab.viz.animation.AttentionAnimator.set_result`: same 3-D axes and artists) and
   the timeline bars get new vertices; no new figure.
 
 The figure is drawn off-screen (matplotlib's Agg canvas, no pyplot) and shown as a PNG in an
@@ -29,14 +29,14 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
-from kinelab.plot import BAR_HALF_HEIGHT as _BAR_HALF_HEIGHT  # rows of plot_timeline
+from kinelab.viz.figures import BAR_HALF_HEIGHT as _BAR_HALF_HEIGHT  # rows of plot_timeline
 
 __all__ = ["AttentionPlayer", "PLAYBACK_SPEEDS", "VIEWS"]
 
 #: Playback speeds offered (multiples of real time).
 PLAYBACK_SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 
-#: Named views offered by the view dropdown (see :func:`kinelab.plot.view_angles`).
+#: Named views offered by the view dropdown (see :func:`kinelab.viz.figures.view_angles`).
 VIEWS = ("front", "side", "back", "left", "top")
 
 
@@ -49,7 +49,7 @@ class AttentionPlayer:
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to show (not modified). Re-segmentation starts from its joint
         centres (``result.joints``), so the joint model is kept.
     fps : float, default 10
@@ -71,11 +71,11 @@ class AttentionPlayer:
 
     Attributes
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation shown now (replaced when a research control changes).
-    animator : kinelab.animation.AttentionAnimator
+    animator : kinelab.viz.animation.AttentionAnimator
         Draws the stick figure; kept for the player's lifetime (a re-segmentation passes
-        the new result to its :meth:`~kinelab.animation.AttentionAnimator.set_result`).
+        the new result to its :meth:`~kinelab.viz.animation.AttentionAnimator.set_result`).
     figure : matplotlib.figure.Figure
         The one figure, kept for the player's lifetime.
     timeline_ax : matplotlib.axes.Axes
@@ -109,7 +109,7 @@ class AttentionPlayer:
     Examples
     --------
     >>> import kinelab
-    >>> from kinelab.widgets import AttentionPlayer
+    >>> from kinelab.viz.widgets import AttentionPlayer
     >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=3.0).positions)
     >>> player = AttentionPlayer(seg, fps=5)
     >>> player.frame_slider.value = 8            # t = 1.6 s
@@ -329,7 +329,7 @@ class AttentionPlayer:
 
         Returns
         -------
-        kinelab.segmentation.Segmentation
+        kinelab.pipeline.Segmentation
             The new :attr:`result` (the old one when the segmentation failed; the error is
             then shown in :attr:`status`).
         """
@@ -349,7 +349,7 @@ class AttentionPlayer:
         return max(1, int(round(1000.0 / (self.fps * float(speed)))))
 
     def _new_animator(self, view: Any) -> Any:
-        from kinelab.animation import AttentionAnimator
+        from kinelab.viz.animation import AttentionAnimator
 
         animator = AttentionAnimator(
             self.result, fps=self.fps, view=view, trail=self.trail, start=self.start,
@@ -386,7 +386,7 @@ class AttentionPlayer:
                 self.bars[name].set_verts(verts)
             self._layout()
             return
-        from kinelab.plot import plot_timeline
+        from kinelab.viz.figures import plot_timeline
 
         ax = self.timeline_ax
         ax.cla()
@@ -441,8 +441,8 @@ class AttentionPlayer:
             self._busy = False
 
     def _resegment(self, settings: dict[str, Any]) -> Any:
+        from kinelab.pipeline import segment
         from kinelab.pruning import rule_parameters
-        from kinelab.segmentation import segment
 
         old = self.result
         params = old.params
@@ -480,8 +480,8 @@ class AttentionPlayer:
         name = change["new"]
         if name == "custom":
             return
-        from kinelab.dataset import to_units
-        from kinelab.plot import view_angles
+        from kinelab.model.positions import to_units
+        from kinelab.viz.figures import view_angles
 
         joints = to_units(self.result.joints, "m")
         pos = np.asarray(joints["position"].transpose("time", "marker", "axis").values, float)

@@ -7,9 +7,9 @@ section, one record per frame holding every 3-D point (x, y, z, residual) follow
 analog samples of that frame.
 
 :func:`read_c3d` parses the header and the parameter section once, with bounds checks
-(:mod:`kinelab.io._c3d_binary`), then decodes the points with one of two engines:
+(:mod:`kinelab.io.c3d.decoder`), then decodes the points with one of two engines:
 
-- ``"fast"``: the vectorised numpy decoder of :mod:`kinelab.io._c3d_binary` (Intel, DEC
+- ``"fast"``: the vectorised numpy decoder of :mod:`kinelab.io.c3d.decoder` (Intel, DEC
   and MIPS processors, integer or float storage, files beyond 65 535 frames); about 20x
   faster than ezc3d's full read on long files.
 - ``"ezc3d"``: ezc3d's full read. ezc3d 1.7.2 trusts the file: damaged parameter values
@@ -33,13 +33,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, OutputError
-from kinelab.io import _c3d_binary as binary
-from kinelab.io._c3d_binary import BLOCK, C3DFile, PointLayout
+from kinelab.io.c3d import decoder as binary
+from kinelab.io.c3d.decoder import BLOCK, C3DFile, PointLayout
 from kinelab.io.registry import register_reader
 from kinelab.io.writers import register_writer
-from kinelab.validation import validate_positions
+from kinelab.model.contracts import validate_positions
+from kinelab.model.positions import make_positions
 
 __all__ = ["read_c3d", "write_c3d", "MAX_FRAMES", "ENGINES"]
 
@@ -162,8 +162,8 @@ def read_c3d(
 
     The header and the parameter section are parsed once, in pure Python, with every read
     bounds-checked and the records required to chain exactly
-    (:func:`kinelab.io._c3d_binary.open_c3d`); the data section the parameters describe
-    must fit in the file (:func:`kinelab.io._c3d_binary.point_layout`), which also finds
+    (:func:`kinelab.io.c3d.decoder.open_c3d`); the data section the parameters describe
+    must fit in the file (:func:`kinelab.io.c3d.decoder.point_layout`), which also finds
     the frame count of files longer than 65 535 frames (``POINT:LONG_FRAMES``,
     ``TRIAL:ACTUAL_*_FIELD``).
 
@@ -405,7 +405,7 @@ def _numbers(c3d: C3DFile, group: str, name: str) -> np.ndarray | None:
 def _check_for_ezc3d(path: Path, c3d: C3DFile, layout: PointLayout) -> None:
     """Refuse what would make ezc3d 1.7.2 crash, hang, allocate gigabytes or misread.
 
-    Run after :func:`kinelab.io._c3d_binary.point_layout` (``counts="parameters"``, the
+    Run after :func:`kinelab.io.c3d.decoder.point_layout` (``counts="parameters"``, the
     record ezc3d reads) has checked that the frames fit in the file.
     """
     header = c3d.header

@@ -1,6 +1,6 @@
 """The one C3D parser (header, parameter section, data layout) and the fast point decoder.
 
-Everything kinelab reads from a C3D file goes through here: :func:`kinelab.io.c3d.read_c3d`
+Everything kinelab reads from a C3D file goes through here: :func:`kinelab.io.c3d.reader.read_c3d`
 uses it for both of its engines (this module's vectorised decoder, or ezc3d's full read).
 The header and the parameter section are parsed in pure Python; the 3D point block is
 decoded with numpy, a few megabytes at a time, without any per-frame Python loop. Every

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from kinelab.validation import UNITS_TO_METRES, validate_positions
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 
 __all__ = ["make_positions", "to_units", "AXES"]
 

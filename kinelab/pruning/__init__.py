@@ -83,9 +83,17 @@ import xarray as xr
 from scipy.integrate import cumulative_trapezoid
 
 from kinelab.errors import KinelabError
-from kinelab.skeleton import Skeleton
+from kinelab.model.skeleton import Skeleton
 
-__all__ = ["prune", "register_rule", "rules", "rule_parameters", "BELL_COLUMNS"]
+__all__ = [
+    "prune",
+    "register_rule",
+    "rules",
+    "rule_parameters",
+    "resolve_rule",
+    "bind_rule_params",
+    "BELL_COLUMNS",
+]
 
 #: Columns :func:`prune` needs in the bells table (stage 4 gives more; they are kept).
 BELL_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance")
@@ -177,7 +185,7 @@ def rule_parameters(rule: str | Rule, /) -> dict[str, Any]:
     >>> rule_parameters("chain")
     {'max_links': 1, 'min_overlap': 0.5}
     """
-    func, _ = _resolve(rule)
+    func, _ = resolve_rule(rule)
     return {
         p.name: (None if p.default is inspect.Parameter.empty else p.default)
         for p in _tunable(func)
@@ -188,7 +196,30 @@ def _qualname(func: Callable) -> str:
     return f"{getattr(func, '__module__', '?')}.{getattr(func, '__qualname__', repr(func))}"
 
 
-def _resolve(rule: str | Rule) -> tuple[Rule, str]:
+def resolve_rule(rule: str | Rule, /) -> tuple[Rule, str]:
+    """The rule function and its name, from a registered name or a rule function.
+
+    Parameters
+    ----------
+    rule : str or callable
+        A name of :func:`rules` or a rule function.
+
+    Returns
+    -------
+    tuple of (callable, str)
+        The rule and its name (a function's ``__name__``).
+
+    Raises
+    ------
+    kinelab.KinelabError
+        For an unknown name or something that is neither a name nor callable.
+
+    Examples
+    --------
+    >>> func, name = resolve_rule("paper")
+    >>> name, func.__name__
+    ('paper', 'paper_rule')
+    """
     if isinstance(rule, str):
         if rule not in _RULES:
             raise KinelabError(
@@ -231,8 +262,35 @@ def _accepts(func: Callable, name: str) -> bool:
     )
 
 
-def _bind(func: Rule, name: str, params: dict[str, Any]) -> dict[str, Any]:
-    """Check ``params`` against the rule's signature; return defaults + given values."""
+def bind_rule_params(func: Rule, name: str, params: dict[str, Any], /) -> dict[str, Any]:
+    """Check ``params`` against the rule's signature; return defaults + given values.
+
+    Parameters
+    ----------
+    func : callable
+        The rule function (see :func:`resolve_rule`).
+    name : str
+        Its name, for the messages.
+    params : dict
+        The parameters given for it.
+
+    Returns
+    -------
+    dict
+        Every tunable parameter with a default, updated with ``params`` (numpy scalars
+        as Python numbers).
+
+    Raises
+    ------
+    kinelab.KinelabError
+        For a parameter the rule does not have, or a required one that is missing.
+
+    Examples
+    --------
+    >>> func, name = resolve_rule("paper")
+    >>> bind_rule_params(func, name, {})
+    {'min_overlap': 0.5}
+    """
     tunable = _tunable(func)
     known = {p.name for p in tunable}
     sig = _signature(func)
@@ -279,7 +337,7 @@ def prune(
     Parameters
     ----------
     bells : pandas.DataFrame
-        One row per bell (stage 4, :func:`kinelab.waveforms.find_bells`): at least columns
+        One row per bell (stage 4, :func:`kinelab.bells.find_bells`): at least columns
         ``joint`` (str), ``start``, ``middle``, ``end`` (s), ``peak_speed`` (m/s) and
         ``distance`` (m). Not modified.
     speed : xarray.DataArray
@@ -288,7 +346,7 @@ def prune(
     rule : str or callable, default "paper"
         A registered rule name (see :func:`rules`) or a function with the rule signature
         ``rule(bells, speed, /, *, skeleton=None, **params) -> DataFrame``.
-    skeleton : kinelab.skeleton.Skeleton, optional
+    skeleton : kinelab.model.skeleton.Skeleton, optional
         Parent → child links between joints; required by ``"chain"``.
     **params
         Parameters of the rule, e.g. ``min_overlap`` (fraction, 0–1) or ``max_links``
@@ -326,15 +384,15 @@ def prune(
     >>> out.attrs["rule"], out.attrs["rule_params"]
     ('paper', {'min_overlap': 0.5})
     """
-    func, name = _resolve(rule)
+    func, name = resolve_rule(rule)
     _check_bells(bells)
     joints = sorted({str(j) for j in bells["joint"]})
     _check_speed(speed, joints)
     if skeleton is not None and not isinstance(skeleton, Skeleton):
         raise KinelabError(
-            f"skeleton must be a kinelab.skeleton.Skeleton, got {type(skeleton).__name__}"
+            f"skeleton must be a kinelab.model.skeleton.Skeleton, got {type(skeleton).__name__}"
         )
-    used = _bind(func, name, params)
+    used = bind_rule_params(func, name, params)
     call_kw = dict(params)
     if _accepts(func, "skeleton"):
         call_kw["skeleton"] = skeleton

@@ -7,7 +7,7 @@ artists it drew, so a caller (or a test) can restyle or read them back.
 matplotlib is imported inside the functions only: ``import kinelab`` never imports
 ``matplotlib.pyplot``.
 
-Conventions shared with :mod:`kinelab.animation`
+Conventions shared with :mod:`kinelab.viz.animation`
 ------------------------------------------------
 - Positions are shown in **metres** whatever the dataset's units.
 - The display frame has its **z axis up**. The vertical axis of the data is inferred
@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from kinelab.errors import KinelabError
-from kinelab.validation import UNITS_TO_METRES
+from kinelab.model.contracts import UNITS_TO_METRES
 
 __all__ = [
     "PlotArtists",
@@ -102,7 +102,7 @@ def _check_result(result: Any, *needs: str) -> None:
     missing = [name for name in needs if not hasattr(result, name)]
     if missing:
         raise KinelabError(
-            f"expected a kinelab Segmentation (from kinelab.segmentation.segment); "
+            f"expected a kinelab Segmentation (from kinelab.pipeline.segment); "
             f"{type(result).__name__} has no {', '.join(missing)}"
         )
 
@@ -625,7 +625,7 @@ def bell_state(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation (its kept bells: ``bells[bells.kept]``).
     times : array_like of float
         Times in s.
@@ -636,7 +636,7 @@ def bell_state(
     -------
     active : numpy.ndarray of bool, shape (time, joint)
         True where a kept bell spans the time (``start <= t <= end``, as
-        :meth:`~kinelab.segmentation.Segmentation.attention_at`).
+        :meth:`~kinelab.pipeline.Segmentation.attention_at`).
     weight : numpy.ndarray, shape (time, joint)
         0 at a bell's start and end, rising linearly to 1 at its middle; 0 when inactive.
     progress : numpy.ndarray, shape (time, joint)
@@ -728,8 +728,8 @@ def describe(result: Any) -> str:
 
     Examples
     --------
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> describe(segment(synthetic_dancer(duration=2).positions))
     'synthetic_dancer(seed=0) · rule paper'
     """
@@ -888,7 +888,7 @@ def plot_speed_bells(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to draw.
     joints : str or iterable of str, optional
         Joints to show; default: every joint with at least one bell (dataset order).
@@ -933,8 +933,8 @@ def plot_speed_bells(
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> out = plot_speed_bells(segment(synthetic_dancer(duration=4).positions))
     >>> out["notes_mode"], sorted({t.get_text() for t in out["notes"].values()})
     ('all', ['→ RHand'])
@@ -1168,11 +1168,11 @@ def plot_timeline(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to draw.
     truth : pandas.DataFrame, optional
         Known movements, columns ``joint, start, end`` (s) and optionally ``peak`` (s), e.g.
-        :attr:`kinelab.sample_data.SyntheticRecording.truth`; drawn as a hatched row
+        :attr:`kinelab.synthetic.dancer.SyntheticRecording.truth`; drawn as a hatched row
         "<joint> truth" under each joint's row, peaks as black ticks.
     joints : str or iterable of str, optional
         Rows to show; default: every joint with a kept bell (dataset order), plus the
@@ -1200,8 +1200,8 @@ def plot_timeline(
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> rec = synthetic_dancer(duration=4)
     >>> out = plot_timeline(segment(rec.positions), truth=rec.truth)
     >>> [row for row in out["rows"] if row.endswith("truth")]
@@ -1325,7 +1325,7 @@ def plot_pose(
 
     Parameters
     ----------
-    result : kinelab.segmentation.Segmentation
+    result : kinelab.pipeline.Segmentation
         The segmentation to draw.
     t : float
         Time in s; the pose is that of the nearest frame, the highlight that of ``t``.
@@ -1362,8 +1362,8 @@ def plot_pose(
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> result = segment(synthetic_dancer(duration=3).positions)
     >>> out = plot_pose(result, 0.8)
     >>> out["attention"], out["labels"]["RHand"].get_color() == joint_colours(

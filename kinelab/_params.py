@@ -1,0 +1,53 @@
+"""Parameter records: what a function was called with, as JSON-friendly values.
+
+A package-internal helper module: every unit may import it.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+__all__ = ["jsonable"]
+
+
+def jsonable(value: Any) -> Any:
+    """A JSON-friendly copy of a parameter value (paths → str, numpy → Python, else repr).
+
+    Parameters
+    ----------
+    value : Any
+        A parameter value as given by a user (numbers, strings, paths, numpy scalars or
+        arrays, dicts, lists, callables, ...).
+
+    Returns
+    -------
+    Any
+        ``None``, bool, str, int, float, or lists/dicts of them: ``json.dumps`` accepts it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pathlib import Path
+    >>> jsonable({"cutoff": np.float64(6.0), "model": Path("arm.json"), "n": (1, 2)})
+    {'cutoff': 6.0, 'model': 'arm.json', 'n': [1, 2]}
+    """
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (int, float)):
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if callable(value):
+        return getattr(value, "__name__", repr(value))
+    return repr(value)

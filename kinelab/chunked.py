@@ -1,0 +1,163 @@
+"""Dask-backed segmentation: joint centres and speed a few joints at a time.
+
+:func:`kinelab.pipeline.segment_chunked` (and :func:`kinelab.segment` given a dataset
+whose ``position`` is a dask array, e.g. from ``xr.open_dataset(..., chunks={"marker":
+5})``) computes stages 1 and 2 here, :func:`joints_and_speed`, so that the whole marker
+array is never held in memory; the later stages run on the (small) speed array.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from kinelab.errors import KinelabWarning
+from kinelab.joint_centres import MARKERS_NAME, choose_model, joint_centres, label_resolver
+from kinelab.model.contracts import is_dask, raise_if_inf
+from kinelab.speed import speed_unchecked
+
+__all__ = ["joints_and_speed"]
+
+
+def _group_joints(sub: xr.Dataset, model: Any, names: list[str]) -> xr.Dataset:
+    """Joint centres ``names`` from the in-memory markers ``sub`` they need."""
+    with warnings.catch_warnings():
+        # joints the markers of this group cannot make are reported once, by the probe
+        warnings.simplefilter("ignore", KinelabWarning)
+        joints = joint_centres(sub, model=model)
+    return joints.sel(marker=names)
+
+
+def _group_speed(
+    sub: xr.Dataset, model: Any, names: list[str], speed_kw: dict
+) -> xr.DataArray | None:
+    """Speed of the joints ``names``; None when the markers ``sub`` hold ±inf.
+
+    (The caller raises the error: a :class:`kinelab.ValidationError` raised in a task
+    would not survive the pickling of a distributed scheduler intact.)
+    """
+    if np.isinf(sub["position"].values).any():
+        return None
+    return speed_unchecked(_group_joints(sub, model, names), **speed_kw)
+
+
+def _joint_inputs(probe: xr.Dataset, labels: list[str], resolved: Any) -> list[list[str]]:
+    """The input markers each joint of ``probe`` is computed from."""
+    names = [str(m) for m in probe["marker"].values]
+    if isinstance(resolved, str) and resolved == MARKERS_NAME:
+        return [[n] for n in names]
+    known = set(labels)
+    sources = [str(s) for s in np.atleast_1d(probe.attrs.get("joint_markers", []))]
+    out = []
+    for i, name in enumerate(names):
+        prefix = f"{name}="
+        used = sources[i][len(prefix) :].split("+") if i < len(sources) else []
+        if i >= len(sources) or not sources[i].startswith(prefix) or not set(used) <= known:
+            used = list(labels)  # cannot tell: give this joint every marker (still correct)
+        out.append(used)
+    return out
+
+
+def joints_and_speed(
+    ds: xr.Dataset,
+    /,
+    *,
+    model: Any = "auto",
+    cutoff: float = 6.0,
+    max_gap: float = 0.1,
+    joints_per_chunk: int = 4,
+    scheduler: Any = None,
+) -> tuple[xr.Dataset, xr.DataArray]:
+    """Joint centres (dask-backed) and joint speed of a validated, dask-backed dataset.
+
+    Stages 1 and 2 of :func:`kinelab.segment` for :func:`kinelab.pipeline.segment_chunked`,
+    a few joints per task (see its Notes): only the markers of one group of
+    ``joints_per_chunk`` joints are loaded at a time.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset that passed :func:`kinelab.validate_positions`; its
+        ``position`` may be a dask array (an in-memory one works too). Not modified.
+    model : str, path or dict, default "auto"
+        Joint model, as for :func:`kinelab.joint_centres`.
+    cutoff : float, default 6.0
+        Low-pass cut-off, Hz.
+    max_gap : float, default 0.1
+        Longest gap bridged, s.
+    joints_per_chunk : int, default 4
+        Joints per task (an integer >= 1; not checked here).
+    scheduler : str, optional
+        Dask scheduler of the tasks; default: dask's current one.
+
+    Returns
+    -------
+    tuple of (xarray.Dataset, xarray.DataArray)
+        The joint centres (``position`` dask-backed, one chunk per task) and their speed
+        (m/s, in memory), equal to those of the same data in memory.
+
+    Raises
+    ------
+    kinelab.ValidationError
+        When the markers hold ±inf (found as the chunks are computed).
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RElbow", "RHand"))],
+    ...                      joints=["RElbow", "RHand"])
+    >>> joints, v = joints_and_speed(ds.chunk({"marker": 1}), joints_per_chunk=1)
+    >>> type(joints.position.data).__name__, v.sizes["marker"]
+    ('Array', 2)
+    """
+    import dask
+    import dask.array as da
+
+    labels = [str(m) for m in ds["marker"].values]
+    probe = joint_centres(ds.isel(time=slice(0, 1)).compute(), model=model)
+    resolved = model
+    if isinstance(model, str) and model == "auto":
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", KinelabWarning)  # the probe has warned already
+            resolved = choose_model(ds, label_resolver(labels))
+    names = [str(m) for m in probe["marker"].values]
+    needs = _joint_inputs(probe, labels, resolved)
+    index = {label: i for i, label in enumerate(labels)}
+    speed_kw = {"cutoff": cutoff, "max_gap": max_gap}
+
+    groups = [
+        (names[b : b + joints_per_chunk], needs[b : b + joints_per_chunk])
+        for b in range(0, len(names), joints_per_chunk)
+    ]
+    speed_tasks, joint_chunks, group_markers = [], [], []
+    n_time = ds.sizes["time"]
+    for group, group_needs in groups:
+        markers = sorted({index[m] for ms in group_needs for m in ms})
+        group_markers.append(markers)
+        sub = ds.isel(marker=markers)
+        speed_tasks.append(dask.delayed(_group_speed)(sub, resolved, group, speed_kw))
+        positions = dask.delayed(_group_joints)(sub, resolved, group)["position"].data
+        joint_chunks.append(
+            da.from_delayed(positions, shape=(n_time, len(group), 3), dtype=np.float64)
+        )
+    used = {i for markers in group_markers for i in markers}
+    unused = [i for i in range(len(labels)) if i not in used]
+    checks = []
+    if unused and is_dask(ds["position"]):  # in memory, validate_positions looked already
+        checks.append(da.isinf(ds["position"].data[:, unused, :]).any())
+    results = dask.compute(*speed_tasks, *checks, scheduler=scheduler)
+    parts = results[: len(speed_tasks)]
+    bad = [markers for markers, part in zip(group_markers, parts, strict=True) if part is None]
+    if checks and bool(results[-1]):
+        bad.append(unused)
+    for markers in bad:  # raise the in-memory error (the values are read again)
+        raise_if_inf(ds, np.asarray(ds["position"].data[:, markers, :]), marker=markers)
+    v = xr.concat(parts, dim="marker", combine_attrs="override")
+
+    joints = probe.drop_vars("position").assign_coords(time=ds["time"].copy(deep=True))
+    joints["position"] = (("time", "marker", "axis"), da.concatenate(joint_chunks, axis=1))
+    joints["position"].attrs = dict(probe["position"].attrs)
+    return joints, v
