@@ -76,11 +76,11 @@ def worker(minutes: float, repeats: int) -> None:
     from scipy.signal import butter, sosfiltfilt
 
     import kinelab
-    from kinelab.pipeline import segment_chunked
     from kinelab.bells import find_bells
     from kinelab.extrema import find_extrema
     from kinelab.joint_centres import joint_centres, skeleton
     from kinelab.model.contracts import validate_positions
+    from kinelab.pipeline import segment_chunked
     from kinelab.pruning import prune
     from kinelab.speed import speed
 

@@ -29,6 +29,7 @@ from kinelab.extrema import find_extrema
 from kinelab.io import load, readers, register_reader, save
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
+from kinelab.joint_centres.markersets import Recognition, recognise
 from kinelab.model.contracts import validate_positions
 from kinelab.model.positions import make_positions, to_units
 from kinelab.model.skeleton import Skeleton
@@ -49,6 +50,7 @@ __all__ = [
     "KinelabWarning",
     "MissingMarkersError",
     "OutputError",
+    "Recognition",
     "Segmentation",
     "Skeleton",
     "SyntheticRecording",
@@ -68,6 +70,7 @@ __all__ = [
     "plot_timeline",
     "prune",
     "readers",
+    "recognise",
     "register_reader",
     "register_rule",
     "rule_parameters",

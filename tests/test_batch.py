@@ -18,8 +18,8 @@ import kinelab  # noqa: E402
 import kinelab.batch as kb  # noqa: E402
 import kinelab.chunked as kc  # noqa: E402
 from kinelab import cli, outputs  # noqa: E402
-from kinelab.cli import batch as cli_batch  # noqa: E402
 from kinelab.batch import SUMMARY_COLUMNS, find_inputs, process_file, run_batch  # noqa: E402
+from kinelab.cli import batch as cli_batch  # noqa: E402
 from kinelab.errors import KinelabError, OutputError  # noqa: E402
 
 GOOD = ["a.c3d", "a.nc", "c.nc", "sub/b.c3d"]
@@ -91,9 +91,7 @@ def test_summary_rows_and_statuses(first_run):
     assert list(back.columns) == list(SUMMARY_COLUMNS)
     assert list(back["status"]) == list(table["status"])
     assert list(back["error"]) == list(table["error"])
-    expected = {"summary.csv"} | {
-        f"{OUTPUT_OF[f]}/{n}" for f in GOOD for n in outputs.OUTPUT_FILES
-    }
+    expected = {"summary.csv"} | {f"{OUTPUT_OF[f]}/{n}" for f in GOOD for n in outputs.OUTPUT_FILES}
     files = {p for p in _tree(out) if (out / p).is_file()}
     assert files == expected  # nothing for the bad files, no temporary files
     assert table.attrs["out"] == str(out)
