@@ -4,7 +4,7 @@ Real recordings use many marker sets: Plug-in Gait, the CMU/Vicon 41-marker set,
 Toolbox dance set, descriptive names (``Elbow-L``, ``LeftElbow``, ``l_elbow``), ISB/CAST
 anatomical landmarks (``FLE``, ``TAM``, ``RSP``...), clusters (``RSHO1..4``) and BVH joint
 names. :func:`recognise` reads the labels alone, with the alias table shipped in
-``kinelab/models/aliases.json`` (data, not code: add a set there), and returns a
+``kinelab/joint_centres/models/aliases.json`` (data, not code: add a set there), and returns a
 :class:`Recognition` saying which landmark each label is, which joints they give (by which
 rule) and why the other joint models do not fit. ``kinelab.joint_centres(ds, model="auto")``
 uses it when neither Plug-in Gait nor a shipped mapping matches the labels exactly.
@@ -47,9 +47,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError, KinelabWarning, MissingMarkersError
 from kinelab.joint_centres import PIG_EDGES, joint_centres, joint_models
+from kinelab.model.positions import make_positions
 
 __all__ = ["recognise", "Recognition", "LabelMatch", "aliases", "describe_recognition"]
 
@@ -87,7 +87,7 @@ class _Table:
 
 @functools.lru_cache(maxsize=1)
 def _table() -> _Table:
-    text = (resources.files("kinelab") / "models" / "aliases.json").read_text(encoding="utf-8")
+    text = (resources.files("kinelab.joint_centres") / "models" / "aliases.json").read_text("utf-8")
     spec = json.loads(text)
     central: dict[str, tuple[str, str]] = {}
     sided: dict[str, tuple[str, str]] = {}
@@ -112,7 +112,7 @@ def _table() -> _Table:
 
 
 def aliases() -> dict[str, Any]:
-    """The shipped alias table (a copy of ``kinelab/models/aliases.json``).
+    """The shipped alias table (a copy of ``kinelab/joint_centres/models/aliases.json``).
 
     Returns
     -------
@@ -126,7 +126,7 @@ def aliases() -> dict[str, Any]:
     >>> "FLE" in table["landmarks"]["KNE"]["names"]["isb-cast"]
     True
     """
-    text = (resources.files("kinelab") / "models" / "aliases.json").read_text(encoding="utf-8")
+    text = (resources.files("kinelab.joint_centres") / "models" / "aliases.json").read_text("utf-8")
     return json.loads(text)
 
 
