@@ -31,6 +31,7 @@ from kinelab.io import load, readers, register_reader, save
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
 from kinelab.kinematics import speed
+from kinelab.online import OnlineSegmenter
 from kinelab.plot import plot_pose, plot_speed_bells, plot_timeline
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
 from kinelab.sample_data import SyntheticRecording, synthetic_dancer
@@ -49,6 +50,7 @@ __all__ = [
     "KinelabError",
     "KinelabWarning",
     "MissingMarkersError",
+    "OnlineSegmenter",
     "OutputError",
     "Segmentation",
     "Skeleton",

@@ -99,9 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Further sub-commands (segment, ...) live in their own modules; each has a register(sub).
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from kinelab import cli_animate, cli_batch, cli_segment
+    from kinelab import cli_animate, cli_batch, cli_segment, cli_stream
 
-    return [cli_segment.register, cli_animate.register, cli_batch.register]
+    return [cli_segment.register, cli_animate.register, cli_batch.register, cli_stream.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

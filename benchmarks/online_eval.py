@@ -1,0 +1,193 @@
+"""Scoring the online segmenter: synthetic reaches with known truth, real labelled reaches.
+
+Shared by ``benchmarks/bench_online.py`` and ``tests/test_online.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from kinelab import OnlineSegmenter, segment
+from kinelab.testing import Reach, reach_positions, score_boundaries
+
+
+def separate_reaches(
+    seed: int,
+    *,
+    n: int = 12,
+    rate: float = 100.0,
+    noise: float = 0.0005,
+    joints: Sequence[str] = ("RHand", "Head"),
+) -> tuple[Any, list[Reach]]:
+    """A recording of ``n`` separate minimum-jerk reaches of RHand (random, seeded).
+
+    Durations 0.4-1.2 s, distances 0.1-0.5 m in random directions, pauses 0.4-1.0 s; the
+    other joints stay still. Returns (dataset in m, reaches).
+    """
+    rng = np.random.default_rng(seed)
+    t = 0.6 + rng.uniform(0, 0.3)
+    reaches = []
+    for _ in range(n):
+        dur = float(rng.uniform(0.4, 1.2))
+        dist = float(rng.uniform(0.1, 0.5))
+        d = rng.normal(size=3)
+        d *= dist / np.linalg.norm(d)
+        reaches.append(Reach(round(t, 4), dur, tuple(float(x) for x in d), ("RHand",)))
+        t += dur + float(rng.uniform(0.4, 1.0))
+    ds = reach_positions(reaches, rate=rate, joints=list(joints), noise=noise, seed=seed)
+    return ds, reaches
+
+
+def run_online(ds: Any, /, *, chunk: int = 1, **settings: Any) -> list[dict[str, Any]]:
+    """All events of a dataset pushed through an :class:`OnlineSegmenter` in chunks."""
+    seg = OnlineSegmenter.for_dataset(ds, **settings)
+    x = ds["position"].values
+    events: list[dict[str, Any]] = []
+    for k in range(0, x.shape[0], chunk):
+        events += seg.push(x[k : k + chunk])
+    events += seg.close()
+    return events
+
+
+def of(events: Iterable[dict[str, Any]], kind: str, joint: str | None = None) -> list[dict]:
+    return [e for e in events if e["type"] == kind and (joint is None or e["joint"] == joint)]
+
+
+def score_reaches(
+    events: list[dict[str, Any]], reaches: list[Reach], joint: str = "RHand", origin=None
+) -> dict[str, float]:
+    """Start F1 at ±83 ms, peak latency, predicted end time / end point errors."""
+    starts = [e["time"] for e in of(events, "start", joint)]
+    truth = [r.t0 for r in reaches]
+    f1 = score_boundaries(starts, truth, 0.083)
+    peaks = of(events, "peak", joint)
+    lat, end_err, pos_err = [], [], []
+    pos = np.asarray(origin if origin is not None else (0.0, 0.0, 1.0), dtype=float)
+    ends = []
+    for r in reaches:
+        pos_end = pos + np.asarray(r.displacement)
+        # the first peak event emitted inside the reach
+        cands = [p for p in peaks if r.t0 <= p["time"] <= r.end]
+        if cands:
+            p = cands[0]
+            lat.append(p["emitted_at"] - r.peak_time)
+            end_err.append(abs(p["predicted_end"] - r.end))
+            pos_err.append(np.linalg.norm(np.asarray(p["predicted_position"]) - pos_end) / r.distance)
+        ends.append(r.end)
+        pos = pos_end
+    end_f1 = score_boundaries([e["time"] for e in of(events, "end", joint)], ends, 0.083)
+    return {
+        "start_f1": f1["f1"],
+        "end_f1": end_f1["f1"],
+        "n_reaches": len(reaches),
+        "n_peaks": len(lat),
+        "peak_latency_median": float(np.median(lat)) if lat else float("nan"),
+        "end_time_mae": float(np.mean(end_err)) if end_err else float("nan"),
+        "end_point_error_median": float(np.median(pos_err)) if pos_err else float("nan"),
+        "latencies": lat,
+        "end_errors": end_err,
+        "point_errors": pos_err,
+    }
+
+
+def offline_agreement(
+    ds: Any, events: list[dict[str, Any]], /, *, tolerance: float = 0.1, **settings: Any
+) -> dict[str, float]:
+    """Online start/end times against the offline bells' (same settings), pooled.
+
+    Every bell on both sides (the online events are emitted for every bell; pruning only
+    decides attention); boundaries at the recording's edges are left out.
+    """
+    seg = segment(ds, **settings)
+    kept = seg.bells
+    found, ref = [], []
+    matched = n_found = n_ref = 0
+    for joint in seg.joint_names:
+        rows = kept[kept["joint"] == joint]
+        off_s, off_e = rows["start"].to_numpy(), rows["end"].to_numpy()
+        on_s = [e["time"] for e in of(events, "start", joint)]
+        on_e = [e["time"] for e in of(events, "end", joint) if e.get("kind") != "edge"]
+        off_e = off_e[rows["end_kind"].to_numpy() != "edge"]
+        off_s = off_s[rows["start_kind"].to_numpy() != "edge"]
+        for a, b in ((on_s, off_s), (on_e, off_e)):
+            sc = score_boundaries(a, b, tolerance)
+            matched += sc["n_matched"]
+            n_found += sc["n_found"]
+            n_ref += sc["n_truth"]
+        found += on_s + on_e
+        ref += list(off_s) + list(off_e)
+    p = matched / n_found if n_found else 1.0
+    r = matched / n_ref if n_ref else 1.0
+    return {
+        "precision": p,
+        "recall": r,
+        "f1": 2 * p * r / (p + r) if p + r else 0.0,
+        "n_online": n_found,
+        "n_offline": n_ref,
+    }
+
+
+def vmci_runs(folder: Any, /) -> list[tuple[str, Any, Any]]:
+    """The labelled vMCI pick-and-place runs in ``folder``: (name, dataset, labels)."""
+    from pathlib import Path
+
+    from kinelab import load
+    from kinelab.scoring import read_labelled_segments
+
+    out = []
+    for tsv in sorted(Path(folder).glob("subject*_run*.tsv")):
+        labels = tsv.with_name(tsv.stem + "_manually_segmented.json")
+        if labels.exists():
+            out.append((tsv.stem, load(tsv), read_labelled_segments(labels)))
+    return out
+
+
+def score_labelled(
+    ds: Any, events: list[dict[str, Any]], labels: Any, /, *, joint: str = "RHand"
+) -> dict[str, Any]:
+    """Online events of one vMCI run against its hand labels (top-level segments).
+
+    Truth per labelled segment (``top`` level: parents, not their ``_part``\\ s): start and
+    end frame; the peak is the maximum of the offline (zero-phase) hand speed inside it;
+    the end point is the hand's position at the labelled end; the amplitude its
+    straight-line distance from the labelled start.
+    """
+    from kinelab import joint_centres, speed
+
+    rate = float(ds.attrs["rate"])
+    first = int(ds.attrs.get("first_frame", 0))
+    top = labels[~labels["label"].astype(str).str.endswith("_part")]
+    joints = joint_centres(ds, model="vmci-arm")
+    p = joints["position"].sel(marker=joint).values * (1e-3 if ds.attrs["units"] == "mm" else 1)
+    v = speed(joints).sel(marker=joint).values
+    t = joints["time"].values
+    starts = (top["start_frame"].to_numpy() - first) / rate
+    f1 = score_boundaries([e["time"] for e in of(events, "start", joint)], starts, 0.083)
+    f1_200 = score_boundaries([e["time"] for e in of(events, "start", joint)], starts, 0.2)
+    peaks = of(events, "peak", joint)
+    lat, end_err, pos_err = [], [], []
+    for a, b in zip(top["start_frame"].to_numpy() - first, top["end_frame"].to_numpy() - first):
+        a, b = int(max(a, 0)), int(min(b, len(t) - 1))
+        if b - a < 3 or not np.isfinite(v[a : b + 1]).any():
+            continue
+        k = a + int(np.nanargmax(v[a : b + 1]))
+        amp = float(np.linalg.norm(p[b] - p[a]))
+        cands = [e for e in peaks if t[a] <= e["time"] <= t[b]]
+        if not cands or not np.isfinite(amp) or amp < 0.02:
+            continue
+        e = min(cands, key=lambda c: abs(c["time"] - t[k]))  # the movement's main peak
+        lat.append(e["emitted_at"] - t[k])
+        end_err.append(abs(e["predicted_end"] - t[b]))
+        pos_err.append(float(np.linalg.norm(np.asarray(e["predicted_position"]) - p[b])) / amp)
+    return {
+        "start_f1_83ms": f1["f1"],
+        "start_f1_200ms": f1_200["f1"],
+        "n_segments": int(len(top)),
+        "n_scored": len(lat),
+        "latencies": lat,
+        "end_errors": end_err,
+        "point_errors": pos_err,
+    }

@@ -1,0 +1,1197 @@
+"""Online segmentation: attention points while the recording is still being made.
+
+:class:`OnlineSegmenter` is fed frames in chunks of any size (one frame upward) and emits
+events as soon as the frames seen so far show them:
+
+``start``
+    a joint left rest (or a new bell began at a speed minimum);
+``peak``
+    the bell's peak speed has passed; the event carries the predicted end time and the
+    predicted position of the joint at the end, from a minimum-jerk fit of the rising half;
+``end``
+    the bell ended (rest reached, a speed minimum before the next bell, or a gap / the end
+    of the stream);
+``attention``
+    the set of joints holding attention changed (online dependency pruning).
+
+Events are plain dicts (JSON-serialisable; see :class:`OnlineSegmenter` for the keys), so a
+viewer, a widget or a network bridge (:mod:`kinelab.lsl`) can use them as they come.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from kinelab.errors import KinelabError
+
+__all__ = [
+    "EVENT_TYPES",
+    "OnlineSegmenter",
+    "event_json",
+    "fit_minimum_jerk",
+    "online_defaults",
+    "stream_dataset",
+]
+
+#: The ``type`` of the events :class:`OnlineSegmenter` emits.
+EVENT_TYPES = ("start", "peak", "end", "attention")
+
+_METRES = {"m": 1.0, "mm": 1e-3}
+# A peak is passed when the speed has fallen this far below its running maximum (m/s and
+# fraction of the maximum). A rise this far above a minimum after a peak opens a candidate
+# bell (larger: the causal speed keeps ripple of marker noise that a zero-phase filter
+# removes, and near a peak 2 cm are travelled in a few frames).
+_DROP_ABS, _DROP_REL = 0.001, 0.001
+_RISE_ABS, _RISE_REL = 0.01, 0.05
+_SHORT = 16  # blocks up to this many samples are filtered by the recurrence, not sosfilt
+_FRAMEWISE = "markers"
+
+
+def online_defaults() -> dict[str, Any]:
+    """The offline pipeline's defaults, read from its public functions' signatures.
+
+    The online segmenter uses the settings of :func:`kinelab.segment`,
+    :func:`kinelab.find_extrema` and the ``"paper"`` pruning rule, so that a change of an
+    offline default is a change of the online one.
+
+    Returns
+    -------
+    dict
+        ``cutoff`` (Hz), ``max_gap`` (s), ``rest_speed`` (m/s), ``min_distance`` (m),
+        ``min_overlap`` (fraction).
+
+    Examples
+    --------
+    >>> sorted(online_defaults())
+    ['cutoff', 'max_gap', 'min_distance', 'min_overlap', 'rest_speed']
+    """
+    from kinelab import find_extrema, rule_parameters, segment
+
+    seg = inspect.signature(segment).parameters
+    ext = inspect.signature(find_extrema).parameters
+    return {
+        "cutoff": float(seg["cutoff"].default),
+        "max_gap": float(seg["max_gap"].default),
+        "rest_speed": float(ext["rest_speed"].default),
+        "min_distance": float(ext["min_distance"].default),
+        "min_overlap": float(rule_parameters("paper").get("min_overlap", 0.5)),
+    }
+
+
+# ----------------------------------------------------------------------------- the fit
+def fit_minimum_jerk(
+    times: np.ndarray,
+    speed: np.ndarray,
+    /,
+    *,
+    rate: float,
+    sos: np.ndarray | None,
+    onset_range: tuple[float, float],
+    duration_range: tuple[float, float] = (0.1, 4.0),
+) -> tuple[float, float, float, float]:
+    """Least-squares fit of a (causally filtered) minimum-jerk speed bell to samples.
+
+    Parameters
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Sample times, s, uniformly spaced at ``1 / rate``.
+    speed : numpy.ndarray, shape (n,)
+        Observed speed, m/s (NaN-free): typically the rising flank of a bell, up to and a
+        little past its peak.
+    rate : float
+        Sampling rate, Hz.
+    sos : numpy.ndarray or None
+        The causal low-pass filter (second-order sections) the observed speed went
+        through, or None for unfiltered speed.
+    onset_range : (float, float)
+        Earliest and latest possible onset, s; ``times[0]`` must not be after the earliest.
+    duration_range : (float, float), default (0.1, 4.0)
+        Shortest and longest duration, s.
+
+    Returns
+    -------
+    t0, duration, amplitude, rms : float
+        Onset (s), duration (s), travelled distance (m) of the best bell, and the rms
+        residual (m/s).
+
+    Notes
+    -----
+    The model is the speed of a straight minimum-jerk movement (Flash & Hogan 1985),
+    ``x(t) = A (10 τ³ − 15 τ⁴ + 6 τ⁵)``, ``τ = clip((t − t0) / D, 0, 1)``, passed through the
+    same causal filter and backward difference as the online speed (so the filter's lag and
+    smoothing are part of the model, not an error). Its peak comes at ``t0 + D / 2`` with
+    ``v_peak = 15 A / (8 D)``, half the distance covered. For each (t0, D) on a grid the
+    amplitude is linear, ``A = <m, s> / <m, m>``; the grid (24 × 24, log-spaced durations)
+    is refined once around the best cell. Cost: about 1000 filtered profiles of ``n``
+    samples, ~1 ms for ``n = 100``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab.testing import minimum_jerk_speed
+    >>> t = np.arange(0.0, 1.0, 0.01)
+    >>> s = minimum_jerk_speed(t, 0.2, 0.8, 0.3)
+    >>> t0, d, a, rms = fit_minimum_jerk(t[:65], s[:65], rate=100.0, sos=None,
+    ...                                  onset_range=(0.0, 0.3))
+    >>> round(t0, 2), round(d, 2), round(a, 2)
+    (0.2, 0.8, 0.3)
+    """
+    t = np.asarray(times, dtype=np.float64)
+    s = np.asarray(speed, dtype=np.float64)
+    lo, hi = float(onset_range[0]), float(onset_range[1])
+    dlo, dhi = float(duration_range[0]), float(duration_range[1])
+    if hi < lo:
+        lo, hi = hi, lo
+    best = None
+    for _ in range(2):
+        t0s = np.linspace(lo, hi, 24)
+        ds = np.geomspace(dlo, dhi, 24)
+        best = _fit_grid(t, s, rate, sos, t0s, ds)
+        step0 = (hi - lo) / 23.0
+        ratio = (dhi / dlo) ** (1.0 / 23.0)
+        lo, hi = best[0] - step0, best[0] + step0
+        lo = max(lo, float(onset_range[0]))
+        dlo, dhi = best[1] / ratio, best[1] * ratio
+    assert best is not None
+    return best
+
+
+def _fit_grid(
+    t: np.ndarray,
+    s: np.ndarray,
+    rate: float,
+    sos: np.ndarray | None,
+    t0s: np.ndarray,
+    ds: np.ndarray,
+) -> tuple[float, float, float, float]:
+    t0g, dg = np.meshgrid(t0s, ds, indexing="ij")
+    t0g, dg = t0g.ravel(), dg.ravel()
+    u = np.clip((t[None, :] - t0g[:, None]) / dg[:, None], 0.0, 1.0)
+    x = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    if sos is not None:
+        from scipy.signal import sosfilt
+
+        x = sosfilt(sos, x, axis=1)
+    m = np.empty_like(x)
+    m[:, 0] = 0.0
+    np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
+    m *= rate
+    np.abs(m, out=m)
+    mm = np.einsum("gn,gn->g", m, m)
+    ms = m @ s
+    with np.errstate(invalid="ignore", divide="ignore"):
+        amp = np.where(mm > 0, ms / mm, 0.0)
+    amp = np.maximum(amp, 0.0)
+    sse = float(s @ s) - 2.0 * amp * ms + amp * amp * mm
+    k = int(np.argmin(sse))
+    rms = math.sqrt(max(float(sse[k]), 0.0) / max(1, s.size))
+    return float(t0g[k]), float(dg[k]), float(amp[k]), rms
+
+
+# ----------------------------------------------------------------------------- state
+_REST, _RISE, _FALL = 0, 1, 2
+
+
+@dataclass
+class _Bell:
+    """One open bell of one joint (a handful exist at any time)."""
+
+    start_n: int  # sample count of the bell's first sample (rest-end, minimum or edge)
+    start_t: float  # its raw time, s
+    start_kind: str
+    cum0: float  # cumulative distance at the start, m
+    phase: int = _RISE
+    started: bool = False  # start event emitted
+    start_time: float = math.nan  # the start event's time (compensated), s
+    max_s: float = 0.0
+    max_n: int = 0
+    max_t: float = 0.0
+    peaked: bool = False  # peak event emitted (or pending)
+    peak_event: dict[str, Any] | None = None
+    fit_end: float = math.nan  # predicted end time, s
+    fit_duration: float = math.nan
+    min_s: float = math.inf
+    min_n: int = 0
+    min_t: float = 0.0
+    min_cum: float = 0.0
+    max_cum: float = 0.0
+    child: _Bell | None = None  # a bell tentatively started at the current minimum
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class OnlineSegmenter:
+    """Causal, chunk-by-chunk segmentation of a live stream into bells and attention points.
+
+    Parameters
+    ----------
+    markers : sequence of str
+        The stream's channel labels (markers, or joint centres when ``model="markers"``),
+        in the order of the frames' second axis.
+    rate : float
+        Frame rate, Hz.
+    units : {"mm", "m"}, default "mm"
+        Length unit of the frames.
+    model : str, path or dict, default "auto"
+        Joint model, as for :func:`kinelab.joint_centres` (``"markers"``: the channels are
+        the joints). Resolved once, from the labels.
+    cutoff, max_gap, rest_speed, min_distance : float, optional
+        As for :func:`kinelab.segment` (Hz, s, m/s, m); default: the offline defaults
+        (:func:`online_defaults`).
+    rule : {"paper", "none"}, default "paper"
+        Online pruning: the paper's rule applied causally among open bells, or none.
+    min_overlap : float, optional
+        The ``"paper"`` rule's overlap guard (fraction); default: the offline default.
+    placement : {"onset", "crossing"}, default "onset"
+        Where a bell's start and end (at rest) are placed: at the movement's onset and end
+        (from the minimum-jerk fit, see Notes), or where the speed crosses ``rest_speed``
+        (compensated by :attr:`delay`) — the offline rule of :func:`kinelab.find_extrema`
+        up to kinelab 0.1.
+    history : float, default 4.0
+        Length of the ring buffers, s: the longest rising flank the fit sees.
+    t0 : float, default 0.0
+        Time of the first frame, s.
+
+    Attributes
+    ----------
+    joints : list of str
+        The joints followed.
+    delay : float
+        Low-frequency lag of the causal speed (filter group delay plus half a sample for
+        the backward difference), s; event times are compensated by it.
+    params : dict
+        The settings used (JSON-serialisable).
+
+    Notes
+    -----
+    **Causal speed.** Per joint, the positions (metres) go through a Butterworth low-pass
+    of the offline order (2) and cut-off, run forwards only (``scipy.signal.sosfilt`` with
+    its state carried from chunk to chunk, started in steady state at a run's first
+    position), then a backward difference and the norm. Its magnitude response is the
+    square root of the offline zero-phase filter's, and it lags: the group delay at low
+    frequency is ``√2 / (2π f_c)`` (37.5 ms at 6 Hz) plus half a sample — :attr:`delay`.
+    Reported times (``time``) are the frames' times minus :attr:`delay` for events read off
+    the speed (rest crossings, peaks, minima); ``emitted_at`` is the time of the last
+    frame seen when the event was emitted, so ``emitted_at >= time`` always.
+
+    **Gaps** (NaN in any coordinate of a joint) follow the offline rules: a gap of at most
+    ``max_gap`` is bridged linearly once the joint is seen again (its frames are then fed,
+    so events during a short gap wait for its end); a longer gap ends the joint's run (an
+    open bell ends with ``kind="edge"`` at the last valid frame) and the filter restarts
+    on the next valid frame. The first ``ceil(0.5 · rate / cutoff)`` samples of a run
+    (the offline ``min_run``) are a warm-up with unknown speed.
+
+    **Detection** (per joint; the rules of :func:`kinelab.find_extrema`, applied as the
+    samples arrive). A bell opens when the speed rises to ``rest_speed``; its ``start``
+    is emitted once it has travelled ``min_distance`` (a smaller bump between rests is
+    dropped, as offline), at the onset found by fitting a minimum-jerk bell to the flank
+    seen so far (:func:`fit_minimum_jerk`; bounded between 0.5 s before and the
+    compensated rest crossing). The ``peak`` is emitted when the speed has fallen below
+    its running maximum by ``max(0.005 m/s, 1 %)`` of it. A speed minimum becomes a
+    boundary (``end`` of one bell, ``start`` of the next, ``kind="min"``) when the peak
+    before it and the rise after it are each at least ``min_distance`` away (offline rule
+    4, with the next peak not yet seen); otherwise the two bells merge. The ``end`` at
+    rest is placed at the fitted end ``t0 + D`` of the bell, bounded to the 0.25 s after
+    the compensated rest crossing, and emitted once a frame at or past it arrives.
+
+    **Prediction at the peak.** A minimum-jerk bell reaches its peak at half its duration
+    and half its distance. The fit of the samples from before the onset to the peak event
+    gives ``t0``, ``D`` and the distance ``A``: ``predicted_end = t0 + D`` and
+    ``predicted_position = p(t0) + A · u``, with ``p(t0)`` the joint's position at the
+    onset and ``u`` the unit vector from there to its position now (the straight path).
+
+    **Online pruning** (``rule="paper"``). Among the open bells whose start was emitted,
+    a bell is dependent when another joint's bell overlaps it by at least
+    ``min_overlap`` of the shorter one's (predicted, else elapsed) duration and has
+    travelled further since the later of the two starts. After each :meth:`push`, an
+    ``attention`` event lists the joints holding attention and the dependent ones whenever
+    either changed.
+
+    **Cost.** Filtering, speed and buffers are vectorised over joints; the detection
+    loops over the joints that move in the chunk and, within each, over the state changes
+    (a handful), never over samples.
+
+    **Events** (dicts): ``type``, ``joint``, ``time`` (s), ``emitted_at`` (s), ``kind``
+    (``start``/``end``: ``"rest"``, ``"min"`` or ``"edge"``); ``peak`` also has
+    ``peak_speed`` (m/s), ``predicted_end`` (s), ``predicted_position`` ([x, y, z] in m),
+    ``predicted_distance`` (m) and ``predicted_duration`` (s); ``end`` has ``start``
+    (s, the bell's start time). ``attention``: ``time``, ``emitted_at``, ``joints`` (list
+    of str, sorted) and ``dependent`` ({joint: joint it depends on}).
+
+    Examples
+    --------
+    >>> from kinelab.testing import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], rate=100.0, noise=0.0005)
+    >>> seg = OnlineSegmenter.for_dataset(ds)
+    >>> frames = ds["position"].values
+    >>> events = []
+    >>> for k in range(0, len(frames), 7):          # any chunk size
+    ...     events += seg.push(frames[k:k + 7])
+    >>> events += seg.close()
+    >>> [e["type"] for e in events if e["type"] != "attention"]
+    ['start', 'peak', 'end']
+    >>> peak = events[[e["type"] for e in events].index("peak")]
+    >>> round(peak["predicted_end"], 1), [round(x, 2) for x in peak["predicted_position"]]
+    (1.3, [0.3, 0.0, 1.0])
+    """
+
+    def __init__(
+        self,
+        markers: Sequence[str],
+        /,
+        *,
+        rate: float,
+        units: str = "mm",
+        model: Any = "auto",
+        cutoff: float | None = None,
+        max_gap: float | None = None,
+        rest_speed: float | None = None,
+        min_distance: float | None = None,
+        rule: str = "paper",
+        min_overlap: float | None = None,
+        placement: str = "onset",
+        history: float = 4.0,
+        t0: float = 0.0,
+        kind: str | None = None,
+    ) -> None:
+        defaults = online_defaults()
+        self.markers = [str(m) for m in markers]
+        if not self.markers or len(set(self.markers)) != len(self.markers):
+            raise KinelabError("the stream needs at least one channel label, all different")
+        self.rate = _positive(rate, "rate", "Hz")
+        if units not in _METRES:
+            raise KinelabError(f"units must be 'mm' or 'm', got {units!r}")
+        self.units = units
+        self._factor = _METRES[units]
+        self.cutoff = _positive(defaults["cutoff"] if cutoff is None else cutoff, "cutoff", "Hz")
+        if not self.cutoff < self.rate / 2:
+            raise KinelabError(
+                f"cutoff must be below the Nyquist frequency {self.rate / 2:g} Hz, "
+                f"got {self.cutoff!r}"
+            )
+        self.max_gap = _non_negative(defaults["max_gap"] if max_gap is None else max_gap, "max_gap")
+        self.rest_speed = _non_negative(
+            defaults["rest_speed"] if rest_speed is None else rest_speed, "rest_speed"
+        )
+        self.min_distance = _non_negative(
+            defaults["min_distance"] if min_distance is None else min_distance, "min_distance"
+        )
+        if rule not in ("paper", "none"):
+            raise KinelabError(f"online pruning supports rule 'paper' or 'none', got {rule!r}")
+        self.rule = rule
+        self.min_overlap = _non_negative(
+            defaults["min_overlap"] if min_overlap is None else min_overlap, "min_overlap"
+        )
+
+        if placement not in ("onset", "crossing"):
+            raise KinelabError(f"placement must be 'onset' or 'crossing', got {placement!r}")
+        self.placement = placement
+        self._model, self.joints, self.joint_model = self._resolve_model(model, kind)
+        from scipy.signal import butter, group_delay, sos2tf, sosfilt_zi
+
+        self._sos = butter(2, self.cutoff, btype="low", output="sos", fs=self.rate)
+        _, gd = group_delay(sos2tf(self._sos), w=[min(0.5, self.cutoff / 10)], fs=self.rate)
+        self.delay = float((gd[0] + 0.5) / self.rate)
+        self._sos_rows = [tuple(float(v) for v in row) for row in self._sos]
+        self._zi0 = sosfilt_zi(self._sos)  # (sections, 2): steady state for a unit input
+        self._warm = max(3, math.ceil(0.5 * self.rate / self.cutoff))
+        self._max_missing = int(math.floor(self.max_gap * self.rate + 1e-9))
+        self._dt = 1.0 / self.rate
+        self._t_first = float(t0)
+
+        J = len(self.joints)
+        self._H = max(16, int(round(float(history) * self.rate)))
+        H = self._H
+        self._frame = 0  # frames pushed
+        self._zi = np.zeros((self._sos.shape[0], 2, J, 3))
+        self._last_y = np.full((J, 3), np.nan)  # last filtered position
+        self._last_raw = np.full((J, 3), np.nan)  # last valid raw position (bridging)
+        self._gap = np.zeros(J, dtype=np.int64)  # missing frames pending
+        self._gap_t = np.zeros(J)  # time of the first pending missing frame
+        self._run = np.zeros(J, dtype=np.int64)  # samples in the current run (0: none)
+        self._n = np.zeros(J, dtype=np.int64)  # samples fed (ring position)
+        self._cum = np.zeros(J)
+        self._last_s = np.full(J, np.nan)
+        self._last_t = np.full(J, np.nan)
+        self._hist_t = np.full((H, J), np.nan)
+        self._hist_s = np.full((H, J), np.nan)
+        self._hist_c = np.full((H, J), np.nan)
+        self._hist_p = np.full((H, J, 3), np.nan)
+        self._bells: dict[int, _Bell] = {}
+        self._pending: list[dict[str, Any]] = []  # end events waiting for their time
+        self._last_end = np.full(J, -np.inf)
+        self._attention: tuple[str, ...] = ()
+        self._attention_state: tuple[Any, ...] = ((), ())
+        self._now = self._t_first - self._dt
+        self.params = {
+            "rate": self.rate,
+            "units": self.units,
+            "joint_model": self.joint_model,
+            "cutoff": self.cutoff,
+            "max_gap": self.max_gap,
+            "rest_speed": self.rest_speed,
+            "min_distance": self.min_distance,
+            "rule": self.rule,
+            "rule_params": {"min_overlap": self.min_overlap} if rule == "paper" else {},
+            "placement": self.placement,
+            "delay": self.delay,
+            "filter": "causal Butterworth order 2 (sosfilt), backward difference",
+        }
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def for_dataset(cls, ds: Any, /, **settings: Any) -> OnlineSegmenter:
+        """A segmenter for frames like those of a position dataset (labels, rate, units).
+
+        Parameters
+        ----------
+        ds : xarray.Dataset
+            A position dataset (only its labels and attrs are used).
+        **settings
+            Keyword arguments of :class:`OnlineSegmenter`.
+
+        Returns
+        -------
+        OnlineSegmenter
+        """
+        from kinelab import validate_positions
+
+        validate_positions(ds)
+        settings.setdefault("units", str(ds.attrs["units"]))
+        settings.setdefault("kind", ds.attrs.get("kind"))
+        settings.setdefault("t0", float(ds["time"].values[0]) if ds.sizes["time"] else 0.0)
+        return cls(
+            [str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings
+        )
+
+    def _probe(self, frame: np.ndarray, model: Any, kind: str | None) -> Any:
+        from kinelab import joint_centres, make_positions
+
+        attrs = {"kind": kind} if kind else {}
+        ds = make_positions(frame, self.markers, self.rate, units=self.units, attrs=attrs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return joint_centres(ds, model=model)
+
+    def _resolve_model(self, model: Any, kind: str | None) -> tuple[Any, list[str], str]:
+        if isinstance(model, str) and model == _FRAMEWISE:
+            return _FRAMEWISE, list(self.markers), _FRAMEWISE
+        if kind == "joints" and isinstance(model, str) and model == "auto":
+            return _FRAMEWISE, list(self.markers), _FRAMEWISE
+        # resolve once, on a plausible frame (markers spread out, so every rule is defined)
+        rng = np.random.default_rng(0)
+        frame = rng.normal(0.0, 0.2 / self._factor, (1, len(self.markers), 3))
+        self._kind = kind
+        probe = self._probe(frame, model, kind)
+        name = str(probe.attrs.get("joint_model", ""))
+        joints = [str(m) for m in probe["marker"].values]
+        if name == _FRAMEWISE:
+            return _FRAMEWISE, joints, _FRAMEWISE
+        resolved = model if not (isinstance(model, str) and model == "auto") else name
+        return resolved, joints, name
+
+    def _joint_frames(self, frames: np.ndarray) -> np.ndarray:
+        """Joint positions in metres (n, J, 3) from marker frames in the stream's units."""
+        if self._model == _FRAMEWISE:
+            return frames * self._factor
+        joints = self._probe(frames, self._model, getattr(self, "_kind", None))
+        names = [str(m) for m in joints["marker"].values]
+        out = np.full((frames.shape[0], len(self.joints), 3), np.nan)
+        where = {n: k for k, n in enumerate(names)}
+        for j, name in enumerate(self.joints):
+            if name in where:
+                out[:, j, :] = joints["position"].values[:, where[name], :]
+        return out * self._factor
+
+    # ------------------------------------------------------------------ public
+    @property
+    def attention(self) -> list[str]:
+        """Joints holding attention now (after online pruning), sorted."""
+        return list(self._attention)
+
+    @property
+    def time(self) -> float:
+        """Time of the last frame pushed, s (``t0 - 1 / rate`` before the first)."""
+        return self._now
+
+    def push(self, frames: Any, /) -> list[dict[str, Any]]:
+        """Feed consecutive frames; return the events they make known.
+
+        Parameters
+        ----------
+        frames : array_like, shape (n, n_markers, 3) or (n_markers, 3)
+            Positions in the stream's units, the channels in the order of ``markers``;
+            NaN for a missing marker. A dropped frame is a frame of NaN.
+
+        Returns
+        -------
+        list of dict
+            The events, in the order emitted (see the class Notes for their keys).
+
+        Raises
+        ------
+        kinelab.KinelabError
+            If the frames do not match the stream's channels (shape) or hold ±inf.
+        """
+        x = np.asarray(frames, dtype=np.float64)
+        if x.ndim == 2:
+            x = x[None]
+        if x.ndim != 3 or x.shape[1:] != (len(self.markers), 3):
+            raise KinelabError(
+                f"frames of shape {np.shape(frames)} do not match the stream's "
+                f"{len(self.markers)} channels: expected (n_frames, {len(self.markers)}, 3)"
+            )
+        if np.isinf(x).any():
+            raise KinelabError("frames hold ±inf values (use NaN for a missing marker)")
+        events: list[dict[str, Any]] = []
+        step = max(1, self._H // 4)  # the ring must still hold a block's past when it is read
+        for k in range(0, x.shape[0], step):
+            self._push(x[k : k + step], events)
+        self._update_attention(events)
+        return events
+
+    def _push(self, x: np.ndarray, events: list[dict[str, Any]]) -> None:
+        n = x.shape[0]
+        times = self._t_first + (self._frame + np.arange(n)) * self._dt
+        self._frame += n
+        p = self._joint_frames(x)
+        valid = np.isfinite(p).all(axis=2)  # (n, J)
+        regular = valid.all(axis=0) & (self._gap == 0)
+        cols = np.flatnonzero(regular)
+        if cols.size:
+            self._advance(cols, p[:, cols, :], times, events)
+        for j in np.flatnonzero(~regular):
+            self._advance_gappy(int(j), p[:, j, :], valid[:, j], times, events)
+        self._now = float(times[-1])
+        self._release(events)
+        events.sort(key=lambda e: e["emitted_at"])  # stable: same frame, order of discovery
+
+    def close(self) -> list[dict[str, Any]]:
+        """End of the stream: end every open bell at its joint's last sample; return events.
+
+        Returns
+        -------
+        list of dict
+            The remaining events (pending ends, ``kind="edge"`` ends).
+        """
+        events: list[dict[str, Any]] = []
+        for j in list(self._bells):
+            self._end_run(j, events)
+        for ev in self._pending:
+            ev["time"] = min(ev["time"], self._now)
+            ev["emitted_at"] = max(self._now, ev["time"])
+            events.append(ev)
+        self._pending = []
+        self._update_attention(events)
+        return events
+
+    # ------------------------------------------------------------------ gaps
+    def _advance_gappy(
+        self,
+        j: int,
+        p: np.ndarray,
+        valid: np.ndarray,
+        times: np.ndarray,
+        events: list[dict[str, Any]],
+    ) -> None:
+        """One joint whose chunk has missing frames (or that is inside a gap)."""
+        edges = np.diff(np.concatenate(([0], valid.view(np.int8), [0])))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        i = 0
+        for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
+            missing = self._gap[j] + (a - i)  # frames missing before this run
+            if missing:
+                bridged = self._run[j] > 0 and missing <= self._max_missing
+                if bridged:
+                    prev = self._last_raw[j]
+                    w = np.arange(1, missing + 1) / (missing + 1)
+                    fill = prev[None, :] * (1 - w[:, None]) + p[a][None, :] * w[:, None]
+                    t_fill = times[a] - (missing - np.arange(missing)) * self._dt
+                    self._advance(np.array([j]), fill[:, None, :], t_fill, events)
+                else:
+                    self._end_run(j, events)
+            self._gap[j] = 0
+            self._advance(np.array([j]), p[a:b, None, :], times[a:b], events)
+            i = b
+        tail = p.shape[0] - i
+        if tail:
+            self._gap[j] += tail
+            if self._gap[j] > self._max_missing and self._run[j] > 0:
+                self._end_run(j, events)
+
+    def _end_run(self, j: int, events: list[dict[str, Any]]) -> None:
+        """A run of joint ``j`` ends (long gap or end of stream): close its bell at an edge."""
+        bell = self._bells.pop(j, None)
+        t_last = float(self._last_t[j])
+        if bell is not None and bell.started:
+            if not bell.peaked and bell.max_n > bell.start_n:
+                self._peak(j, bell, events, int(self._n[j]) - 1, t_last)
+            self._emit_end(j, bell, t_last, t_last, "edge", events)
+        self._run[j] = 0
+        self._last_s[j] = np.nan
+
+    # ------------------------------------------------------------------ the core
+    def _advance(
+        self, cols: np.ndarray, pos: np.ndarray, times: np.ndarray, events: list[dict[str, Any]]
+    ) -> None:
+        """Feed ``pos`` (n, k, 3 metres, NaN-free) of joints ``cols`` at ``times``."""
+        from scipy.signal import sosfilt
+
+        n = pos.shape[0]
+        fresh = self._run[cols] == 0
+        if fresh.any():
+            f = cols[fresh]
+            self._zi[:, :, f] = self._zi0[:, :, None, None] * pos[0, fresh][None, None]
+            self._last_y[f] = pos[0, fresh]
+            self._last_s[f] = np.nan
+        if n <= _SHORT:
+            y = self._biquads(pos, cols)
+        else:
+            y, zf = sosfilt(self._sos, pos, axis=0, zi=self._zi[:, :, cols])
+            self._zi[:, :, cols] = zf
+        prev = self._last_y[cols]
+        vel = np.empty_like(y)
+        vel[0] = y[0] - prev
+        vel[1:] = y[1:] - y[:-1]
+        s = np.sqrt(np.einsum("nka,nka->nk", vel, vel)) * self.rate
+        run_index = self._run[cols][None, :] + np.arange(n)[:, None]
+        s[run_index < self._warm] = np.nan
+        self._last_y[cols] = y[-1]
+        self._last_raw[cols] = pos[-1]
+        self._run[cols] += n
+
+        s_prev = np.concatenate((self._last_s[cols][None, :], s[:-1]), axis=0)
+        step = 0.5 * (s_prev + s) * self._dt
+        step[~np.isfinite(step)] = 0.0
+        cum = self._cum[cols][None, :] + np.cumsum(step, axis=0)
+        self._cum[cols] = cum[-1]
+        self._last_s[cols] = s[-1]
+        self._last_t[cols] = times[-1]
+
+        base = self._n[cols]
+        ring = (base[None, :] + np.arange(n)[:, None]) % self._H
+        cc = np.broadcast_to(cols[None, :], ring.shape)
+        self._hist_t[ring, cc] = times[:, None]
+        self._hist_s[ring, cc] = s
+        self._hist_c[ring, cc] = cum
+        self._hist_p[ring, cc] = pos
+        self._n[cols] += n
+
+        moving = (s >= self.rest_speed).any(axis=0)
+        todo = set(np.flatnonzero(moving).tolist())
+        if self._bells:
+            pos_of = {j: k for k, j in enumerate(cols.tolist())}
+            todo.update(pos_of[j] for j in self._bells if j in pos_of)
+        for k in sorted(todo):
+            j = int(cols[k])
+            if n == 1 and self._scan1(j, float(s[0, k]), float(cum[0, k])):
+                continue
+            self._scan(j, int(base[k]), times, s[:, k], cum[:, k], events)
+
+    def _biquads(self, pos: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """The causal filter over a short block, sample by sample, vectorised over joints.
+
+        The recurrence of ``scipy.signal.sosfilt`` (transposed direct form II); cheaper
+        than its call for a few samples.
+        """
+        zi = self._zi[:, :, cols]  # (sections, 2, k, 3), a copy
+        y = np.empty_like(pos)
+        for i in range(pos.shape[0]):
+            v = pos[i]
+            for q, (b0, b1, b2, _, a1, a2) in enumerate(self._sos_rows):
+                out = b0 * v + zi[q, 0]
+                zi[q, 0] = b1 * v - a1 * out + zi[q, 1]
+                zi[q, 1] = b2 * v - a2 * out
+                v = out
+            y[i] = v
+        self._zi[:, :, cols] = zi
+        return y
+
+    def _scan1(self, j: int, v: float, c: float) -> bool:
+        """One sample of joint ``j`` when nothing changes state; False to take the full path."""
+        bell = self._bells.get(j)
+        if bell is None or v != v:  # a new bell, or warm-up (NaN)
+            return bell is not None
+        if v < self.rest_speed:
+            return False
+        if not bell.started and c - bell.cum0 >= self.min_distance:
+            return False
+        if bell.phase == _RISE:
+            if v < bell.max_s - self._h(bell.max_s):
+                return False
+            if v > bell.max_s:
+                n = int(self._n[j]) - 1
+                bell.max_s, bell.max_n, bell.max_t, bell.max_cum = v, n, float(self._last_t[j]), c
+            return True
+        ch = bell.child
+        if ch is None:
+            if v > bell.min_s + self._rise(bell.max_s):
+                return False
+            if v < bell.min_s:
+                n = int(self._n[j]) - 1
+                bell.min_s, bell.min_n, bell.min_t, bell.min_cum = v, n, float(self._last_t[j]), c
+            return True
+        if v < ch.max_s - self._h(ch.max_s) or c - ch.cum0 >= self.min_distance:
+            return False
+        if v > ch.max_s:
+            n = int(self._n[j]) - 1
+            ch.max_s, ch.max_n, ch.max_t, ch.max_cum = v, n, float(self._last_t[j]), c
+        return True
+
+    def _h(self, peak: float) -> float:
+        return max(_DROP_ABS, _DROP_REL * peak)
+
+    def _rise(self, peak: float) -> float:
+        return max(_RISE_ABS, _RISE_REL * peak)
+
+    def _scan(
+        self,
+        j: int,
+        n0: int,
+        t: np.ndarray,
+        s: np.ndarray,
+        c: np.ndarray,
+        events: list[dict[str, Any]],
+    ) -> None:
+        """The state machine of joint ``j`` over one block (a loop over state changes)."""
+        rest, md = self.rest_speed, self.min_distance
+        n = s.size
+        i = 0
+        is_rest = s < rest  # NaN (warm-up): neither rest nor moving
+        is_move = s >= rest
+        guard = 0
+        while i < n:
+            guard += 1
+            if guard > 8 * n + 16:  # pragma: no cover - the loop advances at every turn
+                raise RuntimeError("online state machine did not advance")
+            bell = self._bells.get(j)
+            if bell is None:
+                k = _first(is_move[i:])
+                if k < 0:
+                    return
+                u = i + k
+                before = s[u - 1] if u > 0 else self._hist_s[(n0 - 1) % self._H, j]
+                if n0 + u - 1 < 0 or not np.isfinite(before):
+                    kind, sn, st, c0 = "edge", n0 + u, t[u], c[u]
+                else:
+                    kind, sn, st = "rest", n0 + u - 1, (t[u - 1] if u > 0 else t[u] - self._dt)
+                    c0 = c[u - 1] if u > 0 else self._hist_c[(n0 - 1) % self._H, j]
+                bell = _Bell(sn, float(st), kind, float(c0))
+                bell.max_s, bell.max_n, bell.max_t, bell.max_cum = float(s[u]), n0 + u, t[u], c[u]
+                self._bells[j] = bell
+                i = u + 1
+                continue
+
+            seg = s[i:]
+            down = _first(is_rest[i:])
+            conf = -1 if bell.started else _first(c[i:] - bell.cum0 >= md)
+            if bell.phase == _RISE:
+                runmax = np.maximum.accumulate(np.concatenate(([bell.max_s], seg)))[:-1]
+                drop = _first(seg < runmax - np.maximum(_DROP_ABS, _DROP_REL * runmax))
+                cand = [(x, tag) for x, tag in ((down, "down"), (conf, "conf"), (drop, "drop"))]
+            else:
+                runmin = np.minimum.accumulate(np.concatenate(([bell.min_s], seg)))[:-1]
+                child = bell.child
+                if child is None:
+                    rise = _first(seg > runmin + self._rise(bell.max_s))
+                    cand = [(down, "down"), (conf, "conf"), (rise, "rise")]
+                else:
+                    cmax = np.maximum.accumulate(np.concatenate(([child.max_s], seg)))[:-1]
+                    cdrop = _first(seg < cmax - np.maximum(_DROP_ABS, _DROP_REL * cmax))
+                    cconf = _first(c[i:] - child.cum0 >= md)
+                    cand = [(down, "down"), (conf, "conf"), (cdrop, "cdrop"), (cconf, "cconf")]
+            cand = [(x, tag) for x, tag in cand if x >= 0]
+            if not cand:
+                self._track(bell, n0, i, n, t, s, c)
+                return
+            k, tag = min(cand, key=lambda e: e[0])
+            e = i + k
+            self._track(bell, n0, i, e, t, s, c)
+            now = float(t[e])
+            if tag == "down":
+                self._bells.pop(j)
+                if bell.started:
+                    if not bell.peaked:
+                        self._peak(j, bell, events, n0 + e, now)
+                    crossing = now - self.delay
+                    end = crossing
+                    if self.placement == "onset" and np.isfinite(bell.fit_end):
+                        end = min(max(bell.fit_end, crossing), crossing + 0.25)
+                    self._emit_end(j, bell, end, now, "rest", events)
+                i = e
+            elif tag == "conf":
+                self._start(j, bell, n0 + e, now, events)
+                i = e + 1
+            elif tag == "drop":
+                if not self._peak(j, bell, events, n0 + e, now, check=True):
+                    # the fit puts the peak still ahead: a wobble on the flank; look again
+                    bell.max_s, bell.max_n, bell.max_t = float(s[e]), n0 + e, now
+                    bell.max_cum = float(c[e])
+                    i = e + 1
+                    continue
+                bell.phase = _FALL
+                bell.min_s, bell.min_n, bell.min_t, bell.min_cum = (
+                    float(s[e]),
+                    n0 + e,
+                    float(t[e]),
+                    float(c[e]),
+                )
+                i = e + 1
+            elif tag == "rise":
+                # a candidate bell from the current minimum
+                ch = _Bell(bell.min_n, bell.min_t, "min", bell.min_cum)
+                ch.max_s, ch.max_n, ch.max_t, ch.max_cum = float(s[e]), n0 + e, now, float(c[e])
+                bell.child = ch
+                i = e + 1
+            elif tag == "cconf":
+                ch = bell.child
+                assert ch is not None
+                if bell.min_cum - bell.max_cum >= md and bell.started:
+                    # the minimum is a boundary: end this bell, start the next one there
+                    self._bells[j] = ch
+                    t_min = bell.min_t - self.delay
+                    self._emit_end(j, bell, t_min, now, "min", events)
+                    self._start(j, ch, n0 + e, now, events, at=t_min)
+                else:  # too close to the peak before: one bell (dip merged)
+                    bell.child = None
+                    bell.min_s = math.inf
+                i = e + 1
+            elif tag == "cdrop":  # next peak seen within min_distance of the dip: merged
+                bell.child = None
+                bell.min_s = math.inf
+                i = e + 1
+
+    def _track(
+        self, bell: _Bell, n0: int, a: int, b: int, t: np.ndarray, s: np.ndarray, c: np.ndarray
+    ) -> None:
+        """Update the running maximum / minimum of an open bell with samples ``a..b``."""
+        if b < a:
+            return
+        seg = s[a : b + 1]
+        if not seg.size or not np.isfinite(seg).any():
+            return
+        if bell.phase == _RISE:
+            k = int(np.nanargmax(seg))
+            if seg[k] > bell.max_s:
+                bell.max_s, bell.max_n, bell.max_t = float(seg[k]), n0 + a + k, float(t[a + k])
+                bell.max_cum = float(c[a + k])
+        else:
+            k = int(np.nanargmin(seg))
+            if seg[k] < bell.min_s and bell.child is None:
+                bell.min_s, bell.min_n, bell.min_t = float(seg[k]), n0 + a + k, float(t[a + k])
+                bell.min_cum = float(c[a + k])
+            if bell.child is not None:
+                ch = bell.child
+                k = int(np.nanargmax(seg))
+                if seg[k] > ch.max_s:
+                    ch.max_s, ch.max_n, ch.max_t = float(seg[k]), n0 + a + k, float(t[a + k])
+                    ch.max_cum = float(c[a + k])
+
+    # ------------------------------------------------------------------ history & fits
+    def _window(self, j: int, first: int, last: int) -> tuple[np.ndarray, ...]:
+        """History of joint ``j`` between sample counts ``first..last`` (clipped to the ring)."""
+        first = max(first, last - self._H + 1, 0)
+        idx = np.arange(first, last + 1) % self._H
+        return (
+            self._hist_t[idx, j],
+            self._hist_s[idx, j],
+            self._hist_c[idx, j],
+            self._hist_p[idx, j],
+        )
+
+    def _fit(self, j: int, bell: _Bell, n_now: int) -> tuple[float, float, float, float] | None:
+        lead = int(round(0.5 * self.rate))
+        t, s, _, _ = self._window(j, bell.start_n - lead, n_now)
+        ok = np.isfinite(s)
+        if ok.sum() < 4:
+            return None
+        first = int(np.argmax(ok))
+        t, s = t[first:], np.where(np.isfinite(s[first:]), s[first:], 0.0)
+        t_latest = min(bell.start_t + self._dt, float(bell.max_t))
+        lo = max(float(t[0]), bell.start_t - 0.5, float(self._last_end[j]))
+        if lo > t_latest:
+            lo = t_latest
+        span = max(float(bell.max_t) - lo, 4 * self._dt)
+        try:
+            return fit_minimum_jerk(
+                t,
+                s,
+                rate=self.rate,
+                sos=self._sos,
+                onset_range=(lo, t_latest),
+                duration_range=(max(2 * self._dt, 0.5 * span), max(4.0 * span, 0.2)),
+            )
+        except (ValueError, FloatingPointError):  # pragma: no cover - defensive
+            return None
+
+    # ------------------------------------------------------------------ emitting
+    def _start(
+        self,
+        j: int,
+        bell: _Bell,
+        n_now: int,
+        now: float,
+        events: list[dict[str, Any]],
+        at: float | None = None,
+    ) -> None:
+        bell.started = True
+        if at is not None:
+            time = at
+        elif bell.start_kind == "edge":
+            time = bell.start_t
+        else:
+            crossing = bell.start_t - self.delay
+            time = crossing
+            fit = self._fit(j, bell, n_now) if self.placement == "onset" else None
+            if fit is not None and np.isfinite(fit[0]):
+                time = min(crossing, max(fit[0], crossing - 0.5))
+        time = max(time, float(self._last_end[j]))
+        time = min(time, now)
+        bell.start_time = time
+        events.append(
+            {
+                "type": "start",
+                "joint": self.joints[j],
+                "time": float(time),
+                "emitted_at": float(now),
+                "kind": bell.start_kind,
+            }
+        )
+        if bell.peak_event is not None:
+            bell.peak_event["emitted_at"] = float(now)
+            events.append(bell.peak_event)
+            bell.peak_event = None
+
+    def _peak(
+        self,
+        j: int,
+        bell: _Bell,
+        events: list[dict[str, Any]],
+        n_now: int,
+        now: float,
+        check: bool = False,
+    ) -> bool:
+        t_peak = min(max(bell.max_t - self.delay, bell.start_t), now)
+        fit = self._fit(j, bell, n_now)
+        if check and fit is not None and fit[0] + 0.5 * fit[1] > now - self.delay:
+            return False
+        bell.peaked = True
+        _, _, _, p = self._window(j, n_now, n_now)
+        p_now = p[0]
+        if fit is not None:
+            t0, dur, amp, _ = fit
+            end = t0 + dur
+            tw, _, _, pw = self._window(j, bell.start_n - int(round(0.5 * self.rate)), n_now)
+            k = int(np.argmin(np.abs(tw - t0)))
+            p0 = pw[k]
+            chord = p_now - p0
+            norm = float(np.linalg.norm(chord))
+            where = p0 + amp * chord / norm if norm > 0 else p_now
+        else:  # pragma: no cover - too few samples for a fit
+            end, dur, amp, where = now, math.nan, math.nan, p_now
+        bell.fit_end = end
+        bell.fit_duration = dur
+        ev = {
+            "type": "peak",
+            "joint": self.joints[j],
+            "time": float(t_peak),
+            "emitted_at": float(now),
+            "peak_speed": float(bell.max_s),
+            "predicted_end": float(max(end, t_peak)),
+            "predicted_position": [float(v) for v in where],
+            "predicted_distance": float(amp),
+            "predicted_duration": float(dur),
+        }
+        if bell.started:
+            events.append(ev)
+        else:
+            bell.peak_event = ev
+        return True
+
+    def _emit_end(
+        self,
+        j: int,
+        bell: _Bell,
+        time: float,
+        now: float,
+        kind: str,
+        events: list[dict[str, Any]],
+    ) -> None:
+        time = max(float(time), bell.start_time)
+        self._last_end[j] = time
+        ev = {
+            "type": "end",
+            "joint": self.joints[j],
+            "time": float(time),
+            "emitted_at": float(now),
+            "kind": kind,
+            "start": float(bell.start_time),
+        }
+        if time > now:
+            self._pending.append(ev)
+        else:
+            events.append(ev)
+
+    def _release(self, events: list[dict[str, Any]]) -> None:
+        if not self._pending:
+            return
+        keep = []
+        for ev in self._pending:
+            if ev["time"] <= self._now:
+                # known at the first frame at or after its time
+                k = math.ceil((ev["time"] - self._t_first) * self.rate - 1e-9)
+                ev["emitted_at"] = float(min(self._now, self._t_first + k * self._dt))
+                events.append(ev)
+            else:
+                keep.append(ev)
+        self._pending = keep
+
+    def _update_attention(self, events: list[dict[str, Any]]) -> None:
+        open_bells = {j: b for j, b in self._bells.items() if b.started}
+        dependent: dict[str, str] = {}
+        if self.rule == "paper" and len(open_bells) > 1:
+            now = self._now
+            items = list(open_bells.items())
+            travelled: dict[tuple[int, int], float] = {}
+            for a in range(len(items)):
+                for b in range(a + 1, len(items)):
+                    (ja, ba), (jb, bb) = items[a], items[b]
+                    t_ov = max(ba.start_time, bb.start_time)
+                    ea = ba.fit_end if np.isfinite(ba.fit_end) else now
+                    eb = bb.fit_end if np.isfinite(bb.fit_end) else now
+                    overlap = min(ea, eb) - t_ov
+                    shorter = min(ea - ba.start_time, eb - bb.start_time)
+                    if overlap <= 0 or overlap < self.min_overlap * shorter:
+                        continue
+                    da = self._since(ja, t_ov)
+                    db = self._since(jb, t_ov)
+                    travelled[(ja, jb)] = da - db
+            lost: dict[int, tuple[float, int]] = {}
+            for (ja, jb), diff in travelled.items():
+                if diff == 0:
+                    continue
+                loser, winner = (jb, ja) if diff > 0 else (ja, jb)
+                if loser not in lost or abs(diff) > lost[loser][0]:
+                    lost[loser] = (abs(diff), winner)
+            dependent = {self.joints[k]: self.joints[w] for k, (_, w) in lost.items()}
+        attended = tuple(sorted(self.joints[j] for j in open_bells if self.joints[j] not in dependent))
+        state = (attended, tuple(sorted(dependent.items())))
+        if state != self._attention_state:
+            self._attention_state = state
+            self._attention = attended
+            events.append(
+                {
+                    "type": "attention",
+                    "joint": "",
+                    "time": float(self._now - self.delay),
+                    "emitted_at": float(self._now),
+                    "joints": list(attended),
+                    "dependent": dict(sorted(dependent.items())),
+                }
+            )
+
+    def _since(self, j: int, t: float) -> float:
+        """Distance joint ``j`` travelled since time ``t`` (s), m (from its history)."""
+        n = int(self._n[j])
+        tw, _, cw, _ = self._window(j, n - self._H + 1, n - 1)
+        k = int(np.searchsorted(tw, t + self.delay))
+        k = min(max(k, 0), tw.size - 1)
+        c0 = cw[k] if np.isfinite(cw[k]) else 0.0
+        return float(self._cum[j] - c0)
+
+
+def _first(mask: np.ndarray) -> int:
+    """Index of the first True of a 1-D boolean array, -1 when none."""
+    if not mask.size:
+        return -1
+    k = int(np.argmax(mask))
+    return k if mask[k] else -1
+
+
+def _positive(value: Any, name: str, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if not (np.isfinite(v) and v > 0):
+        raise KinelabError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
+    return v
+
+
+def _non_negative(value: Any, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if not (np.isfinite(v) and v >= 0):
+        raise KinelabError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def stream_dataset(
+    ds: Any, /, *, chunk: int = 1, **settings: Any
+) -> tuple[OnlineSegmenter, list[dict[str, Any]]]:
+    """Replay a whole recording through an :class:`OnlineSegmenter`, as fast as it can.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset (in memory).
+    chunk : int, default 1
+        Frames pushed at a time. Event ``time``\\ s do not depend on it; ``emitted_at`` is
+        the time of the last frame of the chunk that made the event known.
+    **settings
+        Keyword arguments of :class:`OnlineSegmenter`.
+
+    Returns
+    -------
+    segmenter, events : OnlineSegmenter, list of dict
+        The segmenter (closed) and every event, in the order emitted.
+
+    Examples
+    --------
+    >>> from kinelab.testing import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0)
+    >>> seg, events = stream_dataset(ds, chunk=25)
+    >>> [e["type"] for e in events]
+    ['start', 'attention', 'peak', 'end', 'attention']
+    >>> all(e["emitted_at"] >= e["time"] for e in events)
+    True
+    """
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise KinelabError(f"chunk must be an integer >= 1 frame, got {chunk!r}")
+    seg = OnlineSegmenter.for_dataset(ds, **settings)
+    x = np.asarray(ds["position"].values)
+    events: list[dict[str, Any]] = []
+    for k in range(0, x.shape[0], int(chunk)):
+        events += seg.push(x[k : k + int(chunk)])
+    events += seg.close()
+    return seg, events
+
+
+def event_json(event: dict[str, Any], /) -> str:
+    """One event as a line of JSON (no newline; ``NaN`` written as ``null``).
+
+    Examples
+    --------
+    >>> event_json({"type": "start", "joint": "RHand", "time": 0.5, "emitted_at": 0.75})
+    '{"type": "start", "joint": "RHand", "time": 0.5, "emitted_at": 0.75}'
+    """
+    import json
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        if isinstance(v, dict):
+            return {str(k): clean(x) for k, x in v.items()}
+        return v
+
+    return json.dumps(clean(event), allow_nan=False)

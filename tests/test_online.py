@@ -1,0 +1,223 @@
+"""kinelab.OnlineSegmenter: causal events, their timing and predictions, gaps, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from benchmarks.online_eval import (
+    of,
+    offline_agreement,
+    run_online,
+    score_labelled,
+    score_reaches,
+    separate_reaches,
+    vmci_runs,
+)
+from kinelab import KinelabError, OnlineSegmenter, save
+from kinelab.online import fit_minimum_jerk, stream_dataset
+from kinelab.testing import Reach, minimum_jerk_speed, reach_positions, with_gaps
+from tests.conftest import ROOT, SHARED_DATA
+
+KEYS = {"type", "joint", "time", "emitted_at"}
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    """Two randomised recordings of 12 separate reaches each, streamed frame by frame."""
+    out = []
+    for seed in (11, 12):
+        ds, reaches = separate_reaches(seed)
+        out.append((ds, reaches, run_online(ds, chunk=1)))
+    return out
+
+
+def test_events_are_never_emitted_before_they_happen(synthetic):
+    for ds, _, events in synthetic:
+        assert events
+        for e in events:
+            assert KEYS <= set(e) and e["type"] in ("start", "peak", "end", "attention")
+            assert e["emitted_at"] >= e["time"] - 1e-12, e
+            assert e["emitted_at"] <= float(ds["time"][-1]) + 1e-9
+        emitted = [e["emitted_at"] for e in events]
+        assert emitted == sorted(emitted)
+        for e in of(events, "peak"):
+            assert len(e["predicted_position"]) == 3 and e["predicted_end"] >= e["time"]
+
+
+def test_done_when_numbers_on_synthetic_reaches(synthetic):
+    for _, reaches, events in synthetic:
+        s = score_reaches(events, reaches)
+        assert s["start_f1"] >= 0.95, s
+        assert s["n_peaks"] == len(reaches)
+        assert s["peak_latency_median"] <= 0.060, s
+        assert s["end_time_mae"] <= 0.040, s
+        assert s["end_point_error_median"] <= 0.10, s
+        assert not of(events, "start", "Head"), "a still joint never starts"
+
+
+def test_agrees_with_offline_segment_with_the_same_placement(synthetic):
+    for ds, _, _ in synthetic:
+        events = run_online(ds, chunk=3, placement="crossing")
+        agreement = offline_agreement(ds, events, tolerance=0.1)
+        assert agreement["f1"] >= 0.95, agreement
+
+
+def test_event_times_do_not_depend_on_the_chunk_size():
+    ds, _ = separate_reaches(5, n=4)
+    ref = [e for e in run_online(ds, chunk=1) if e["type"] != "attention"]
+    for chunk in (2, 7, 64, 10_000):
+        got = [e for e in run_online(ds, chunk=chunk) if e["type"] != "attention"]
+        assert [(e["type"], e["joint"]) for e in got] == [(e["type"], e["joint"]) for e in ref]
+        np.testing.assert_allclose([e["time"] for e in got], [e["time"] for e in ref], atol=1e-6)
+        for a, b in zip(got, ref, strict=True):
+            assert a["emitted_at"] >= b["emitted_at"] - 1e-9  # larger chunks: known later
+            if a["type"] == "peak":
+                np.testing.assert_allclose(a["predicted_end"], b["predicted_end"], atol=1e-6)
+
+
+def test_input_is_not_modified_and_settings_are_recorded():
+    ds, _ = separate_reaches(1, n=2)
+    before = ds.copy(deep=True)
+    seg, _ = stream_dataset(ds, chunk=50, rest_speed=0.04)
+    assert ds.identical(before)
+    assert seg.params["rest_speed"] == 0.04 and seg.params["cutoff"] == 6.0
+    json.dumps(seg.params)
+    # the lag compensated is the 2nd-order Butterworth's group delay plus half a sample
+    assert seg.delay == pytest.approx(np.sqrt(2) / (2 * np.pi * 6.0) + 0.005, abs=0.002)
+
+
+def test_fit_recovers_a_filtered_minimum_jerk_bell():
+    from scipy.signal import butter, sosfilt
+
+    rate = 100.0
+    t = np.arange(0, 1.5, 1 / rate)
+    x = np.cumsum(minimum_jerk_speed(t, 0.3, 0.7, 0.25)) / rate
+    sos = butter(2, 6.0, output="sos", fs=rate)
+    s = np.abs(np.diff(sosfilt(sos, x), prepend=0.0)) * rate
+    t0, d, a, _ = fit_minimum_jerk(t[:75], s[:75], rate=rate, sos=sos, onset_range=(0.0, 0.45))
+    assert t0 == pytest.approx(0.3, abs=0.01)
+    assert d == pytest.approx(0.7, abs=0.02)
+    assert a == pytest.approx(0.25, rel=0.03)
+
+
+def test_short_gap_is_bridged_and_long_gap_ends_the_bell():
+    reach = Reach(0.5, 1.0, (0.3, 0.0, 0.0), ("RHand",))
+    ds = reach_positions([reach], rate=100.0, joints=["RHand"], noise=0.0003)
+    base = [e for e in run_online(ds, chunk=5) if e["type"] != "attention"]
+    short = with_gaps(ds, [("RHand", 0.8, 0.86)])  # 6 frames < max_gap
+    got = [e for e in run_online(short, chunk=5) if e["type"] != "attention"]
+    assert [e["type"] for e in got] == [e["type"] for e in base] == ["start", "peak", "end"]
+    np.testing.assert_allclose([e["time"] for e in got], [e["time"] for e in base], atol=0.02)
+    long = with_gaps(ds, [("RHand", 1.2, 1.6)])  # 0.4 s, in the falling half
+    got = [e for e in run_online(long, chunk=1) if e["type"] != "attention"]
+    ends = of(got, "end")
+    assert ends[0]["kind"] == "edge" and ends[0]["time"] == pytest.approx(1.19, abs=0.011)
+
+
+def test_dropped_frames_as_nan_rows_are_survived():
+    ds, reaches = separate_reaches(3, n=4)
+    x = ds["position"].values.copy()
+    x[200:205] = np.nan  # a dropped chunk of 50 ms, all channels
+    seg = OnlineSegmenter.for_dataset(ds)
+    events = []
+    for k in range(0, len(x), 10):
+        events += seg.push(x[k : k + 10])
+    events += seg.close()
+    assert score_reaches(events, reaches)["start_f1"] >= 0.95
+
+
+def test_joints_moving_together_give_one_attention_point():
+    reaches = [Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RElbow", "RHand")), Reach(0.5, 0.8, (0.2, 0, 0), ("RHand",))]
+    ds = reach_positions(reaches, joints=["RElbow", "RHand", "Head"], noise=0.0003)
+    _, events = stream_dataset(ds, chunk=4)
+    assert of(events, "start", "RElbow") and of(events, "start", "RHand")
+    attention = of(events, "attention")
+    assert any(a["joints"] == ["RHand"] and a["dependent"] == {"RElbow": "RHand"} for a in attention)
+    assert not any("RElbow" in a["joints"] and "RHand" in a["joints"] for a in attention[1:])
+    assert attention[-1]["joints"] == []
+    _, events = stream_dataset(ds, chunk=4, rule="none")
+    assert any(a["joints"] == ["RElbow", "RHand"] for a in of(events, "attention"))
+
+
+def test_frames_that_do_not_match_the_stream_are_refused():
+    seg = OnlineSegmenter(["A", "B"], rate=100.0, units="m", model="markers")
+    with pytest.raises(KinelabError, match=r"do not match the stream's 2 channels"):
+        seg.push(np.zeros((4, 3, 3)))
+    with pytest.raises(KinelabError, match="do not match"):
+        seg.push(np.zeros((4, 2, 2)))
+    with pytest.raises(KinelabError, match="inf"):
+        seg.push(np.full((1, 2, 3), np.inf))
+    assert seg.push(np.zeros((2, 3))) == []  # one frame, no leading axis
+    for bad in ({"rate": 0}, {"rate": 100.0, "cutoff": 60}, {"rate": 100.0, "rule": "chain"}):
+        with pytest.raises(KinelabError):
+            OnlineSegmenter(["A"], model="markers", **bad)
+    with pytest.raises(KinelabError, match="units"):
+        OnlineSegmenter(["A"], rate=100.0, units="inch")
+    with pytest.raises(KinelabError, match="different"):
+        OnlineSegmenter(["A", "A"], rate=100.0)
+
+
+def test_plug_in_gait_markers_stream(tmp_path):
+    sample = ROOT / "data_samples" / "dancer_30s.c3d"
+    if not sample.exists():
+        pytest.skip("bundled sample not generated yet")
+    from kinelab import load
+
+    ds = load(sample)
+    seg, events = stream_dataset(ds.isel(time=slice(0, 1500)), chunk=50)
+    assert seg.joint_model == "plug-in-gait" and "RHand" in seg.joints
+    assert of(events, "start", "RHand") and of(events, "peak", "RHand")
+
+
+@pytest.mark.skipif(not SHARED_DATA.is_dir(), reason="../shared/data is absent")
+def test_real_labelled_reaches():
+    runs = vmci_runs(SHARED_DATA / "vMCI_segmentation")
+    if not runs:
+        pytest.skip("vMCI_segmentation recordings absent")
+    name, ds, labels = runs[0]
+    events = run_online(ds, chunk=4)
+    s = score_labelled(ds, events, labels)
+    assert s["n_scored"] >= 0.8 * s["n_segments"]
+    assert s["start_f1_200ms"] >= 0.6, s
+    agreement = offline_agreement(ds, run_online(ds, chunk=4, placement="crossing"))
+    assert agreement["f1"] >= 0.9, agreement
+
+
+def test_cli_replay_writes_json_lines(tmp_path):
+    ds, _ = separate_reaches(2, n=3)
+    rec = tmp_path / "reaches.nc"
+    save(ds, rec)
+    out = tmp_path / "events.jsonl"
+    result = subprocess.run(
+        [sys.executable, "-m", "kinelab.cli", "stream", str(rec), "--replay", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    lines = [json.loads(line) for line in out.read_text().splitlines()]
+    kinds = [e["type"] for e in lines]
+    assert kinds.count("start") == kinds.count("peak") == kinds.count("end") == 3
+    for e in lines:
+        assert e["emitted_at"] >= e["time"]
+        if e["type"] == "peak":
+            assert {"predicted_end", "predicted_position"} <= set(e)
+    bad = subprocess.run(
+        [sys.executable, "-m", "kinelab.cli", "stream", str(rec), "--replay"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and "--out" in bad.stderr and "Traceback" not in bad.stderr
+    bad = subprocess.run(
+        [sys.executable, "-m", "kinelab.cli", "stream", str(rec), "--replay", "--out", str(rec)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and "input file" in bad.stderr
