@@ -182,7 +182,24 @@ def score_labelled(
         lat.append(e["emitted_at"] - t[k])
         end_err.append(abs(e["predicted_end"] - t[b]))
         pos_err.append(float(np.linalg.norm(np.asarray(e["predicted_position"]) - p[b])) / amp)
+    # the same predictions against the bell they were made for: the offline (zero-phase)
+    # bell of the hand holding the peak event, its end and the hand's position there
+    bells = segment(ds, model="vmci-arm").bells
+    bells = bells[bells["joint"] == joint]
+    bell_end, bell_point = [], []
+    for e in peaks:
+        row = bells[(bells["start"] <= e["time"]) & (bells["end"] >= e["time"])]
+        if row.empty:
+            continue
+        a, b = int(row["start_index"].iloc[0]), int(row["end_index"].iloc[0])
+        amp = float(np.linalg.norm(p[b] - p[a]))
+        if not np.isfinite(amp) or amp < 0.02:
+            continue
+        bell_end.append(abs(e["predicted_end"] - t[b]))
+        bell_point.append(float(np.linalg.norm(np.asarray(e["predicted_position"]) - p[b])) / amp)
     return {
+        "bell_end_errors": bell_end,
+        "bell_point_errors": bell_point,
         "start_f1_83ms": f1["f1"],
         "start_f1_200ms": f1_200["f1"],
         "n_segments": int(len(top)),
