@@ -75,7 +75,9 @@ def score_reaches(
             p = cands[0]
             lat.append(p["emitted_at"] - r.peak_time)
             end_err.append(abs(p["predicted_end"] - r.end))
-            pos_err.append(np.linalg.norm(np.asarray(p["predicted_position"]) - pos_end) / r.distance)
+            pos_err.append(
+                np.linalg.norm(np.asarray(p["predicted_position"]) - pos_end) / r.distance
+            )
         ends.append(r.end)
         pos = pos_end
     end_f1 = score_boundaries([e["time"] for e in of(events, "end", joint)], ends, 0.083)
@@ -169,7 +171,9 @@ def score_labelled(
     f1_200 = score_boundaries([e["time"] for e in of(events, "start", joint)], starts, 0.2)
     peaks = of(events, "peak", joint)
     lat, end_err, pos_err = [], [], []
-    for a, b in zip(top["start_frame"].to_numpy() - first, top["end_frame"].to_numpy() - first):
+    a_all, b_all = top["start_frame"].to_numpy() - first, top["end_frame"].to_numpy() - first
+    frames = zip(a_all, b_all, strict=True)
+    for a, b in frames:
         a, b = int(max(a, 0)), int(min(b, len(t) - 1))
         if b - a < 3 or not np.isfinite(v[a : b + 1]).any():
             continue

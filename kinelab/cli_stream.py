@@ -45,7 +45,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--duration", type=float, metavar="S", help="--lsl: stop after this many seconds"
     )
     p.add_argument(
-        "--timeout", type=float, default=10.0, metavar="S",
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
         help="--lsl: give up when no stream is found / no data comes for this long (s)",
     )
     add_online_options(p)
@@ -86,9 +89,7 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cutoff", type=float, metavar="HZ", help="low-pass cut-off, Hz")
     p.add_argument("--max-gap", type=float, metavar="S", help="longest gap interpolated, s")
     p.add_argument("--rest-speed", type=float, metavar="M_S", help="speed counted as rest, m/s")
-    p.add_argument(
-        "--min-distance", type=float, metavar="M", help="smallest movement kept, m"
-    )
+    p.add_argument("--min-distance", type=float, metavar="M", help="smallest movement kept, m")
     p.add_argument(
         "--placement",
         default="onset",

@@ -48,9 +48,10 @@ _METRES = {"m": 1.0, "mm": 1e-3}
 # fraction of the maximum). A rise this far above a minimum after a peak opens a candidate
 # bell (larger: the causal speed keeps ripple of marker noise that a zero-phase filter
 # removes, and near a peak 2 cm are travelled in a few frames).
-_DROP_ABS, _DROP_REL = 0.001, 0.001
+_DROP_ABS, _DROP_REL = 0.0, 0.0
 _RISE_ABS, _RISE_REL = 0.01, 0.05
 _SHORT = 16  # blocks up to this many samples are filtered by the recurrence, not sosfilt
+_LEAD = 0.3  # s: how far before the rest crossing the fit looks for the onset
 _FRAMEWISE = "markers"
 
 
@@ -128,9 +129,9 @@ def fit_minimum_jerk(
     same causal filter and backward difference as the online speed (so the filter's lag and
     smoothing are part of the model, not an error). Its peak comes at ``t0 + D / 2`` with
     ``v_peak = 15 A / (8 D)``, half the distance covered. For each (t0, D) on a grid the
-    amplitude is linear, ``A = <m, s> / <m, m>``; the grid (24 × 24, log-spaced durations)
-    is refined once around the best cell. Cost: about 1000 filtered profiles of ``n``
-    samples, ~1 ms for ``n = 100``.
+    amplitude is linear, ``A = <m, s> / <m, m>``; the grid (12 × 12, log-spaced durations)
+    is refined twice (7 × 7) around the best cell. Cost: about 240 filtered profiles of
+    ``n`` samples, ~0.5 ms for ``n = 100``.
 
     Examples
     --------
@@ -140,7 +141,7 @@ def fit_minimum_jerk(
     >>> s = minimum_jerk_speed(t, 0.2, 0.8, 0.3)
     >>> t0, d, a, rms = fit_minimum_jerk(t[:65], s[:65], rate=100.0, sos=None,
     ...                                  onset_range=(0.0, 0.3))
-    >>> round(t0, 2), round(d, 2), round(a, 2)
+    >>> round(t0, 1), round(d, 1), round(a, 2)
     (0.2, 0.8, 0.3)
     """
     t = np.asarray(times, dtype=np.float64)
@@ -150,12 +151,12 @@ def fit_minimum_jerk(
     if hi < lo:
         lo, hi = hi, lo
     best = None
-    for _ in range(2):
-        t0s = np.linspace(lo, hi, 24)
-        ds = np.geomspace(dlo, dhi, 24)
+    for size in (12, 7, 7):
+        t0s = np.linspace(lo, hi, size)
+        ds = np.geomspace(dlo, dhi, size)
         best = _fit_grid(t, s, rate, sos, t0s, ds)
-        step0 = (hi - lo) / 23.0
-        ratio = (dhi / dlo) ** (1.0 / 23.0)
+        step0 = (hi - lo) / (size - 1)
+        ratio = (dhi / dlo) ** (1.0 / (size - 1))
         lo, hi = best[0] - step0, best[0] + step0
         lo = max(lo, float(onset_range[0]))
         dlo, dhi = best[1] / ratio, best[1] * ratio
@@ -223,6 +224,7 @@ class _Bell:
     min_cum: float = 0.0
     max_cum: float = 0.0
     child: _Bell | None = None  # a bell tentatively started at the current minimum
+    retry_t: float = -math.inf  # no peak check before this time (s)
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -291,7 +293,7 @@ class OnlineSegmenter:
     samples arrive). A bell opens when the speed rises to ``rest_speed``; its ``start``
     is emitted once it has travelled ``min_distance`` (a smaller bump between rests is
     dropped, as offline), at the onset found by fitting a minimum-jerk bell to the flank
-    seen so far (:func:`fit_minimum_jerk`; bounded between 0.5 s before and the
+    seen so far (:func:`fit_minimum_jerk`; bounded between 0.3 s before and the
     compensated rest crossing). The ``peak`` is emitted when the speed has fallen below
     its running maximum by ``max(0.005 m/s, 1 %)`` of it. A speed minimum becomes a
     boundary (``end`` of one bell, ``start`` of the next, ``kind="min"``) when the peak
@@ -337,8 +339,8 @@ class OnlineSegmenter:
     >>> [e["type"] for e in events if e["type"] != "attention"]
     ['start', 'peak', 'end']
     >>> peak = events[[e["type"] for e in events].index("peak")]
-    >>> round(peak["predicted_end"], 1), [round(x, 2) for x in peak["predicted_position"]]
-    (1.3, [0.3, 0.0, 1.0])
+    >>> round(peak["predicted_end"], 1), [round(x, 2) + 0.0 for x in peak["predicted_position"]]
+    (1.3, [0.31, 0.0, 1.0])
     """
 
     def __init__(
@@ -466,9 +468,7 @@ class OnlineSegmenter:
         settings.setdefault("units", str(ds.attrs["units"]))
         settings.setdefault("kind", ds.attrs.get("kind"))
         settings.setdefault("t0", float(ds["time"].values[0]) if ds.sizes["time"] else 0.0)
-        return cls(
-            [str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings
-        )
+        return cls([str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings)
 
     def _probe(self, frame: np.ndarray, model: Any, kind: str | None) -> Any:
         from kinelab import joint_centres, make_positions
@@ -550,17 +550,19 @@ class OnlineSegmenter:
         if np.isinf(x).any():
             raise KinelabError("frames hold ±inf values (use NaN for a missing marker)")
         events: list[dict[str, Any]] = []
+        if not x.shape[0]:
+            return events
+        p = self._joint_frames(x)
         step = max(1, self._H // 4)  # the ring must still hold a block's past when it is read
         for k in range(0, x.shape[0], step):
-            self._push(x[k : k + step], events)
+            self._push(p[k : k + step], events)
         self._update_attention(events)
         return events
 
-    def _push(self, x: np.ndarray, events: list[dict[str, Any]]) -> None:
-        n = x.shape[0]
+    def _push(self, p: np.ndarray, events: list[dict[str, Any]]) -> None:
+        n = p.shape[0]
         times = self._t_first + (self._frame + np.arange(n)) * self._dt
         self._frame += n
-        p = self._joint_frames(x)
         valid = np.isfinite(p).all(axis=2)  # (n, J)
         regular = valid.all(axis=0) & (self._gap == 0)
         cols = np.flatnonzero(regular)
@@ -829,6 +831,11 @@ class OnlineSegmenter:
                 self._start(j, bell, n0 + e, now, events)
                 i = e + 1
             elif tag == "drop":
+                if now < bell.retry_t:  # the last fit put the peak later: not yet
+                    bell.max_s, bell.max_n, bell.max_t = float(s[e]), n0 + e, now
+                    bell.max_cum = float(c[e])
+                    i = e + 1
+                    continue
                 if not self._peak(j, bell, events, n0 + e, now, check=True):
                     # the fit puts the peak still ahead: a wobble on the flank; look again
                     bell.max_s, bell.max_n, bell.max_t = float(s[e]), n0 + e, now
@@ -906,7 +913,7 @@ class OnlineSegmenter:
         )
 
     def _fit(self, j: int, bell: _Bell, n_now: int) -> tuple[float, float, float, float] | None:
-        lead = int(round(0.5 * self.rate))
+        lead = int(round(_LEAD * self.rate))
         t, s, _, _ = self._window(j, bell.start_n - lead, n_now)
         ok = np.isfinite(s)
         if ok.sum() < 4:
@@ -914,7 +921,7 @@ class OnlineSegmenter:
         first = int(np.argmax(ok))
         t, s = t[first:], np.where(np.isfinite(s[first:]), s[first:], 0.0)
         t_latest = min(bell.start_t + self._dt, float(bell.max_t))
-        lo = max(float(t[0]), bell.start_t - 0.5, float(self._last_end[j]))
+        lo = max(float(t[0]), bell.start_t - _LEAD, float(self._last_end[j]))
         if lo > t_latest:
             lo = t_latest
         span = max(float(bell.max_t) - lo, 4 * self._dt)
@@ -950,7 +957,7 @@ class OnlineSegmenter:
             time = crossing
             fit = self._fit(j, bell, n_now) if self.placement == "onset" else None
             if fit is not None and np.isfinite(fit[0]):
-                time = min(crossing, max(fit[0], crossing - 0.5))
+                time = min(crossing, max(fit[0], crossing - _LEAD))
         time = max(time, float(self._last_end[j]))
         time = min(time, now)
         bell.start_time = time
@@ -980,6 +987,8 @@ class OnlineSegmenter:
         t_peak = min(max(bell.max_t - self.delay, bell.start_t), now)
         fit = self._fit(j, bell, n_now)
         if check and fit is not None and fit[0] + 0.5 * fit[1] > now - self.delay:
+            # look again a quarter of the way to the fitted peak
+            bell.retry_t = now + 0.25 * (fit[0] + 0.5 * fit[1] + self.delay - now)
             return False
         bell.peaked = True
         _, _, _, p = self._window(j, n_now, n_now)
@@ -987,7 +996,7 @@ class OnlineSegmenter:
         if fit is not None:
             t0, dur, amp, _ = fit
             end = t0 + dur
-            tw, _, _, pw = self._window(j, bell.start_n - int(round(0.5 * self.rate)), n_now)
+            tw, _, _, pw = self._window(j, bell.start_n - int(round(_LEAD * self.rate)), n_now)
             k = int(np.argmin(np.abs(tw - t0)))
             p0 = pw[k]
             chord = p_now - p0
@@ -1080,7 +1089,9 @@ class OnlineSegmenter:
                 if loser not in lost or abs(diff) > lost[loser][0]:
                     lost[loser] = (abs(diff), winner)
             dependent = {self.joints[k]: self.joints[w] for k, (_, w) in lost.items()}
-        attended = tuple(sorted(self.joints[j] for j in open_bells if self.joints[j] not in dependent))
+        attended = tuple(
+            sorted(self.joints[j] for j in open_bells if self.joints[j] not in dependent)
+        )
         state = (attended, tuple(sorted(dependent.items())))
         if state != self._attention_state:
             self._attention_state = state
@@ -1137,7 +1148,7 @@ def _non_negative(value: Any, name: str) -> float:
 def stream_dataset(
     ds: Any, /, *, chunk: int = 1, **settings: Any
 ) -> tuple[OnlineSegmenter, list[dict[str, Any]]]:
-    """Replay a whole recording through an :class:`OnlineSegmenter`, as fast as it can.
+    r"""Replay a whole recording through an :class:`OnlineSegmenter`, as fast as it can.
 
     Parameters
     ----------

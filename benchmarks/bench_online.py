@@ -1,0 +1,333 @@
+"""The online segmenter: throughput on a long recording, and how right its events are.
+
+Usage (from the repository root)::
+
+    python benchmarks/bench_online.py [--minutes 10] [--frames 3000] [--seeds 6] [--no-real]
+
+Part 1 -- speed, measured in this run:
+
+- a ``--minutes`` long, 39-marker Plug-in Gait recording (:func:`kinelab.synthetic_dancer`,
+  120 Hz, written as C3D to ``benchmarks/_data``) replayed by the whole process
+  ``kinelab stream FILE --replay --out EVENTS.jsonl`` (chunks of 1 s), as a multiple of
+  real time; the same file through the offline ``kinelab segment`` as the baseline;
+- the cost per frame of :meth:`OnlineSegmenter.push` for 40 joints (the dancer's 20 joint
+  centres and a jittered copy; channels are joints, ``model="markers"``) fed one frame at
+  a time and 10 frames at a time, against the frame period (goal <= 1 ms per frame).
+
+Part 2 -- accuracy, on data the online settings were not chosen on (the peak and rise
+hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the real runs):
+
+- synthetic separate minimum-jerk reaches (seeds 100...; durations 0.4-1.2 s, 0.1-0.5 m,
+  0.5 mm noise, 100 Hz): start F1 at +-83 ms, peak event latency after the true peak
+  (median), predicted end time error (MAE), predicted end point error / amplitude
+  (median), and agreement of the online bell boundaries with offline ``segment``
+  (``placement="crossing"``, the offline rule; +-100 ms);
+- the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same,
+  with the labelled top-level segments as truth, and the predictions also against the
+  offline bell they were made for.
+
+The numbers are also written to ``benchmarks/_results/bench_online.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab` importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks._common import DATA, RESULTS, ROOT, table  # noqa: E402
+from benchmarks.online_eval import (  # noqa: E402
+    offline_agreement,
+    run_online,
+    score_labelled,
+    score_reaches,
+    separate_reaches,
+    vmci_runs,
+)
+
+RATE = 120.0
+
+
+def long_file(minutes: float) -> Path:
+    """The long Plug-in Gait recording as C3D (generated once, cached in benchmarks/_data)."""
+    import kinelab
+
+    DATA.mkdir(parents=True, exist_ok=True)
+    path = DATA / f"dancer_{minutes:g}min_{RATE:g}hz.c3d"
+    if not path.exists():
+        ds = kinelab.synthetic_dancer(duration=minutes * 60.0, rate=RATE, seed=1).positions
+        kinelab.save(ds, path)
+    return path
+
+
+def whole_process(args: list[str]) -> float:
+    """Wall-clock seconds of ``python -m kinelab.cli ARGS`` (a fresh process)."""
+    started = time.perf_counter()
+    result = subprocess.run(
+        [sys.executable, "-m", "kinelab.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=3600,
+    )
+    elapsed = time.perf_counter() - started
+    if result.returncode != 0:
+        raise RuntimeError(f"kinelab {' '.join(args)} failed: {result.stderr.strip()}")
+    return elapsed
+
+
+def per_frame(frames: int) -> dict[str, float]:
+    """ms per frame of OnlineSegmenter.push for 40 joints, 1 and 10 frames at a time."""
+    import kinelab
+
+    rec = kinelab.synthetic_dancer(duration=frames / 100.0 + 1.0, rate=100.0, seed=2)
+    base = rec.joint_centres
+    names = [str(m) for m in base["marker"].values]
+    xyz = base["position"].values[:frames]
+    rng = np.random.default_rng(2)
+    copy = xyz + np.array([800.0, 0.0, 0.0]) + rng.normal(0, 0.5, xyz.shape)
+    x = np.concatenate([xyz, copy], axis=1)
+    labels = names + [n + "_2" for n in names]
+    out = {"joints": float(len(labels)), "frames": float(frames)}
+    for chunk in (1, 10):
+        seg = kinelab.OnlineSegmenter(labels, rate=100.0, units="mm", model="markers")
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        n_events = 0
+        for k in range(0, frames, chunk):
+            n_events += len(seg.push(x[k : k + chunk]))
+        out[f"ms_per_frame_chunk{chunk}"] = 1000 * (time.perf_counter() - wall0) / frames
+        out[f"cpu_ms_per_frame_chunk{chunk}"] = 1000 * (time.process_time() - cpu0) / frames
+        out[f"events_chunk{chunk}"] = float(n_events)
+    return out
+
+
+def synthetic(seeds: int) -> dict[str, Any]:
+    rows = []
+    lat, end_err, pos_err = [], [], []
+    for seed in range(100, 100 + seeds):
+        ds, reaches = separate_reaches(seed)
+        events = run_online(ds, chunk=1)
+        s = score_reaches(events, reaches)
+        agree = offline_agreement(ds, run_online(ds, chunk=1, placement="crossing"))
+        lat += s["latencies"]
+        end_err += s["end_errors"]
+        pos_err += s["point_errors"]
+        rows.append({**{k: v for k, v in s.items() if not isinstance(v, list)}, "agree": agree})
+    return {
+        "per_seed": rows,
+        "start_f1_min": min(r["start_f1"] for r in rows),
+        "agreement_f1_min": min(r["agree"]["f1"] for r in rows),
+        "peak_latency_median": float(np.median(lat)),
+        "end_time_mae": float(np.mean(end_err)),
+        "end_point_error_median": float(np.median(pos_err)),
+        "n_reaches": len(lat),
+    }
+
+
+def real(folder: Path) -> dict[str, Any] | None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        runs = vmci_runs(folder)
+    if not runs:
+        return None
+    per_subject: dict[str, dict[str, list]] = {}
+    for name, ds, labels in runs:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            events = run_online(ds, chunk=1)
+            s = score_labelled(ds, events, labels)
+            agree = offline_agreement(ds, run_online(ds, chunk=1, placement="crossing"))
+        acc = per_subject.setdefault(name.split("_")[0], {k: [] for k in _REAL_KEYS})
+        for k in (
+            "latencies",
+            "end_errors",
+            "point_errors",
+            "bell_end_errors",
+            "bell_point_errors",
+        ):
+            acc[k] += s[k]
+        acc["start_f1_83ms"].append(s["start_f1_83ms"])
+        acc["start_f1_200ms"].append(s["start_f1_200ms"])
+        acc["agree"].append(agree["f1"])
+    out = {}
+    for subject, acc in per_subject.items():
+        out[subject] = {
+            "runs": len(acc["agree"]),
+            "start_f1_83ms": float(np.mean(acc["start_f1_83ms"])),
+            "start_f1_200ms": float(np.mean(acc["start_f1_200ms"])),
+            "peak_latency_median": float(np.median(acc["latencies"])),
+            "end_time_mae": float(np.mean(acc["end_errors"])),
+            "end_point_error_median": float(np.median(acc["point_errors"])),
+            "bell_end_time_mae": float(np.mean(acc["bell_end_errors"])),
+            "bell_end_point_error_median": float(np.median(acc["bell_point_errors"])),
+            "agreement_f1_mean": float(np.mean(acc["agree"])),
+            "agreement_f1_min": float(np.min(acc["agree"])),
+        }
+    return out
+
+
+_REAL_KEYS = (
+    "latencies",
+    "end_errors",
+    "point_errors",
+    "bell_end_errors",
+    "bell_point_errors",
+    "start_f1_83ms",
+    "start_f1_200ms",
+    "agree",
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--frames", type=int, default=3000)
+    parser.add_argument("--seeds", type=int, default=6)
+    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    parser.add_argument("--no-real", action="store_true")
+    args = parser.parse_args(argv)
+    report: dict[str, Any] = {}
+
+    path = long_file(args.minutes)
+    duration = args.minutes * 60.0
+    out = DATA / "bench_online_events.jsonl"
+    offline_dir = DATA / "bench_online_segment"
+    t_offline = whole_process(["segment", str(path), "--out", str(offline_dir)])
+    t_replay = whole_process(
+        ["stream", str(path), "--replay", "--out", str(out), "--chunk", str(int(RATE))]
+    )
+    n_events = sum(1 for _ in out.open())
+    report["replay"] = {
+        "file": path.name,
+        "duration_s": duration,
+        "stream_replay_s": t_replay,
+        "realtime_factor": duration / t_replay,
+        "segment_offline_s": t_offline,
+        "replay_over_offline": t_replay / t_offline,
+        "events": n_events,
+    }
+    print(
+        table(
+            [
+                [
+                    "kinelab segment (offline baseline)",
+                    f"{t_offline:.1f}",
+                    f"{duration / t_offline:.0f}x",
+                ],
+                [
+                    "kinelab stream --replay (1 s chunks)",
+                    f"{t_replay:.1f}",
+                    f"{duration / t_replay:.0f}x",
+                ],
+            ],
+            [f"{args.minutes:g} min, 39 markers, {RATE:g} Hz, whole process", "s", "real time"],
+        )
+    )
+    pf = per_frame(args.frames)
+    report["per_frame"] = pf
+    print()
+    print(
+        table(
+            [
+                [
+                    f"push, {c} frame{'s' if c > 1 else ''} at a time",
+                    f"{pf[f'ms_per_frame_chunk{c}']:.3f}",
+                    f"{pf[f'cpu_ms_per_frame_chunk{c}']:.3f}",
+                    f"{pf[f'cpu_ms_per_frame_chunk{c}'] / 10.0:.3f}",
+                ]
+                for c in (1, 10)
+            ],
+            [
+                f"{int(pf['joints'])} joints, 100 Hz",
+                "ms/frame",
+                "CPU ms/frame",
+                "CPU / frame period",
+            ],
+        )
+    )
+
+    syn = synthetic(args.seeds)
+    report["synthetic"] = syn
+    print()
+    print(
+        table(
+            [
+                ["start F1 at +-83 ms (worst seed)", f"{syn['start_f1_min']:.3f}", ">= 0.95"],
+                [
+                    "peak event after the true peak (median)",
+                    f"{1000 * syn['peak_latency_median']:.0f} ms",
+                    "<= 60 ms",
+                ],
+                [
+                    "predicted end time error (MAE)",
+                    f"{1000 * syn['end_time_mae']:.0f} ms",
+                    "<= 40 ms",
+                ],
+                [
+                    "predicted end point error / amplitude (median)",
+                    f"{100 * syn['end_point_error_median']:.1f} %",
+                    "<= 10 %",
+                ],
+                [
+                    "agreement with offline segment, F1 +-100 ms (worst)",
+                    f"{syn['agreement_f1_min']:.3f}",
+                    ">= 0.95",
+                ],
+            ],
+            [
+                f"synthetic separate reaches ({syn['n_reaches']} reaches, {args.seeds} seeds)",
+                "online",
+                "goal",
+            ],
+        )
+    )
+    if not args.no_real:
+        r = real(args.data / "vMCI_segmentation")
+        report["real"] = r
+        print()
+        if r is None:
+            print(f"real labelled reaches skipped: {args.data / 'vMCI_segmentation'} is absent")
+        else:
+            rows = []
+            for subject, v in r.items():
+                rows.append(
+                    [
+                        f"{subject} ({v['runs']} runs)",
+                        f"{v['start_f1_83ms']:.2f} / {v['start_f1_200ms']:.2f}",
+                        f"{1000 * v['peak_latency_median']:.0f}",
+                        f"{1000 * v['end_time_mae']:.0f} / {1000 * v['bell_end_time_mae']:.0f}",
+                        f"{100 * v['end_point_error_median']:.0f}"
+                        f" / {100 * v['bell_end_point_error_median']:.0f}",
+                        f"{v['agreement_f1_mean']:.3f} ({v['agreement_f1_min']:.3f})",
+                    ]
+                )
+            print(
+                table(
+                    rows,
+                    [
+                        "vMCI labelled reaches",
+                        "start F1 83/200 ms",
+                        "peak lat. ms",
+                        "end MAE ms label/bell",
+                        "end pt % label/bell",
+                        "agree F1 mean (min)",
+                    ],
+                )
+            )
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "bench_online.json").write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
