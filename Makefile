@@ -56,6 +56,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_frame_update.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
+	$(BIN)/python benchmarks/bench_online.py --minutes $(BENCH_MINUTES)
 
 bench-quick: $(STAMP)
 	$(MAKE) bench BENCH_MINUTES=1

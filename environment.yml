@@ -25,5 +25,7 @@ dependencies:
   - ruff>=0.5
   - c3d>=0.5
   - playwright>=1.40
+  - pylsl>=1.16
+  - psutil>=5.9
   - pip:
       - -e .

@@ -190,12 +190,15 @@ _REAL_KEYS = (
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument(
+        "--minutes", type=float, nargs="+", default=[10.0], help="the longest <= 10 is used"
+    )
     parser.add_argument("--frames", type=int, default=3000)
     parser.add_argument("--seeds", type=int, default=6)
     parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
     parser.add_argument("--no-real", action="store_true")
     args = parser.parse_args(argv)
+    args.minutes = min(10.0, max(args.minutes))
     report: dict[str, Any] = {}
 
     path = long_file(args.minutes)
