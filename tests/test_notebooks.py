@@ -27,6 +27,7 @@ EXPECTED = [
     "06_pruning_rules.ipynb",
     "07_why_bells.ipynb",
     "08_real_recordings.ipynb",
+    "10_predicting.ipynb",
 ]
 PATHS = [NOTEBOOKS / name for name in EXPECTED]
 IDS = [p.stem for p in PATHS]
