@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from kinelab import OnlineSegmenter, segment
-from kinelab.testing import Reach, reach_positions, score_boundaries
+from kinelab.synthetic.reaches import Reach, reach_positions, score_boundaries
 
 
 def separate_reaches(
@@ -137,7 +137,7 @@ def vmci_runs(folder: Any, /) -> list[tuple[str, Any, Any]]:
     from pathlib import Path
 
     from kinelab import load
-    from kinelab.scoring import read_labelled_segments
+    from kinelab.evaluation import read_labelled_segments
 
     out = []
     for tsv in sorted(Path(folder).glob("subject*_run*.tsv")):

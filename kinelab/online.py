@@ -136,7 +136,7 @@ def fit_minimum_jerk(
     Examples
     --------
     >>> import numpy as np
-    >>> from kinelab.testing import minimum_jerk_speed
+    >>> from kinelab.synthetic.reaches import minimum_jerk_speed
     >>> t = np.arange(0.0, 1.0, 0.01)
     >>> s = minimum_jerk_speed(t, 0.2, 0.8, 0.3)
     >>> t0, d, a, rms = fit_minimum_jerk(t[:65], s[:65], rate=100.0, sos=None,
@@ -328,7 +328,7 @@ class OnlineSegmenter:
 
     Examples
     --------
-    >>> from kinelab.testing import Reach, reach_positions
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
     >>> ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], rate=100.0, noise=0.0005)
     >>> seg = OnlineSegmenter.for_dataset(ds)
     >>> frames = ds["position"].values
@@ -1167,7 +1167,7 @@ def stream_dataset(
 
     Examples
     --------
-    >>> from kinelab.testing import Reach, reach_positions
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
     >>> ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0)
     >>> seg, events = stream_dataset(ds, chunk=25)
     >>> [e["type"] for e in events]

@@ -99,7 +99,7 @@ def test_replay_and_stream_on_loopback_only(tmp_path):  # pragma: no cover - not
     import psutil
 
     from kinelab import save
-    from kinelab.testing import Reach, reach_positions
+    from kinelab.synthetic.reaches import Reach, reach_positions
 
     ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0, duration=2.0)
     rec = tmp_path / "reach.nc"

@@ -21,7 +21,7 @@ from benchmarks.online_eval import (
 )
 from kinelab import KinelabError, KinelabWarning, OnlineSegmenter, save
 from kinelab.online import fit_minimum_jerk, stream_dataset
-from kinelab.testing import Reach, minimum_jerk_speed, reach_positions, with_gaps
+from kinelab.synthetic.reaches import Reach, minimum_jerk_speed, reach_positions, with_gaps
 from tests.conftest import ROOT, SHARED_DATA
 
 KEYS = {"type", "joint", "time", "emitted_at"}

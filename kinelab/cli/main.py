@@ -26,7 +26,7 @@ EXIT_INTERNAL = 1
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from kinelab.io import load
-    from kinelab.markersets import describe_recognition
+    from kinelab.joint_centres.markersets import describe_recognition
 
     ds = load(args.file, **({"format": args.format} if args.format else {}))
     print(describe(ds))
@@ -75,7 +75,7 @@ def _cmd_formats(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    from kinelab import __version__
+    from kinelab._version import __version__
 
     parser = argparse.ArgumentParser(
         prog="kinelab",
@@ -102,9 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Further sub-commands (segment, ...) live in their own modules; each has a register(sub).
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from kinelab import cli_animate, cli_batch, cli_segment, cli_stream
+    from kinelab.cli import animate, batch, segment, stream
 
-    return [cli_segment.register, cli_animate.register, cli_batch.register, cli_stream.register]
+    return [segment.register, animate.register, batch.register, stream.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

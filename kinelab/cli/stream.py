@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from kinelab._atomic import atomic_path
-from kinelab.cli_segment import parse_rule_params
+from kinelab.cli.segment import parse_rule_params
 from kinelab.errors import KinelabError, OutputError
 
 __all__ = ["register", "online_options"]
