@@ -217,7 +217,7 @@ def publish_recording(
     int
         0 (the exit status).
     """
-    from kinelab import validate_positions
+    from kinelab.model.contracts import validate_positions
 
     validate_positions(ds)
     pylsl = import_pylsl()

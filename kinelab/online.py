@@ -73,7 +73,9 @@ def online_defaults() -> dict[str, Any]:
     >>> sorted(online_defaults())
     ['cutoff', 'max_gap', 'min_distance', 'min_overlap', 'rest_speed']
     """
-    from kinelab import find_extrema, rule_parameters, segment
+    from kinelab.extrema import find_extrema
+    from kinelab.pipeline import segment
+    from kinelab.pruning import rule_parameters
 
     seg = inspect.signature(segment).parameters
     ext = inspect.signature(find_extrema).parameters
@@ -462,7 +464,7 @@ class OnlineSegmenter:
         -------
         OnlineSegmenter
         """
-        from kinelab import validate_positions
+        from kinelab.model.contracts import validate_positions
 
         validate_positions(ds)
         settings.setdefault("units", str(ds.attrs["units"]))
@@ -471,7 +473,8 @@ class OnlineSegmenter:
         return cls([str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings)
 
     def _probe(self, frame: np.ndarray, model: Any, kind: str | None) -> Any:
-        from kinelab import joint_centres, make_positions
+        from kinelab.joint_centres import joint_centres
+        from kinelab.model.positions import make_positions
 
         attrs = {"kind": kind} if kind else {}
         ds = make_positions(frame, self.markers, self.rate, units=self.units, attrs=attrs)
