@@ -50,15 +50,17 @@ samples: $(STAMP)
 # Benchmarks print ratios against baselines measured in the same run; they generate their
 # data (benchmarks/_data, gitignored) and never pass or fail on absolute times.
 BENCH_MINUTES ?= 1 10 60
+BENCH_DECOMPOSE ?=
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_load.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_frame_update.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
+	$(BIN)/python benchmarks/bench_decompose.py $(BENCH_DECOMPOSE)
 
 bench-quick: $(STAMP)
-	$(MAKE) bench BENCH_MINUTES=1
+	$(MAKE) bench BENCH_MINUTES=1 BENCH_DECOMPOSE=--quick
 
 # A longer fuzz run than the bounded one in `make test`; any input that breaks a promise is
 # saved under tests/robustness/regressions/ and replayed by the test suite from then on.

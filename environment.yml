@@ -8,6 +8,7 @@ dependencies:
   - pip
   - numpy>=1.24
   - scipy>=1.10
+  - threadpoolctl>=3.1
   - pandas>=2.0
   - xarray>=2023.6
   - h5netcdf>=1.2

@@ -16,6 +16,7 @@ The method, one module per step (each usable alone from a notebook):
 from kinelab.animation import AttentionAnimator, animate
 from kinelab.batch import run_batch, segment_chunked
 from kinelab.dataset import make_positions, to_units
+from kinelab.decompose import decompose
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -56,6 +57,7 @@ __all__ = [
     "UnsupportedFormatError",
     "ValidationError",
     "animate",
+    "decompose",
     "export_animation",
     "find_bells",
     "find_extrema",

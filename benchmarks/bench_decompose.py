@@ -1,0 +1,252 @@
+"""Minimum-jerk decomposition (``kinelab.decompose``): onsets, reconstruction and speed.
+
+Usage::
+
+    python benchmarks/bench_decompose.py [--quick] [--no-real] [--data ../shared/data]
+
+Part 1 -- accuracy on randomised overlapping minimum-jerk movements
+(:func:`kinelab.overlapping.overlapping_reaches`: 6 bouts of 1-4 submovements, overlap
+0-90 % of the shorter, durations 0.25-0.9 s, amplitudes 3-30 cm, directions uniform in 3-D,
+rate 60-120 Hz, white marker noise 0.3-1 mm, or none). Submovement onsets are matched
+one-to-one with the true onsets within +-83 ms and within +-5 samples (SSSUMO's
+tolerance); the starts of kinelab's min-max-min bells (default ``speed`` -> ``find_extrema``
+-> ``find_bells``) are scored the same way on the same recordings. R²: the reconstructed
+velocity against the true noiseless velocity, pooled (1 - sum SSE / sum SST). The settings
+were chosen on the TUNING seeds 0-19 (in-sample); the REPORT seeds 100-139 were not looked
+at while choosing (out-of-sample). ``--quick``: seeds 0-4 and 100-109.
+
+Part 2 -- speed: one joint at 100 Hz, 30 bouts (about 70 s), 0.5 mm noise. ``decompose``
+and the bells pass (``speed`` + ``find_extrema`` + ``find_bells`` on the same positions)
+are timed alternately (3 repeats); reported: seconds, times real time, and the ratio
+decompose / bells (median of the per-repeat ratios). Goal: >= 50x real time.
+
+Part 3 -- the hand-labelled vMCI pick-and-place runs (subjects 1 and 2, 15 runs, 60 Hz):
+the boundaries (starts and ends) of the right hand's submovements against the labels
+(union level) at +-100 and +-200 ms, beside the kept hand bells of ``kinelab.segment``
+(the bell level). Goal: not worse than the bell level by more than 0.01 F1.
+
+The published SSSUMO figures (Rudakov, Shock, Lappi & Cowley 2025, arXiv 2507.08028; onset
+F1 within +-5 samples at 60 Hz on *their* generator of overlapped minimum-jerk
+movements): peak detector 0.61, scattershot (Rohrer & Hogan) 0.63, SSSUMO 0.82 at 20 dB
+and 0.93 without noise. They are quoted, not run, and are on their generator, not ours.
+A JSON copy of the numbers goes to benchmarks/_results/bench_decompose.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab` importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks._common import RESULTS, ROOT, table  # noqa: E402
+
+TUNING = range(0, 20)
+REPORT = range(100, 140)
+PUBLISHED = {"peak detector": 0.61, "scattershot": 0.63, "SSSUMO 20 dB": 0.82, "SSSUMO clean": 0.93}
+VMCI = {1: range(1, 10), 2: range(1, 7)}
+REAL_TOLS = (0.1, 0.2)
+
+
+def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
+    """Pooled onset scores and R² over ``seeds`` (noise None: the generator's 0.3-1 mm)."""
+    from kinelab import decompose
+    from kinelab.overlapping import evaluate_decomposition, overlapping_reaches
+    from kinelab.scoring import pooled_scores
+
+    evs = []
+    for seed in seeds:
+        kw = {} if noise is None else {"noise": noise}
+        rec = overlapping_reaches(seed=seed, **kw)
+        evs.append(evaluate_decomposition(rec, decompose(rec.positions)))
+    out: dict[str, Any] = {
+        key: pooled_scores(e[key] for e in evs)
+        for key in ("onset", "onset_samples", "bells_onset", "bells_onset_samples")
+    }
+    out["r2"] = 1.0 - sum(e["sse"] for e in evs) / sum(e["sst"] for e in evs)
+    out["n_recordings"] = len(evs)
+    return out
+
+
+def part1(tuning: range, report: range) -> dict[str, Any]:
+    print("\n== Overlapping minimum-jerk movements (kinelab.overlapping_reaches)")
+    results: dict[str, Any] = {}
+    rows = []
+    for name, seeds in (("tuning (in-sample)", tuning), ("report (held out)", report)):
+        for label, noise in (("0.3-1 mm", None), ("none", 0.0)):
+            r = accuracy(seeds, noise)
+            results[f"{name} / noise {label}"] = r
+            rows.append(
+                [
+                    name,
+                    f"{seeds.start}-{seeds.stop - 1}",
+                    label,
+                    r["onset"]["n_truth"],
+                    f"{r['onset']['f1']:.3f}",
+                    f"{r['onset_samples']['f1']:.3f}",
+                    f"{r['r2']:.4f}",
+                    f"{r['bells_onset']['f1']:.3f}",
+                    f"{r['bells_onset_samples']['f1']:.3f}",
+                ]
+            )
+    print(
+        table(
+            rows,
+            [
+                "seeds",
+                "",
+                "noise",
+                "onsets",
+                "F1 ±83ms",
+                "F1 ±5 smp",
+                "R²",
+                "bells F1 ±83ms",
+                "bells ±5 smp",
+            ],
+        )
+    )
+    print(
+        "published (their generator, ±5 samples at 60 Hz): "
+        + ", ".join(f"{k} {v:.2f}" for k, v in PUBLISHED.items())
+    )
+    return results
+
+
+def part2(repeats: int = 3) -> dict[str, Any]:
+    import numpy as np
+
+    from kinelab import decompose, find_bells, find_extrema, speed
+    from kinelab.overlapping import overlapping_reaches
+
+    rec = overlapping_reaches(seed=7, n_bouts=30, rate=100.0, noise=0.5)
+    ds = rec.positions
+    seconds = float(ds.sizes["time"]) / 100.0
+
+    def bells() -> Any:
+        v = speed(ds)
+        return find_bells(find_extrema(v), v)
+
+    bells()
+    decompose(ds)  # warm up (imports)
+    tb, td = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        bells()
+        tb.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        decompose(ds)
+        td.append(time.perf_counter() - start)
+    ratio = statistics.median(np.array(td) / np.array(tb))
+    out = {
+        "seconds_of_data": seconds,
+        "decompose_s": statistics.median(td),
+        "bells_s": statistics.median(tb),
+        "decompose_x_real_time": seconds / statistics.median(td),
+        "bells_x_real_time": seconds / statistics.median(tb),
+        "ratio_decompose_to_bells": float(ratio),
+    }
+    print(f"\n== Speed: one joint, 100 Hz, {seconds:.0f} s of data, 0.5 mm noise")
+    print(
+        table(
+            [
+                [
+                    "decompose",
+                    f"{out['decompose_s']:.3f}",
+                    f"{out['decompose_x_real_time']:.0f}x",
+                    f"{ratio:.1f}",
+                ],
+                ["bells pass", f"{out['bells_s']:.4f}", f"{out['bells_x_real_time']:.0f}x", "1"],
+            ],
+            ["", "s", "real time", "ratio to bells"],
+        )
+    )
+    print("goal: decompose >= 50x real time")
+    return out
+
+
+def part3(data: Path) -> dict[str, Any] | None:
+    import numpy as np
+
+    from kinelab import KinelabWarning, decompose, joint_centres, load, segment
+    from kinelab.scoring import (
+        evaluate_labelled,
+        pooled_scores,
+        read_labelled_segments,
+        segment_boundaries,
+    )
+
+    folder = data / "vMCI_segmentation"
+    if not folder.is_dir():
+        print(f"\n(vMCI recordings not found in {folder}: part 3 skipped)")
+        return None
+    per: dict[str, dict[float, list[dict[str, float]]]] = {
+        m: {t: [] for t in REAL_TOLS} for m in ("bells", "submovements")
+    }
+    for subject, runs in VMCI.items():
+        for r in runs:
+            with warnings.catch_warnings():  # the exports are trimmed: NO_OF_FRAMES is stale
+                warnings.simplefilter("ignore", KinelabWarning)
+                ds = load(folder / f"subject{subject}_run{r}.tsv")
+            labels = read_labelled_segments(
+                folder / f"subject{subject}_run{r}_manually_segmented.json"
+            )
+            bells = segment_boundaries(segment(ds).bells, joints=["RHand"])
+            hand = joint_centres(ds, model="vmci-arm").sel(marker=["RHand"])
+            subs = decompose(hand, **PIPELINE_SETTINGS)
+            found = np.unique(np.r_[subs["start"].to_numpy(), subs["end"].to_numpy()])
+            kw = {
+                "first_frame": int(ds.attrs["first_frame"]),
+                "rate": float(ds.attrs["rate"]),
+                "tolerances": REAL_TOLS,
+                "levels": ("union",),
+            }
+            for name, times in (("bells", bells), ("submovements", found)):
+                ev = evaluate_labelled(times, labels, **kw)["union"]
+                for t in REAL_TOLS:
+                    per[name][t].append(ev[t])
+    pooled = {m: {t: pooled_scores(per[m][t]) for t in REAL_TOLS} for m in per}
+    print("\n== vMCI pick-and-place, subjects 1-2 (15 runs), right hand, union of labels")
+    rows = [
+        [m] + [f"{pooled[m][t]['f1']:.3f} ({pooled[m][t]['n_found']})" for t in REAL_TOLS]
+        for m in per
+    ]
+    print(table(rows, ["level", "F1 ±100 ms (found)", "F1 ±200 ms (found)"]))
+    print("goal: submovements not worse than bells by more than 0.01 F1")
+    return {m: {str(t): v for t, v in d.items()} for m, d in pooled.items()}
+
+
+#: decompose() settings matching the pipeline's bells (rest 0.05 m/s, 2 cm), as
+#: segment(level="submovement") uses them.
+PIPELINE_SETTINGS: dict[str, Any] = {
+    "rest_speed": 0.05,
+    "min_distance": 0.02,
+    "min_amplitude": 0.02,
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer seeds")
+    parser.add_argument("--no-real", action="store_true", help="skip the vMCI recordings")
+    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    args = parser.parse_args()
+    tuning, report = (range(0, 5), range(100, 110)) if args.quick else (TUNING, REPORT)
+    results: dict[str, Any] = {"accuracy": part1(tuning, report), "speed": part2()}
+    if not args.no_real:
+        results["vmci"] = part3(args.data)
+    results["published_sssumo"] = PUBLISHED
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / "bench_decompose.json"
+    path.write_text(json.dumps(results, indent=2, default=float))
+    print(f"\n(numbers saved to {path.relative_to(ROOT)})")
+
+
+if __name__ == "__main__":
+    main()

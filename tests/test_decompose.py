@@ -1,0 +1,160 @@
+"""kinelab.decompose: minimum-jerk submovements with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import kinelab
+from kinelab.decompose import SUBMOVEMENT_COLUMNS, decompose, reconstruct
+from kinelab.overlapping import evaluate_decomposition, overlapping_reaches
+from kinelab.scoring import pooled_scores
+from kinelab.testing import Reach, reach_positions
+
+RATE = 100.0
+
+
+def _reaches(*reaches: Reach, duration: float = 4.0, noise: float = 0.0, seed: int = 0):
+    """One joint making ``reaches``; ``noise`` in mm."""
+    return reach_positions(
+        list(reaches), rate=RATE, duration=duration, noise=noise / 1000.0, seed=seed
+    )
+
+
+def test_public_api() -> None:
+    assert kinelab.decompose is decompose
+    subs = decompose(_reaches(Reach(1.0, 0.6, (0.2, 0.1, 0.0))))
+    assert tuple(subs.columns[: len(SUBMOVEMENT_COLUMNS)]) == SUBMOVEMENT_COLUMNS
+
+
+@pytest.mark.parametrize("duration", [0.3, 0.6, 1.2])
+@pytest.mark.parametrize("noise", [0.0, 0.5])
+def test_one_reach_gives_one_submovement(duration: float, noise: float) -> None:
+    disp = (0.15, -0.1, 0.05)
+    subs = decompose(_reaches(Reach(1.0, duration, disp), noise=noise))
+    assert len(subs) == 1
+    row = subs.iloc[0]
+    assert row.start == pytest.approx(1.0, abs=0.02)
+    assert row.peak == pytest.approx(1.0 + duration / 2, abs=0.01)
+    assert row.end == pytest.approx(1.0 + duration, abs=0.03)
+    assert row.amplitude == pytest.approx(np.linalg.norm(disp), rel=0.03)
+    direction = np.array(disp) / np.linalg.norm(disp)
+    assert row[["direction_x", "direction_y", "direction_z"]].to_numpy(float) @ direction > 0.999
+    assert 0.9 <= row.confidence <= 1.0
+    assert row.r2 > 0.98
+
+
+@pytest.mark.parametrize("overlap", [0.1, 0.3, 0.5, 0.8])
+def test_two_overlapping_reaches_give_two_onsets(overlap: float) -> None:
+    d1, d2 = 0.6, 0.5
+    t2 = 1.0 + d1 - overlap * min(d1, d2)
+    ds = _reaches(Reach(1.0, d1, (0.2, 0.0, 0.0)), Reach(t2, d2, (0.0, 0.15, 0.05)))
+    subs = decompose(ds)
+    assert len(subs) == 2, subs
+    np.testing.assert_allclose(subs.start, [1.0, t2], atol=2.0 / RATE)
+    np.testing.assert_allclose(subs.duration, [d1, d2], atol=0.03)
+
+
+def test_overlap_in_one_bell_is_split() -> None:
+    # 80 % overlap, same direction: the speed shows one bell, the fit two submovements
+    ds = _reaches(Reach(1.0, 0.6, (0.2, 0.0, 0.0)), Reach(1.12, 0.6, (0.2, 0.0, 0.0)))
+    bells = kinelab.find_bells(kinelab.find_extrema(kinelab.speed(ds)), kinelab.speed(ds))
+    assert len(bells) == 1
+    subs = decompose(ds)
+    assert len(subs) == 2
+    np.testing.assert_allclose(subs.start, [1.0, 1.12], atol=0.03)
+
+
+def test_reconstruct_matches_the_truth() -> None:
+    rec = overlapping_reaches(seed=5, n_bouts=2, noise=0.0, rate=100.0)
+    subs = decompose(rec.positions)
+    e = evaluate_decomposition(rec, subs)
+    assert e["r2"] > 0.99
+    t = rec.positions["time"].values
+    model = reconstruct(subs, t, joint="RHand")
+    assert model.shape == (t.size, 3)
+
+
+def test_attrs_input_unchanged_and_reproducible() -> None:
+    ds = _reaches(Reach(1.0, 0.6, (0.2, 0.1, 0.0)), Reach(1.4, 0.5, (0.0, 0.2, 0.0)), noise=0.5)
+    before = ds.copy(deep=True)
+    a = decompose(ds, seed=3)
+    b = decompose(ds, seed=3)
+    assert ds.identical(before)
+    pd.testing.assert_frame_equal(a, b)
+    assert a.attrs["seed"] == 3 and a.attrs["durations"] == [0.1, 2.0]
+    assert a.attrs["rate"] == RATE and "method" in a.attrs
+    assert ((a.confidence >= 0) & (a.confidence <= 1)).all()
+    assert (a.end > a.peak).all() and (a.peak > a.start).all()
+
+
+def test_rest_and_gaps() -> None:
+    ds = _reaches(Reach(0.5, 0.5, (0.2, 0.0, 0.0)), Reach(2.5, 0.5, (0.0, 0.2, 0.0)))
+    # a long gap between the two reaches, while the joint rests
+    pos = ds["position"].values.copy()
+    pos[150:200] = np.nan
+    subs = decompose(ds.copy(data={"position": pos}))
+    np.testing.assert_allclose(subs.start, [0.5, 2.5], atol=0.02)
+    assert subs.group.nunique() == 2
+    still = _reaches(Reach(5.0, 0.5, (0.2, 0.0, 0.0)), duration=3.0)  # never moves
+    assert decompose(still).empty
+    assert list(decompose(still).columns) == list(SUBMOVEMENT_COLUMNS)
+
+
+def test_bad_input() -> None:
+    ds = _reaches(Reach(1.0, 0.6, (0.2, 0.1, 0.0)))
+    with pytest.raises(kinelab.ValidationError):
+        decompose(ds.rename({"time": "t"}))
+    for kw in (
+        {"durations": (0.5, 0.1)},
+        {"durations": "x"},
+        {"max_bells": 0},
+        {"refits": -1},
+        {"penalty": float("nan")},
+        {"fit_cutoff": 80.0},
+        {"fit_rate": 0},
+        {"tau": 0},
+    ):
+        with pytest.raises(kinelab.KinelabError):
+            decompose(ds, **kw)
+    with pytest.raises(TypeError):
+        decompose(ds, 6.0)  # settings are keyword-only
+    with pytest.raises(kinelab.KinelabError):
+        reconstruct(pd.DataFrame({"joint": ["a"]}), np.zeros(3), joint="a")
+
+
+def test_generator_is_reproducible_and_varied() -> None:
+    a = overlapping_reaches(seed=11)
+    b = overlapping_reaches(seed=11)
+    assert a.positions.identical(b.positions)
+    pd.testing.assert_frame_equal(a.truth, b.truth)
+    rates = {overlapping_reaches(seed=s, n_bouts=1).params["rate"] for s in range(5)}
+    assert len(rates) == 5 and all(60 <= r <= 120 for r in rates)
+    t = a.truth
+    assert t.duration.between(0.25, 0.9).all() and t.amplitude.between(0.03, 0.3).all()
+    assert t.overlap.dropna().between(0.0, 0.9).all()
+    norms = np.linalg.norm(t[["direction_x", "direction_y", "direction_z"]].to_numpy(), axis=1)
+    np.testing.assert_allclose(norms, 1.0)
+
+
+def test_benchmark_numbers_on_held_out_seeds() -> None:
+    """The numbers of benchmarks/bench_decompose.py at relaxed floors, on 3 held-out seeds
+    (the benchmark tunes on seeds 0-19 and reports on 100-139; these are 900-902)."""
+    scores = {"noisy": [], "clean": [], "bells": []}
+    sse = sst = 0.0
+    for seed in (900, 901, 902):
+        for noise, key in ((None, "noisy"), (0.0, "clean")):
+            kw = {} if noise is None else {"noise": noise}
+            rec = overlapping_reaches(seed=seed, n_bouts=4, **kw)
+            e = evaluate_decomposition(rec, decompose(rec.positions))
+            scores[key].append(e["onset"])
+            if key == "noisy":
+                scores["bells"].append(e["bells_onset"])
+                sse += e["sse"]
+                sst += e["sst"]
+    f1 = {k: pooled_scores(v)["f1"] for k, v in scores.items()}
+    assert f1["noisy"] >= 0.8
+    assert f1["clean"] >= 0.85
+    assert f1["noisy"] >= f1["bells"] + 0.1
+    assert 1 - sse / sst >= 0.97
