@@ -11,7 +11,9 @@ rate 60-120 Hz, white marker noise 0.3-1 mm, or none). Submovement onsets are ma
 one-to-one with the true onsets within +-83 ms and within +-5 samples (SSSUMO's
 tolerance); the starts of kinelab's min-max-min bells (default ``speed`` -> ``find_extrema``
 -> ``find_bells``) are scored the same way on the same recordings. R²: the reconstructed
-velocity against the true noiseless velocity, pooled (1 - sum SSE / sum SST). The settings
+velocity against the true noiseless velocity, pooled (1 - sum SSE / sum SST). Confidence
+near / far: the mean confidence of the submovements whose onset lies within +-83 ms of a true
+onset, and of the others (the false detections; their number in brackets). The settings
 were chosen on the TUNING seeds 0-19 (in-sample); the REPORT seeds 100-139 were not looked
 at while choosing (out-of-sample). ``--quick``: seeds 0-4 and 100-109.
 
@@ -57,6 +59,8 @@ REAL_TOLS = (0.1, 0.2)
 
 def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
     """Pooled onset scores and R² over ``seeds`` (noise None: the generator's 0.3-1 mm)."""
+    import numpy as np
+
     from kinelab import decompose
     from kinelab.overlapping import evaluate_decomposition, overlapping_reaches
     from kinelab.scoring import pooled_scores
@@ -71,6 +75,11 @@ def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
         for key in ("onset", "onset_samples", "bells_onset", "bells_onset_samples")
     }
     out["r2"] = 1.0 - sum(e["sse"] for e in evs) / sum(e["sst"] for e in evs)
+    near = [c for e in evs for c in e["confidence_near"]]
+    far = [c for e in evs for c in e["confidence_far"]]
+    out["confidence_near"] = float(np.mean(near)) if near else float("nan")
+    out["confidence_far"] = float(np.mean(far)) if far else float("nan")
+    out["n_far"] = len(far)
     out["n_recordings"] = len(evs)
     return out
 
@@ -94,6 +103,7 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                     f"{r['r2']:.4f}",
                     f"{r['bells_onset']['f1']:.3f}",
                     f"{r['bells_onset_samples']['f1']:.3f}",
+                    f"{r['confidence_near']:.2f} / {r['confidence_far']:.2f} ({r['n_far']})",
                 ]
             )
     print(
@@ -109,6 +119,7 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                 "R²",
                 "bells F1 ±83ms",
                 "bells ±5 smp",
+                "confidence near / far (n far)",
             ],
         )
     )

@@ -487,6 +487,20 @@ def _model(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, ...]:
     return phi @ amp, phi, g, gp, s
 
 
+def _posv(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Cholesky solve of a small SPD system (LAPACK ``dposv``, without numpy's overhead)."""
+    from scipy.linalg.lapack import dposv
+
+    return dposv(a, b)
+
+
+def _potrs(c: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+    """Solve with the Cholesky factor ``c`` of :func:`_posv` (LAPACK ``dpotrs``)."""
+    from scipy.linalg.lapack import dpotrs
+
+    return dpotrs(c, b)
+
+
 class _Problem:
     """Residual and Jacobian of a sum of submovements on one window, for least_squares.
 
@@ -514,41 +528,55 @@ class _Problem:
         key = x.tobytes()
         if key != self._key:
             u = x.reshape(-1, 2)
-            q = self.lo + self.half * (1.0 + np.sin(u))
+            q = np.sin(u)
+            q += 1.0
+            q *= self.half
+            q += self.lo
             inv = 1.0 / q[:, 1]
             # s clipped to [0, 1]: the profile and its derivatives vanish outside
-            s = np.clip((self.t - q[:, 0]) * inv + 0.5, 0.0, 1.0)
+            s = self.t - q[:, 0]
+            s *= inv
+            s += 0.5
+            np.maximum(s, 0.0, out=s)
+            np.minimum(s, 1.0, out=s)
             q1 = s - s * s
-            g = 30.0 * q1 * q1
+            g = q1 * q1
+            g *= 30.0
             phi = g * inv
             gram = phi.T @ phi
             gram.flat[:: gram.shape[0] + 1] += 1e-12
-            amp = np.linalg.solve(gram, phi.T @ self.v)
-            resid = phi @ amp - self.v
-            self._cache = (u, q, inv, s, q1, g, phi, gram, amp, resid)
+            chol, amp, info = _posv(gram, phi.T @ self.v)
+            if info != 0:  # coincident submovements: fall back to least squares
+                amp = np.linalg.lstsq(phi, self.v, rcond=None)[0]
+                chol = None
+            resid = phi @ amp
+            resid -= self.v
+            self._cache = (u, q, inv, s, q1, g, phi, gram, chol, amp, resid)
             self._key = key
         return self._cache
 
     def params(self, x: np.ndarray) -> np.ndarray:
         c = self._parts(x)
-        return np.column_stack([c[1], c[8]])
+        return np.column_stack([c[1], c[9]])
 
     def fun(self, x: np.ndarray) -> np.ndarray:
-        return self._parts(x)[9].ravel()
+        return self._parts(x)[10].ravel()
 
     def jac(self, x: np.ndarray) -> np.ndarray:
-        u, q, inv, s, q1, g, phi, gram, amp, _ = self._parts(x)
+        u, q, inv, s, q1, g, phi, gram, chol, amp, _ = self._parts(x)
         k = q.shape[0]
         m = s.shape[0]
         chain = self.half * np.cos(u) * (inv * inv)[:, None]  # d(peak, duration)/d(free) / D²
         gp = 60.0 * q1 * (1.0 - 2.0 * s)
         deriv = np.empty((m, k, 2))
-        deriv[:, :, 0] = -gp * chain[:, 0]
-        deriv[:, :, 1] = -(gp * (s - 0.5) + g) * chain[:, 1]
+        np.multiply(gp, -chain[:, 0], out=deriv[:, :, 0])
+        np.multiply(gp * (s - 0.5) + g, -chain[:, 1], out=deriv[:, :, 1])
         # d(model[i, c]) / d(theta_(k, j)) = deriv[i, k, j] · amp[k, c]
         dm = deriv.reshape(m, 1, 2 * k) * np.repeat(amp.T, 2, axis=1)[None]
         flat = dm.reshape(m, 6 * k)
-        flat -= phi @ np.linalg.solve(gram, phi.T @ flat)  # Kaufman: project out span(phi)
+        rhs = phi.T @ flat
+        coef = _potrs(chol, rhs)[0] if chol is not None else np.linalg.lstsq(gram, rhs)[0]
+        flat -= phi @ coef  # Kaufman: project out span(phi)
         return flat.reshape(3 * m, 2 * k)
 
 

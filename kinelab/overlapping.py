@@ -266,7 +266,9 @@ def evaluate_decomposition(
         the same positions; ``r2``: R² of the reconstructed velocity
         (:func:`kinelab.decompose.reconstruct`) against the true, noiseless velocity,
         ``1 − Σ|v − v̂|² / Σ|v − mean v|²`` over all samples; ``sse`` and ``sst`` (its
-        sums, m²/s², to pool over recordings); ``rate`` (Hz), ``noise`` (mm).
+        sums, m²/s², to pool over recordings); ``rate`` (Hz), ``noise`` (mm);
+        ``confidence_near`` and ``confidence_far``: the confidences of the submovements
+        whose onset lies within ``tolerance`` of some true onset, and of the others.
 
     Examples
     --------
@@ -285,7 +287,16 @@ def evaluate_decomposition(
     rate = float(recording.positions.attrs["rate"])
     truth = recording.truth["start"].to_numpy(float)
     joint = str(recording.truth["joint"].iloc[0])
-    found = submovements.loc[submovements["joint"].astype(str) == joint, "start"].to_numpy(float)
+    mine = submovements[submovements["joint"].astype(str) == joint]
+    found = mine["start"].to_numpy(float)
+    gap = (
+        np.abs(found[:, None] - truth[None, :]).min(axis=1)
+        if truth.size
+        else np.full(found.size, np.inf)
+    )
+    conf = (
+        mine["confidence"].to_numpy(float) if "confidence" in mine else np.full(found.size, np.nan)
+    )
     v = speed(recording.positions)
     bells = find_bells(find_extrema(v), v)
     bell_starts = bells["start"].to_numpy(float)
@@ -305,4 +316,6 @@ def evaluate_decomposition(
         "sst": sst,
         "rate": rate,
         "noise": float(recording.params["noise"]),
+        "confidence_near": conf[gap <= tolerance].tolist(),
+        "confidence_far": conf[gap > tolerance].tolist(),
     }
