@@ -33,6 +33,7 @@ from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
 from kinelab.kinematics import speed
 from kinelab.markersets import Recognition, recognise
+from kinelab.overlapping import overlapping_reaches
 from kinelab.plot import plot_pose, plot_speed_bells, plot_timeline
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
 from kinelab.sample_data import SyntheticRecording, synthetic_dancer
@@ -68,6 +69,7 @@ __all__ = [
     "joint_skeleton",
     "load",
     "make_positions",
+    "overlapping_reaches",
     "plot_pose",
     "plot_speed_bells",
     "plot_timeline",

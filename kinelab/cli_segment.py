@@ -19,6 +19,23 @@ __all__ = [
 ]
 
 OUTPUT_FILES = ("segments.csv", "params.json")
+#: Columns of ``submovements.csv`` (``--submovements``): seconds, metres, m/s.
+SUBMOVEMENT_CSV_COLUMNS = (
+    "joint",
+    "start",
+    "peak",
+    "end",
+    "amplitude",
+    "confidence",
+    "duration",
+    "peak_speed",
+    "direction_x",
+    "direction_y",
+    "direction_z",
+    "group",
+    "kept",
+    "dependent_on",
+)
 FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
 
 
@@ -38,6 +55,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--figures",
         action="store_true",
         help="also write speed_bells.png, timeline.png and animation.html (plays in any browser)",
+    )
+    p.add_argument(
+        "--submovements",
+        action="store_true",
+        help=(
+            "decompose each joint's velocity into minimum-jerk submovements and prune those "
+            "instead of bells; also writes submovements.csv"
+        ),
     )
     add_segment_options(p)
     p.set_defaults(func=_cmd_segment)
@@ -132,6 +157,8 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     if args.min_distance is not None:
         options["min_distance"] = args.min_distance
     options.update(parse_rule_params(args.rule_param))
+    if getattr(args, "submovements", False):
+        options["level"] = "submovement"
     return options
 
 
@@ -164,6 +191,12 @@ def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: st
     # segments.csv always describes that table (an interrupted run leaves no mismatched pair).
     (out / "params.json").unlink(missing_ok=True)
     result.to_csv(out / "segments.csv")
+    if result.submovements is not None:
+        (out / "submovements.csv").unlink(missing_ok=True)
+        with atomic_path(out / "submovements.csv") as tmp:
+            result.submovements.loc[:, list(SUBMOVEMENT_CSV_COLUMNS)].to_csv(
+                tmp, index=False, float_format="%.9g", lineterminator="\n"
+            )
     params = dict(result.params, input=str(path))
     with atomic_path(out / "params.json") as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True) + "\n", encoding="utf-8")
@@ -201,10 +234,11 @@ def write_figures(
     from kinelab.plot import plot_speed_bells, plot_timeline
 
     written = []
+    overlay = True if getattr(result, "submovements", None) is not None else None
     kept = result.segments
     joints = list(dict.fromkeys(kept["joint"])) or None
     for name, draw in (
-        ("speed_bells.png", lambda: plot_speed_bells(result, joints)),
+        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
         ("timeline.png", lambda: plot_timeline(result)),
     ):
         artists = draw()
@@ -225,6 +259,8 @@ def _cmd_segment(args: argparse.Namespace) -> int:
     options = segment_options(args)
     result = segment_file(path, out, options, args.format)
     written = [out / name for name in OUTPUT_FILES]
+    if result.submovements is not None:
+        written.append(out / "submovements.csv")
     if args.figures:
         written += write_figures(result, out)
     print(result.summary())

@@ -23,7 +23,13 @@ from kinelab.kinematics import valid_runs
 from kinelab.validation import UNITS_TO_METRES, validate_positions
 from kinelab.waveforms import find_bells
 
-__all__ = ["decompose", "reconstruct", "SUBMOVEMENT_COLUMNS", "minimum_jerk_velocity"]
+__all__ = [
+    "decompose",
+    "reconstruct",
+    "submovement_bells",
+    "SUBMOVEMENT_COLUMNS",
+    "minimum_jerk_velocity",
+]
 
 #: Columns of the table returned by :func:`decompose`.
 SUBMOVEMENT_COLUMNS = (
@@ -133,6 +139,88 @@ def reconstruct(submovements: pd.DataFrame, times: np.ndarray, /, *, joint: str)
     for r in rows.itertuples(index=False):
         vec = r.amplitude * np.array([r.direction_x, r.direction_y, r.direction_z])
         out += minimum_jerk_velocity(t, start=r.start, duration=r.duration, amplitude=vec)
+    return out
+
+
+def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
+    """Submovements as a bells table, so that pruning and the figures can take them.
+
+    Parameters
+    ----------
+    submovements : pandas.DataFrame
+        A table from :func:`decompose`.
+    speed : xarray.DataArray
+        The joints' speed (m/s, dims ``("time", "marker")``) whose frames the indices
+        refer to.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :func:`kinelab.find_bells` — ``middle`` is the peak, ``peak_speed``
+        the submovement's own (1.875 · amplitude / duration), ``distance`` its amplitude,
+        the ``*_index`` columns the nearest frames, both kinds ``"submovement"`` — then
+        ``submovement`` (the row label in ``submovements``), ``confidence``, ``amplitude``,
+        ``direction_x/y/z`` and ``group``. Same order as ``submovements``.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        If the table lacks a column or ``speed`` has no time coordinate.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, xarray as xr
+    >>> t = np.arange(300) / 100.0
+    >>> v = xr.DataArray(np.zeros((300, 1)), dims=("time", "marker"),
+    ...                  coords={"time": t, "marker": ["RHand"]})
+    >>> subs = pd.DataFrame({"joint": ["RHand"], "group": [0], "start": [1.0],
+    ...     "peak": [1.25], "end": [1.5], "duration": [0.5], "amplitude": [0.2],
+    ...     "direction_x": [1.0], "direction_y": [0.0], "direction_z": [0.0],
+    ...     "peak_speed": [0.75], "confidence": [1.0]})
+    >>> submovement_bells(subs, v)[["start_index", "middle_index", "end_index", "distance"]]
+       start_index  middle_index  end_index  distance
+    0          100           125        150       0.2
+    """
+    need = ("joint", "start", "peak", "end", "duration", "amplitude", "peak_speed")
+    if not isinstance(submovements, pd.DataFrame):
+        raise KinelabError("submovements must be a pandas.DataFrame from kinelab.decompose")
+    missing = [c for c in need if c not in submovements.columns]
+    if missing:
+        raise KinelabError(f"submovements table lacks column(s) {', '.join(missing)}")
+    if not isinstance(speed, xr.DataArray) or "time" not in speed.coords:
+        raise KinelabError("speed must be an xarray.DataArray with a time coordinate (m/s)")
+    times = np.asarray(speed["time"].values, dtype=float)
+
+    def frame(x: pd.Series) -> np.ndarray:
+        i = np.searchsorted(times, x.to_numpy(float))
+        i = np.clip(i, 1, max(1, times.size - 1))
+        before = np.abs(x.to_numpy(float) - times[i - 1]) <= np.abs(times[i] - x.to_numpy(float))
+        return np.clip(np.where(before, i - 1, i), 0, times.size - 1).astype(np.int64)
+
+    s = submovements
+    out = pd.DataFrame(
+        {
+            "joint": s["joint"].astype(str).astype(object).to_numpy(),
+            "start": s["start"].to_numpy(float),
+            "middle": s["peak"].to_numpy(float),
+            "end": s["end"].to_numpy(float),
+            "peak_speed": s["peak_speed"].to_numpy(float),
+            "distance": s["amplitude"].to_numpy(float),
+            "duration": s["duration"].to_numpy(float),
+            "start_index": frame(s["start"]),
+            "middle_index": frame(s["peak"]),
+            "end_index": frame(s["end"]),
+            "start_kind": "submovement",
+            "end_kind": "submovement",
+            "submovement": s.index.to_numpy(),
+        }
+    )
+    for c in ("confidence", "amplitude", "direction_x", "direction_y", "direction_z", "group"):
+        if c in s.columns:
+            out[c] = s[c].to_numpy()
+    out["start_kind"] = out["start_kind"].astype(object)
+    out["end_kind"] = out["end_kind"].astype(object)
+    out.attrs = dict(submovements.attrs)
     return out
 
 

@@ -883,6 +883,7 @@ def plot_speed_bells(
     notes: str | bool | None = "auto",
     title: str | bool | None = True,
     legend: bool = True,
+    submovements: Any = None,
 ) -> PlotArtists:
     """Speed of chosen joints over time with their bells (the paper's figure 2).
 
@@ -909,6 +910,10 @@ def plot_speed_bells(
         Draw the legend (right of the axes): each joint's colour and its kept/removed
         counts, and what the filled and faint bells mean. Without it, ``notes="summary"``
         is drawn as ``"all"``.
+    submovements : pandas.DataFrame or True, optional
+        Overlay minimum-jerk submovements (a :func:`kinelab.decompose` table; True: the
+        result's own ``submovements``): each one's speed drawn thin under the measured
+        speed, and the speed of their sum dashed.
 
     Returns
     -------
@@ -918,7 +923,9 @@ def plot_speed_bells(
         ``"marks"`` {(joint, "kept" or "removed"): {"start"/"middle"/"end": Line2D}},
         ``"notes"`` {bell index: Text} for every removed bell shown (with "all" its own
         note, at its middle; with "summary" its joint's legend entry),
-        ``"notes_mode"`` ("all", "summary" or None), ``"legend"`` (Legend or None).
+        ``"notes_mode"`` ("all", "summary" or None), ``"legend"`` (Legend or None); with
+        ``submovements``, ``"submovements"`` {joint: [Line2D, ...]} and
+        ``"submovement_sum"`` {joint: Line2D}.
 
     Notes
     -----
@@ -1091,18 +1098,51 @@ def plot_speed_bells(
                 )
     if mode == "summary":
         note_texts = {index: entry[joint] for index, joint, *_ in removed_rows}
-    return PlotArtists(
-        fig,
-        ax,
-        {
-            "lines": lines,
-            "fills": fills,
-            "marks": marks,
-            "notes": note_texts,
-            "notes_mode": mode,
-            "legend": made_legend,
-        },
-    )
+    artists = {
+        "lines": lines,
+        "fills": fills,
+        "marks": marks,
+        "notes": note_texts,
+        "notes_mode": mode,
+        "legend": made_legend,
+    }
+    if submovements is not None and submovements is not False:
+        artists.update(_draw_submovements(ax, result, submovements, chosen, colours, t))
+    return PlotArtists(fig, ax, artists)
+
+
+def _draw_submovements(
+    ax: Any, result: Any, table: Any, chosen: list[str], colours: dict[str, Any], t: np.ndarray
+) -> dict[str, Any]:
+    """Each submovement's speed (thin) and the speed of their sum (dashed), per joint."""
+    from kinelab.decompose import minimum_jerk_velocity, reconstruct
+
+    if table is True:
+        table = getattr(result, "submovements", None)
+        if table is None:
+            raise KinelabError("this result has no submovements: segment(..., level='submovement')")
+    if not isinstance(table, pd.DataFrame):
+        raise KinelabError("submovements must be a table from kinelab.decompose (or True)")
+    parts: dict[str, list[Any]] = {}
+    sums: dict[str, Any] = {}
+    for name in chosen:
+        rows = table[table["joint"].astype(str) == name]
+        if rows.empty:
+            continue
+        parts[name] = [
+            ax.plot(
+                t,
+                minimum_jerk_velocity(t, start=r.start, duration=r.duration, amplitude=r.amplitude),
+                color=colours[name],
+                lw=0.8,
+                alpha=0.55,
+                zorder=1.5,
+            )[0]
+            for r in rows.itertuples(index=False)
+        ]
+        total = np.linalg.norm(reconstruct(rows, t, joint=name), axis=1)
+        sums[name] = ax.plot(t, total, color=colours[name], lw=1.2, ls="--", zorder=2.5)[0]
+    return {"submovements": parts, "submovement_sum": sums}
 
 
 def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

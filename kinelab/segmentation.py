@@ -26,6 +26,9 @@ from kinelab.validation import validate_positions
 
 __all__ = ["segment", "Segmentation", "CSV_COLUMNS"]
 
+#: What :func:`segment` can prune (``level``).
+LEVELS = ("bells", "submovement")
+
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
 CSV_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on")
 
@@ -49,6 +52,10 @@ class Segmentation:
         ``dependent_on`` (str, ``""`` when kept).
     params : dict
         Every parameter used, JSON-serialisable (see :func:`segment`).
+    submovements : pandas.DataFrame or None
+        With ``level="submovement"``: the :func:`kinelab.decompose` table with the pruning
+        verdict (``kept``, ``dependent_on``); then :attr:`bells` holds the same
+        submovements as bells (``middle`` = peak, ``distance`` = amplitude). None otherwise.
     """
 
     joints: xr.Dataset
@@ -57,6 +64,7 @@ class Segmentation:
     extrema: pd.DataFrame
     bells: pd.DataFrame
     params: dict[str, Any] = field(default_factory=dict)
+    submovements: pd.DataFrame | None = None
 
     # ------------------------------------------------------------------ views
     @property
@@ -213,6 +221,7 @@ def segment(
     rest_speed: float | None = None,
     min_distance: float | None = None,
     edges: bool = True,
+    level: str = "bells",
     **rule_params: Any,
 ) -> Segmentation:
     """Segment a recording into attention points: bells of joint speed, pruned.
@@ -238,6 +247,12 @@ def segment(
         default of :func:`kinelab.extrema.find_extrema`.
     edges : bool, default True
         Let the first/last valid samples bound bells (movements cut by the recording).
+    level : {"bells", "submovement"}, default "bells"
+        What is pruned: the paper's bells, or the minimum-jerk submovements of
+        :func:`kinelab.decompose` (same ``cutoff``, ``max_gap``, ``rest_speed`` and
+        ``min_distance``; overlapping movements get their own onsets). With
+        ``"submovement"`` the result's ``submovements`` holds the decomposition and
+        ``params`` records ``level`` and the ``decompose`` settings.
     **rule_params
         Parameters of the pruning rule, e.g. ``min_overlap`` (fraction) or ``max_links``.
 
@@ -303,7 +318,7 @@ def segment(
 
     validate_positions(ds)  # for dask data, ±inf is checked as the chunks are computed
     request = _Request.check(
-        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
+        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params, level=level
     )
     if _is_dask(ds["position"]):
         from kinelab.batch import _segment_chunked
@@ -331,6 +346,7 @@ class _Request:
     rule_params: dict[str, Any]
     rule_name: str
     used_rule_params: dict[str, Any]
+    level: str = "bells"
 
     @classmethod
     def check(
@@ -344,15 +360,19 @@ class _Request:
         edges: bool,
         rule_params: dict[str, Any],
         /,
+        *,
+        level: str = "bells",
     ) -> _Request:
         """Check the rule and its parameters (before any computation: fail fast).
 
         The arguments are :func:`segment`'s settings, in its order.
         """
+        if level not in LEVELS:
+            raise KinelabError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")
         rule_func, rule_name = _resolve(rule)
         used = _bind(rule_func, rule_name, rule_params)
         settings = (model, rule, cutoff, max_gap, rest_speed, min_distance, edges)
-        return cls(*settings, dict(rule_params), rule_name, used)
+        return cls(*settings, dict(rule_params), rule_name, used, level)
 
     def finish(self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray) -> Segmentation:
         """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record."""
@@ -368,7 +388,20 @@ class _Request:
         if self.min_distance is not None:
             extrema_kw["min_distance"] = self.min_distance
         extrema = find_extrema(v, **extrema_kw)
-        bells = find_bells(extrema, v)
+        subs = None
+        if self.level == "submovement":
+            from kinelab.decompose import decompose, submovement_bells
+
+            subs = decompose(
+                joints,
+                cutoff=self.cutoff,
+                max_gap=self.max_gap,
+                rest_speed=extrema.attrs["rest_speed"],
+                min_distance=extrema.attrs["min_distance"],
+            )
+            bells = submovement_bells(subs, v)
+        else:
+            bells = find_bells(extrema, v)
         pruned = prune(bells, v, rule=self.rule, skeleton=sk, **self.rule_params)
 
         params: dict[str, Any] = {
@@ -386,9 +419,23 @@ class _Request:
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
         }
+        if subs is not None:  # the default (bells) record is unchanged
+            params["level"] = self.level
+            params["decompose"] = _jsonable(dict(subs.attrs))
+            verdict = pruned.set_index("submovement")
+            subs = subs.assign(
+                kept=verdict["kept"].reindex(subs.index).to_numpy(dtype=bool),
+                dependent_on=verdict["dependent_on"].reindex(subs.index).to_numpy(),
+            )
         json.dumps(params)  # guarantee: raises here rather than in a user's save step
         return Segmentation(
-            joints=joints, skeleton=sk, speed=v, extrema=extrema, bells=pruned, params=params
+            joints=joints,
+            skeleton=sk,
+            speed=v,
+            extrema=extrema,
+            bells=pruned,
+            params=params,
+            submovements=subs,
         )
 
 

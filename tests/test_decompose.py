@@ -158,3 +158,75 @@ def test_benchmark_numbers_on_held_out_seeds() -> None:
     assert f1["clean"] >= 0.85
     assert f1["noisy"] >= f1["bells"] + 0.1
     assert 1 - sse / sst >= 0.97
+
+
+# ------------------------------------------------------------------ the pipeline and the CLI
+def _pair_on_two_joints():
+    return reach_positions(
+        [
+            Reach(1.0, 0.6, (0.2, 0.0, 0.0), ("RElbow", "RHand")),
+            Reach(1.2, 0.5, (0.0, 0.15, 0.05), ("RHand",)),
+        ],
+        joints=["RElbow", "RHand"],
+        rate=RATE,
+        duration=3.0,
+    )
+
+
+def test_segment_at_submovement_level_prunes_submovements() -> None:
+    ds = _pair_on_two_joints()
+    bells = kinelab.segment(ds)
+    subs = kinelab.segment(ds, level="submovement")
+    # the default is untouched: no level in its record, no submovements
+    assert bells.submovements is None and "level" not in bells.params
+    assert subs.params["level"] == "submovement"
+    assert subs.params["decompose"]["penalty"] == 1.5
+    kept = subs.segments
+    np.testing.assert_allclose(kept["start"], [1.0, 1.2], atol=0.02)
+    assert set(kept["joint"]) == {"RHand"}  # the elbow's submovement depends on the hand
+    table = subs.submovements
+    assert list(table["kept"]) == [False, True, True]
+    assert list(table["dependent_on"]) == ["RHand", "", ""]
+    with pytest.raises(kinelab.KinelabError):
+        kinelab.segment(ds, level="submovements")
+
+
+def test_plot_overlays_the_submovements() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    result = kinelab.segment(_pair_on_two_joints(), level="submovement")
+    out = kinelab.plot_speed_bells(result, ["RHand"], submovements=True)
+    assert len(out["submovements"]["RHand"]) == 2
+    dashed = out["submovement_sum"]["RHand"]
+    assert dashed.get_linestyle() == "--"
+    # the sum lies on the measured speed
+    speed = result.speed.sel(marker="RHand").values
+    assert np.nanmax(np.abs(dashed.get_ydata() - speed)) < 0.02
+    plt.close(out.figure)
+    with pytest.raises(kinelab.KinelabError):
+        kinelab.plot_speed_bells(kinelab.segment(_pair_on_two_joints()), submovements=True)
+
+
+def test_cli_writes_submovements_csv(tmp_path) -> None:
+    import json
+
+    from kinelab.cli import main
+
+    ds = _pair_on_two_joints()
+    src = tmp_path / "pair.nc"
+    kinelab.save(ds, src)
+    out = tmp_path / "out"
+    assert main(["segment", str(src), "--out", str(out), "--submovements"]) == 0
+    table = pd.read_csv(out / "submovements.csv", keep_default_na=False)
+    assert list(table.columns[:6]) == ["joint", "start", "peak", "end", "amplitude", "confidence"]
+    assert len(table) == 3
+    np.testing.assert_allclose(table.loc[table.joint == "RHand", "start"], [1.0, 1.2], atol=0.02)
+    params = json.loads((out / "params.json").read_text())
+    assert params["level"] == "submovement" and params["decompose"]["durations"] == [0.1, 2.0]
+    plain = tmp_path / "plain"
+    assert main(["segment", str(src), "--out", str(plain)]) == 0
+    assert not (plain / "submovements.csv").exists()
+    assert "level" not in json.loads((plain / "params.json").read_text())

@@ -27,6 +27,7 @@ EXPECTED = [
     "06_pruning_rules.ipynb",
     "07_why_bells.ipynb",
     "08_real_recordings.ipynb",
+    "09_submovements.ipynb",
 ]
 PATHS = [NOTEBOOKS / name for name in EXPECTED]
 IDS = [p.stem for p in PATHS]
@@ -39,7 +40,9 @@ KNOWN_PARAMETERS = {
     "KINELAB_NB_RUNS",
 }
 #: Code that reads data (a recording, the synthetic dancer or the real-data folder).
-LOADS_DATA = re.compile(r"kinelab\.load\(|synthetic_dancer\(|SHARED\b|read_labelled_segments\(")
+LOADS_DATA = re.compile(
+    r"kinelab\.load\(|synthetic_dancer\(|overlapping_reaches\(|SHARED\b|read_labelled_segments\("
+)
 #: Absolute paths: POSIX roots, home folders, Windows drives, file URLs.
 ABSOLUTE = re.compile(
     r"""(?:["'`(\s]|^)(?:/(?:tmp|work|home|Users|usr|var|etc|opt|mnt|root|data|shared)\b"""
