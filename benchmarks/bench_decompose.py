@@ -23,9 +23,11 @@ are timed alternately (3 repeats); reported: seconds, times real time, and the r
 decompose / bells (median of the per-repeat ratios). Goal: >= 50x real time.
 
 Part 3 -- the hand-labelled vMCI pick-and-place runs (subjects 1 and 2, 15 runs, 60 Hz):
-the boundaries (starts and ends) of the right hand's submovements against the labels
-(union level) at +-100 and +-200 ms, beside the kept hand bells of ``kinelab.segment``
-(the bell level). Goal: not worse than the bell level by more than 0.01 F1.
+``kinelab.segment(ds, level="submovement")``: the boundaries of the right hand's kept
+submovements (``kinelab.decompose.submovement_boundaries``: every onset, and every end no
+other submovement overlaps) against the labels (union level) at +-100 and +-200 ms, beside
+the kept hand bells of ``kinelab.segment(ds)`` (the bell level). Goal: not worse than the
+bell level by more than 0.01 F1.
 
 The published SSSUMO figures (Rudakov, Shock, Lappi & Cowley 2025, arXiv 2507.08028; onset
 F1 within +-5 samples at 60 Hz on *their* generator of overlapped minimum-jerk
@@ -183,9 +185,8 @@ def part2(repeats: int = 3) -> dict[str, Any]:
 
 
 def part3(data: Path) -> dict[str, Any] | None:
-    import numpy as np
-
-    from kinelab import KinelabWarning, decompose, joint_centres, load, segment
+    from kinelab import KinelabWarning, load, segment
+    from kinelab.decompose import submovement_boundaries
     from kinelab.scoring import (
         evaluate_labelled,
         pooled_scores,
@@ -209,9 +210,9 @@ def part3(data: Path) -> dict[str, Any] | None:
                 folder / f"subject{subject}_run{r}_manually_segmented.json"
             )
             bells = segment_boundaries(segment(ds).bells, joints=["RHand"])
-            hand = joint_centres(ds, model="vmci-arm").sel(marker=["RHand"])
-            subs = decompose(hand, **PIPELINE_SETTINGS)
-            found = np.unique(np.r_[subs["start"].to_numpy(), subs["end"].to_numpy()])
+            result = segment(ds, level="submovement")
+            kept = result.submovements[result.submovements["kept"].to_numpy(dtype=bool)]
+            found = submovement_boundaries(kept, joints=["RHand"])
             kw = {
                 "first_frame": int(ds.attrs["first_frame"]),
                 "rate": float(ds.attrs["rate"]),
@@ -233,24 +234,20 @@ def part3(data: Path) -> dict[str, Any] | None:
     return {m: {str(t): v for t, v in d.items()} for m, d in pooled.items()}
 
 
-#: decompose() settings matching the pipeline's bells (rest 0.05 m/s, 2 cm), as
-#: segment(level="submovement") uses them.
-PIPELINE_SETTINGS: dict[str, Any] = {
-    "rest_speed": 0.05,
-    "min_distance": 0.02,
-    "min_amplitude": 0.02,
-}
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer seeds")
     parser.add_argument("--no-real", action="store_true", help="skip the vMCI recordings")
     parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    parser.add_argument("--parts", default="123", help="which parts to run (default 123)")
     args = parser.parse_args()
     tuning, report = (range(0, 5), range(100, 110)) if args.quick else (TUNING, REPORT)
-    results: dict[str, Any] = {"accuracy": part1(tuning, report), "speed": part2()}
-    if not args.no_real:
+    results: dict[str, Any] = {}
+    if "1" in args.parts:
+        results["accuracy"] = part1(tuning, report)
+    if "2" in args.parts:
+        results["speed"] = part2()
+    if "3" in args.parts and not args.no_real:
         results["vmci"] = part3(args.data)
     results["published_sssumo"] = PUBLISHED
     RESULTS.mkdir(parents=True, exist_ok=True)

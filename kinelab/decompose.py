@@ -27,6 +27,7 @@ __all__ = [
     "decompose",
     "reconstruct",
     "submovement_bells",
+    "submovement_boundaries",
     "SUBMOVEMENT_COLUMNS",
     "minimum_jerk_velocity",
 ]
@@ -222,6 +223,51 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
     out["end_kind"] = out["end_kind"].astype(object)
     out.attrs = dict(submovements.attrs)
     return out
+
+
+def submovement_boundaries(
+    submovements: pd.DataFrame, /, *, joints: list[str] | None = None
+) -> np.ndarray:
+    """Boundary times (s) of submovements: every onset, and every end not overlapped.
+
+    Parameters
+    ----------
+    submovements : pandas.DataFrame
+        A table from :func:`decompose` (``joint``, ``start``, ``end``).
+    joints : list of str, optional
+        Joints whose submovements count; default all.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique times: the start of every submovement, and the end of those that no
+        other submovement of the same joint overlaps (the next one starts after it ends):
+        where two movements overlap, the boundary between them is the second one's onset,
+        not the first one's end — as a bell boundary is one time, not two.
+
+    Examples
+    --------
+    >>> subs = pd.DataFrame({"joint": ["RHand"] * 3, "start": [1.0, 1.3, 3.0],
+    ...                      "end": [1.6, 1.8, 3.5]})
+    >>> submovement_boundaries(subs).tolist()
+    [1.0, 1.3, 1.8, 3.0, 3.5]
+    """
+    if not isinstance(submovements, pd.DataFrame) or not {"joint", "start", "end"} <= set(
+        submovements.columns
+    ):
+        raise KinelabError("submovements must be a table with columns joint, start, end")
+    rows = submovements
+    if joints is not None:
+        rows = rows[rows["joint"].astype(str).isin([str(j) for j in joints])]
+    out = []
+    for _, g in rows.groupby(rows["joint"].astype(str), sort=True):
+        start = g["start"].to_numpy(float)
+        end = g["end"].to_numpy(float)
+        later = start[None, :] > start[:, None]
+        overlapped = (later & (start[None, :] < end[:, None])).any(axis=1)
+        out += [start, end[~overlapped]]
+    times = np.concatenate(out) if out else np.zeros(0)
+    return np.unique(times[np.isfinite(times)])
 
 
 @dataclass(frozen=True)
