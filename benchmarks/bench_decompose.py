@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_decompose.py [--quick] [--no-real] [--data ../shared/data]
 
 Part 1 -- accuracy on randomised overlapping minimum-jerk movements
-(:func:`kinelab.overlapping.overlapping_reaches`: 6 bouts of 1-4 submovements, overlap
+(:func:`kinelab.overlapping_reaches`: 6 bouts of 1-4 submovements, overlap
 0-90 % of the shorter, durations 0.25-0.9 s, amplitudes 3-30 cm, directions uniform in 3-D,
 rate 60-120 Hz, white marker noise 0.3-1 mm, or none). Submovement onsets are matched
 one-to-one with the true onsets within +-83 ms and within +-5 samples (SSSUMO's
@@ -64,8 +64,8 @@ def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
     import numpy as np
 
     from kinelab import decompose
-    from kinelab.overlapping import evaluate_decomposition, overlapping_reaches
-    from kinelab.scoring import pooled_scores
+    from kinelab.evaluation import pooled_scores
+    from kinelab.synthetic.overlapping import evaluate_decomposition, overlapping_reaches
 
     evs = []
     for seed in seeds:
@@ -136,7 +136,7 @@ def part2(repeats: int = 3) -> dict[str, Any]:
     import numpy as np
 
     from kinelab import decompose, find_bells, find_extrema, speed
-    from kinelab.overlapping import overlapping_reaches
+    from kinelab.synthetic.overlapping import overlapping_reaches
 
     rec = overlapping_reaches(seed=7, n_bouts=30, rate=100.0, noise=0.5)
     ds = rec.positions
@@ -187,7 +187,7 @@ def part2(repeats: int = 3) -> dict[str, Any]:
 def part3(data: Path) -> dict[str, Any] | None:
     from kinelab import KinelabWarning, load, segment
     from kinelab.decompose import submovement_boundaries
-    from kinelab.scoring import (
+    from kinelab.evaluation import (
         evaluate_labelled,
         pooled_scores,
         read_labelled_segments,

@@ -16,12 +16,12 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab.bells import find_bells
 from kinelab.errors import KinelabError
 from kinelab.extrema import find_extrema
-from kinelab.kinematics import speed as joint_speed
-from kinelab.kinematics import valid_runs
-from kinelab.validation import UNITS_TO_METRES, validate_positions
-from kinelab.waveforms import find_bells
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.speed import speed as joint_speed
+from kinelab.speed import valid_runs
 
 __all__ = [
     "decompose",
@@ -416,7 +416,7 @@ def decompose(
 
     Examples
     --------
-    >>> from kinelab.overlapping import overlapping_reaches
+    >>> from kinelab.synthetic.overlapping import overlapping_reaches
     >>> rec = overlapping_reaches(seed=3, n_bouts=1, per_bout=(2, 2), noise=0.0, rate=100.0)
     >>> rec.truth[["start", "duration", "overlap"]].round(2).values.tolist()
     [[1.04, 0.63, nan], [1.34, 0.73, 0.53]]

@@ -8,9 +8,9 @@ import pytest
 
 import kinelab
 from kinelab.decompose import SUBMOVEMENT_COLUMNS, decompose, reconstruct
-from kinelab.overlapping import evaluate_decomposition, overlapping_reaches
-from kinelab.scoring import pooled_scores
-from kinelab.testing import Reach, reach_positions
+from kinelab.evaluation import pooled_scores
+from kinelab.synthetic.overlapping import evaluate_decomposition, overlapping_reaches
+from kinelab.synthetic.reaches import Reach, reach_positions
 
 RATE = 100.0
 

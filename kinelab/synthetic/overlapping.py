@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from kinelab.dataset import make_positions
 from kinelab.errors import KinelabError
+from kinelab.model.positions import make_positions
 
 __all__ = ["OverlappingReaches", "evaluate_decomposition", "overlapping_reaches", "true_velocity"]
 
@@ -259,7 +259,7 @@ def evaluate_decomposition(
     Returns
     -------
     dict
-        ``onset`` and ``onset_samples``: :func:`kinelab.testing.score_boundaries` of the
+        ``onset`` and ``onset_samples``: :func:`kinelab.synthetic.reaches.score_boundaries` of the
         submovement starts against the true starts at the two tolerances;
         ``bells_onset`` and ``bells_onset_samples``: the same for the starts of the bells
         of kinelab's default pipeline (``speed`` → ``find_extrema`` → ``find_bells``) on
@@ -278,11 +278,11 @@ def evaluate_decomposition(
     >>> e["onset"]["f1"], e["r2"] > 0.99
     (1.0, True)
     """
+    from kinelab.bells import find_bells
     from kinelab.decompose import reconstruct
     from kinelab.extrema import find_extrema
-    from kinelab.kinematics import speed
-    from kinelab.testing import score_boundaries
-    from kinelab.waveforms import find_bells
+    from kinelab.speed import speed
+    from kinelab.synthetic.reaches import score_boundaries
 
     rate = float(recording.positions.attrs["rate"])
     truth = recording.truth["start"].to_numpy(float)
