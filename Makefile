@@ -8,18 +8,31 @@ STAMP  := $(VENV)/.kinelab-installed
 SAMPLE := data_samples/dancer_30s.c3d
 OUT    ?= out/demo
 
-.PHONY: help install demo test lint format samples bench bench-quick fuzz clean
+VIEWER := kinelab/viz/static/viewer.js
+VIEWER_SOURCES := $(wildcard js/src/*.js) js/package.json js/package-lock.json
+
+.PHONY: help install viewer demo test test-js lint format samples bench bench-quick fuzz clean
 
 help:
 	@echo "make demo     set up .venv and run kinelab on the bundled sample (outputs in $(OUT))"
 	@echo "make test     set up .venv and run the whole test suite (lint, unit, real data, notebooks)"
+	@echo "make viewer   build the WebGL viewer bundle (npm ci + esbuild in js/)"
 	@echo "make lint     ruff check + format check"
 	@echo "make samples  regenerate data_samples/ (byte-for-byte reproducible)"
 	@echo "make bench    speed, memory and accuracy benchmarks (ratios against same-run baselines)"
 	@echo "make bench-quick  the same on short recordings only (1 min), a few minutes in all"
 	@echo "make fuzz     fuzz every reader for FUZZ_MINUTES (default 5); failures kept in tests/"
 
-$(STAMP): pyproject.toml
+# The WebGL viewer: npm packages pinned in js/package-lock.json, bundled by esbuild into one ES
+# module shipped inside the Python package (package-data; gitignored, rebuilt when js/ changes).
+$(VIEWER): $(VIEWER_SOURCES)
+	@command -v npm >/dev/null 2>&1 || { echo "make: npm is needed to build the viewer (apt-get install nodejs npm)" >&2; exit 1; }
+	cd js && npm ci --no-audit --no-fund --loglevel=error && npm run --silent build
+	@touch $@
+
+viewer: $(VIEWER)
+
+$(STAMP): pyproject.toml $(VIEWER)
 	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "kinelab needs Python >= 3.10")'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
@@ -28,13 +41,17 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-demo: $(STAMP)
+demo: $(STAMP) $(VIEWER)
 	$(BIN)/kinelab info $(SAMPLE)
 	$(BIN)/kinelab segment $(SAMPLE) --out $(OUT) --figures
 	@echo "kinelab demo outputs are in $(abspath $(OUT))"
 
-test: $(STAMP) lint
+test: $(STAMP) $(VIEWER) lint test-js
 	$(BIN)/python -m pytest
+
+# Unit tests of the viewer's pure functions (node's own test runner, no browser).
+test-js: $(VIEWER)
+	cd js && node --test test/
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -67,4 +84,4 @@ fuzz: $(STAMP)
 	$(BIN)/python fuzz/run.py --minutes $(FUZZ_MINUTES)
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis js/node_modules $(VIEWER)

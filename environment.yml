@@ -17,6 +17,7 @@ dependencies:
   - ezc3d>=1.5
   - tqdm>=4.60
   - dask>=2023.6
+  - anywidget>=0.9
   - jupyterlab>=4.0
   - ipykernel>=6.0
   - pytest>=7.4

@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``animate`` sub-command to the parser."""
     p = sub.add_parser(
         "animate",
-        help="render the attention-point animation to .html (any browser), .gif or .mp4",
+        help="the attention-point viewer as .html (WebGL, any browser), or a .gif/.mp4 animation",
         description=(
             "Segments the recording (same options as `kinelab segment`) and renders the stick "
             "figure with the attention points highlighted while their bell is active."
@@ -25,8 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("input", help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc)")
     p.add_argument("--out", required=True, help="output file: .html, .gif or .mp4 (needs ffmpeg)")
-    p.add_argument("--fps", type=float, help="frames per second (default 15 html, 10 gif, 25 mp4)")
-    p.add_argument("--dpi", type=float, help="resolution of the frames")
+    p.add_argument("--fps", type=float, help=".gif/.mp4: frames per second (default 10 gif, 25 mp4)")
+    p.add_argument("--dpi", type=float, help=".gif/.mp4: resolution of the frames")
     p.add_argument(
         "--view", default="front", help="front, back, side, left, top, or AZIMUTH,ELEVATION"
     )

@@ -1,0 +1,1 @@
+"""Visualisation: the WebGL viewer (:mod:`kinelab.viz.webgl`)."""

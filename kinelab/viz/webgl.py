@@ -1,0 +1,544 @@
+"""The WebGL attention-point viewer: its data payload and its self-contained HTML page.
+
+One JavaScript module (three.js, bundled by esbuild from the npm packages pinned in
+``js/package-lock.json`` into ``kinelab/viz/static/viewer.js`` by ``make``) draws the
+joints, the skeleton and the attention points, in two hosts:
+
+- the exported page (:func:`viewer_html`, :func:`write_viewer_html`, used by
+  :func:`kinelab.export_animation` for ``.html``): the bundle inlined in a
+  ``<script type="module">``, the data as JSON in a ``<script type="application/json">``;
+  the page makes no network request;
+- the notebook (:class:`kinelab.widgets.AttentionPlayer`): the same module as an anywidget.
+
+:func:`viewer_payload` builds the data: joint positions in the display frame (metres, z up,
+:func:`kinelab.plot.display_frame`) quantised to int16 per coordinate channel with an offset
+and a step (:data:`POSITION_STEP`, 0.5 mm: the rounding error is at most 0.25 mm), delta
+coded along time and deflated (zlib, base64); the browser inflates it with its native
+``DecompressionStream``. Speeds (1 mm/s steps), skeleton edges, every bell (kept and
+removed), the subject of each joint, props, joint colours and the named views go with it.
+
+Size: about 0.4 MB per recorded minute for 39 raw markers at 100 Hz with 0.5 mm noise
+(the noise dominates what is left after delta coding), 0.15 MB for 20 joint centres, plus
+the bundle (about 0.5 MB, once per page).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import re
+import zlib
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinelab.errors import KinelabError
+
+__all__ = [
+    "POSITION_STEP",
+    "SPEED_STEP",
+    "bundle_path",
+    "read_bundle",
+    "viewer_payload",
+    "bells_payload",
+    "speed_payload",
+    "decode_channels",
+    "viewer_html",
+    "write_viewer_html",
+]
+
+#: Quantisation step of the positions in m (the largest rounding error is half of it).
+POSITION_STEP = 0.0005
+
+#: Quantisation step of the speeds in m/s.
+SPEED_STEP = 0.001
+
+#: Stand-in for a missing sample (NaN) in the int16 channels.
+MISSING = -32768
+
+_UNITS_TO_METRES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+_SUBJECT_COLOURS = ("#4d4d4d", "#1764ab", "#a63603", "#238b45")
+_PROGRESS_LUT_SIZE = 32
+
+
+def bundle_path() -> Path:
+    """Path of the built viewer bundle (``kinelab/viz/static/viewer.js``).
+
+    Returns
+    -------
+    pathlib.Path
+        The ES module built by ``make`` (``npm ci`` and esbuild in ``js/``); it may not
+        exist in a source checkout that was never built.
+
+    Examples
+    --------
+    >>> bundle_path().name
+    'viewer.js'
+    """
+    return Path(__file__).with_name("static") / "viewer.js"
+
+
+def read_bundle() -> str:
+    """The viewer bundle's JavaScript source.
+
+    Returns
+    -------
+    str
+        The ES module text.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        When the bundle has not been built (run ``make`` in the repository).
+    """
+    path = bundle_path()
+    if not path.is_file():
+        raise KinelabError(
+            f"{str(path)!r}: the WebGL viewer is not built; run `make` in the kinelab "
+            "repository (it needs node and npm)"
+        )
+    return path.read_text(encoding="utf-8")
+
+
+# ----------------------------------------------------------------------------- encoding
+def _encode_channels(values: np.ndarray, step: float) -> dict[str, Any]:
+    """(channel, time) floats -> int16 deltas, deflated, base64; NaN -> :data:`MISSING`."""
+    values = np.asarray(values, dtype=float)
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(values)
+        lo = np.where(finite, values, np.inf).min(axis=1)
+        hi = np.where(finite, values, -np.inf).max(axis=1)
+    empty = ~np.isfinite(lo)
+    lo, hi = np.where(empty, 0.0, lo), np.where(empty, 0.0, hi)
+    offset = (lo + hi) / 2.0
+    widest = float(np.max(hi - lo)) if values.size else 0.0
+    step = max(float(step), widest / 65000.0)  # a 32 m range still fits in int16
+    q = np.rint((values - offset[:, None]) / step)
+    q = np.where(finite, q, MISSING).astype(np.int16)
+    first = np.zeros((q.shape[0], 1), dtype=np.int16)
+    with np.errstate(over="ignore"):
+        delta = np.diff(q, axis=1, prepend=first)  # int16 arithmetic wraps: exact inverse
+    raw = np.ascontiguousarray(delta, dtype="<i2").tobytes()
+    return {
+        "dtype": "int16",
+        "coding": "delta-zlib-base64",
+        "shape": [int(q.shape[0]), int(q.shape[1])],
+        "offset": [float(v) for v in offset],
+        "step": step,
+        "missing": MISSING,
+        "data": base64.b64encode(zlib.compress(raw, 6)).decode("ascii"),
+    }
+
+
+def decode_channels(block: dict[str, Any], /) -> np.ndarray:
+    """Decode a channel block of :func:`viewer_payload` (what the browser does), in Python.
+
+    Parameters
+    ----------
+    block : dict
+        ``payload["positions"]`` or ``payload["speed"]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Float array of shape ``block["shape"]`` (channel, time); NaN where missing.
+
+    Examples
+    --------
+    >>> import numpy as np, kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=2).positions)
+    >>> xyz = decode_channels(viewer_payload(seg)["positions"])  # display frame, m
+    >>> xyz.shape, bool(np.nanmax(xyz[2::3]) > 1.5)              # z up: the head above 1.5 m
+    ((60, 200), True)
+    """
+    if not isinstance(block, dict) or block.get("coding") != "delta-zlib-base64":
+        raise KinelabError("not a kinelab viewer channel block (coding 'delta-zlib-base64')")
+    shape = tuple(int(v) for v in block["shape"])
+    delta = np.frombuffer(zlib.decompress(base64.b64decode(block["data"])), dtype="<i2")
+    delta = delta.reshape(shape).astype(np.int64)
+    q = ((np.cumsum(delta, axis=1) + 32768) % 65536 - 32768).astype(np.int16)
+    offset = np.asarray(block["offset"], dtype=float)[:, None]
+    out = offset + q.astype(float) * float(block["step"])
+    out[q == int(block["missing"])] = np.nan
+    return out
+
+
+# ----------------------------------------------------------------------------- payload
+def _check(result: Any) -> None:
+    for needed in ("joints", "bells", "speed", "skeleton", "params"):
+        if not hasattr(result, needed):
+            raise KinelabError(
+                f"the WebGL viewer needs a kinelab Segmentation (from kinelab.segment), "
+                f"got {type(result).__name__}"
+            )
+
+
+def _names(result: Any) -> list[str]:
+    return [str(m) for m in result.joints["marker"].values]
+
+
+def _frames(result: Any, start: float | None, stop: float | None) -> slice:
+    times = np.asarray(result.joints["time"].values, dtype=float)
+    t0 = float(times[0]) if start is None else float(start)
+    t1 = float(times[-1]) if stop is None else float(stop)
+    if not (
+        math.isfinite(t0) and math.isfinite(t1) and times[0] - 1e-9 <= t0 <= t1 <= times[-1] + 1e-9
+    ):
+        raise KinelabError(
+            f"start/stop must satisfy {times[0]:g} <= start <= stop <= {times[-1]:g} s, "
+            f"got start={t0:g}, stop={t1:g}"
+        )
+    first = int(np.searchsorted(times, t0 - 1e-9))
+    last = int(np.searchsorted(times, t1 + 1e-9))
+    return slice(first, max(last, first + 1))
+
+
+def _hex(rgba: Sequence[float]) -> str:
+    r, g, b = (int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgba[:3])
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def _subjects(
+    names: Sequence[str], attrs: dict[str, Any]
+) -> tuple[list[int], list[str], list[bool]]:
+    """Subject index of each joint, the subject names, and which joints are props."""
+    prefixes = [n.split(":", 1)[0] if ":" in n else "" for n in names]
+    if any(prefixes):
+        subjects = list(dict.fromkeys(prefixes))
+    else:
+        subjects = [str(attrs.get("subject", ""))]
+        prefixes = [subjects[0]] * len(names)
+    index = {s: i for i, s in enumerate(subjects)}
+    props = ["prop" in p.lower() for p in prefixes]
+    return [index[p] for p in prefixes], subjects, props
+
+
+def bells_payload(result: Any, /, names: Sequence[str] | None = None) -> dict[str, list]:
+    """Every bell of a segmentation, column by column, for the viewer.
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation.
+    names : sequence of str, optional
+        Joint order of the viewer; default: the result's joints.
+
+    Returns
+    -------
+    dict
+        ``joint`` (index into ``names``), ``start``, ``middle``, ``end`` (s), ``peak``
+        (m/s), ``kept`` (bool) and ``dependent_on`` (joint index, -1 when kept or unknown),
+        one list each, sorted by start; bells of joints not in ``names`` are left out.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=4).positions)
+    >>> cols = bells_payload(seg)
+    >>> len(cols["start"]) == len(seg.bells), sum(cols["kept"]) == int(seg.bells["kept"].sum())
+    (True, True)
+    """
+    _check(result)
+    names = _names(result) if names is None else [str(n) for n in names]
+    index = {n: i for i, n in enumerate(names)}
+    bells = result.bells
+    out: dict[str, list] = {
+        k: [] for k in ("joint", "start", "middle", "end", "peak", "kept", "dependent_on")
+    }
+    if not len(bells):
+        return out
+    joint = bells["joint"].astype(str).map(index)
+    chosen = bells.loc[joint.notna()].assign(_j=joint[joint.notna()].astype(int))
+    chosen = chosen.sort_values(["start", "_j"], kind="stable")
+    depends = chosen["dependent_on"].astype(str).map(index).fillna(-1).astype(int)
+    out["joint"] = chosen["_j"].astype(int).tolist()
+    for key, column in (("start", "start"), ("middle", "middle"), ("end", "end")):
+        out[key] = [round(float(v), 4) for v in chosen[column]]
+    out["peak"] = [round(float(v), 4) for v in chosen["peak_speed"]]
+    out["kept"] = [bool(v) for v in chosen["kept"]]
+    out["dependent_on"] = depends.tolist()
+    return out
+
+
+def speed_payload(
+    result: Any, /, names: Sequence[str] | None = None, frames: slice | None = None
+) -> dict[str, Any]:
+    """The joints' speed (m/s) as a quantised channel block (one channel per joint).
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation (``result.speed``, m/s).
+    names : sequence of str, optional
+        Joint order; default: the result's joints.
+    frames : slice, optional
+        Frames sent; default: all.
+
+    Returns
+    -------
+    dict
+        A block for :func:`decode_channels` (step :data:`SPEED_STEP`).
+    """
+    _check(result)
+    names = _names(result) if names is None else list(names)
+    speed = result.speed.transpose("time", "marker").sel(marker=list(names))
+    values = np.asarray(speed.values, dtype=float)[frames if frames is not None else slice(None)]
+    return _encode_channels(values.T, SPEED_STEP)
+
+
+def viewer_payload(
+    result: Any,
+    /,
+    *,
+    start: float | None = None,
+    stop: float | None = None,
+    view: str | Sequence[float] = "front",
+    trail: float = 0.3,
+    follow: bool | None = None,
+    props: Iterable[str] | None = None,
+    autoplay: bool = False,
+    step: float = POSITION_STEP,
+) -> dict[str, Any]:
+    """Everything the WebGL viewer shows, as one JSON-serialisable dict.
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation to show (not modified).
+    start, stop : float, optional
+        First and last time sent, in s; default: the whole recording.
+    view : {"front", "side", "top", "back", "left"} or (float, float), default "front"
+        Initial camera: a named view (the front is inferred from left/right joint pairs as
+        in :func:`kinelab.plot.view_angles`) or ``(azimuth, elevation)`` in degrees (kept
+        as the view named ``"custom"``).
+    trail : float, default 0.3
+        Length in s of the path drawn behind each active joint (0 for none).
+    follow : bool, optional
+        Start with the camera following the body; default: when the body travels more
+        than 1 m (e.g. a sprint).
+    props : iterable of str, optional
+        Joints drawn faint, without bones (objects, not body parts); default: joints whose
+        subject prefix (``"Prop:Ball"``) contains "prop".
+    autoplay : bool, default False
+        Start playing when the page opens.
+    step : float, default :data:`POSITION_STEP`
+        Quantisation step of the positions, m (larger for ranges over 32 m).
+
+    Returns
+    -------
+    dict
+        Keys ``format`` ("kinelab-viewer"), ``version``, ``title``, ``rate`` (Hz), ``t0``
+        (s), ``n`` (frames), ``joints``, ``subject`` (index per joint), ``subjects``,
+        ``subject_colours``, ``prop`` (bool per joint), ``colours`` (hex per joint),
+        ``edges`` (index pairs), ``positions`` (channel 3·j + k = display axis k of joint
+        j, m), ``speed`` (one channel per joint, m/s), ``bells`` (:func:`bells_payload`),
+        ``views`` ({name: [azimuth, elevation]} in degrees), ``view``, ``axes`` (data axis
+        shown along display x, y, z), ``lut`` (bell-progress colours, start → end),
+        ``grey``, ``trail`` (s), ``follow``, ``autoplay``.
+
+    Notes
+    -----
+    Sizes of a highlighted point follow the bell's weight (0 at its start and end, 1 at
+    its middle) and its colour the progress through the bell, as
+    :func:`kinelab.plot.bell_state` and :func:`kinelab.plot.point_style` do; the browser
+    computes them from the bells at each frame. Positions are those of the recording's
+    frames (no resampling); the viewer shows the frame nearest the playback time.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=2).positions)
+    >>> p = viewer_payload(seg)
+    >>> p["n"], len(p["joints"]), p["positions"]["shape"]
+    (200, 20, [60, 200])
+    """
+    from kinelab.plot import display_frame, joint_colours, point_style, view_angles
+
+    _check(result)
+    named = ("front", "side", "top", "back", "left")
+    if isinstance(view, str) and view not in named:
+        raise KinelabError(f"view must be one of {', '.join(named)} or (azimuth, elevation)")
+    trail = float(trail or 0.0)
+    if not (math.isfinite(trail) and trail >= 0):
+        raise KinelabError(f"trail must be a duration >= 0 in s, got {trail}")
+    step = float(step)
+    if not (math.isfinite(step) and step > 0):
+        raise KinelabError(f"step must be a positive length in m, got {step}")
+    names = _names(result)
+    joints = result.joints
+    units = str(joints.attrs.get("units", "m"))
+    if units not in _UNITS_TO_METRES:
+        raise KinelabError(f"joints dataset has unknown units {units!r}")
+    frames = _frames(result, start, stop)
+    pos = np.asarray(joints["position"].transpose("time", "marker", "axis").values, float)
+    pos = pos * _UNITS_TO_METRES[units]
+    matrix, axes = display_frame(names, pos)
+    display = (pos @ matrix.T)[frames]
+    views = {
+        name: [round(float(v), 3) for v in view_angles(name, names, display)] for name in named
+    }
+    if not isinstance(view, str):
+        views["custom"] = [round(float(v), 3) for v in view_angles(view, names, display)]
+        view = "custom"
+    subject, subjects, prop = _subjects(names, dict(joints.attrs))
+    if props is not None:
+        wanted = {str(p) for p in ([props] if isinstance(props, str) else props)}
+        unknown = sorted(wanted - set(names))
+        if unknown:
+            raise KinelabError(f"props {unknown} are not joints of this result")
+        prop = [n in wanted for n in names]
+    body = np.asarray([not p for p in prop]) if not all(prop) else np.ones(len(names), bool)
+    with np.errstate(invalid="ignore"), _quiet():
+        centre = np.nanmean(display[:, body], axis=1)
+        travel = np.nanmax(centre, axis=0) - np.nanmin(centre, axis=0)
+    travelled = float(np.nanmax(travel[:2])) if np.isfinite(travel[:2]).any() else 0.0
+    if follow is None:
+        follow = travelled > 1.0
+    index = {n: i for i, n in enumerate(names)}
+    edges = [
+        [index[a], index[b]]
+        for a, b in getattr(result.skeleton, "edges", ())
+        if a in index and b in index and not (prop[index[a]] or prop[index[b]])
+    ]
+    colours = joint_colours(names)
+    ramp = np.linspace(0.0, 1.0, _PROGRESS_LUT_SIZE)
+    _, lut = point_style(np.ones(ramp.size, bool), np.ones(ramp.size), ramp)
+    _, grey = point_style(np.zeros(1, bool), np.zeros(1), np.zeros(1))
+    times = np.asarray(joints["time"].values, dtype=float)
+    rate = float(joints.attrs.get("rate") or result.params.get("rate") or 0.0)
+    if not rate > 0:
+        rate = 1.0 / float(np.median(np.diff(times))) if times.size > 1 else 1.0
+    source = str(result.params.get("source") or joints.attrs.get("source") or "")
+    channels = np.transpose(display, (1, 2, 0)).reshape(len(names) * 3, -1)
+    return {
+        "format": "kinelab-viewer",
+        "version": 1,
+        "title": source,
+        "rule": str(result.params.get("rule", "")),
+        "rate": rate,
+        "t0": round(float(times[frames.start]), 6),
+        "n": int(display.shape[0]),
+        "joints": names,
+        "subject": subject,
+        "subjects": subjects,
+        "subject_colours": [
+            _SUBJECT_COLOURS[i % len(_SUBJECT_COLOURS)] for i in range(len(subjects))
+        ],
+        "prop": prop,
+        "colours": [_hex(colours[n]) for n in names],
+        "edges": edges,
+        "positions": _encode_channels(channels, step),
+        "speed": speed_payload(result, names, frames),
+        "bells": bells_payload(result, names),
+        "views": views,
+        "view": view,
+        "axes": list(axes),
+        "lut": [_hex(c) for c in lut],
+        "grey": _hex(grey[0]),
+        "trail": trail,
+        "follow": bool(follow),
+        "autoplay": bool(autoplay),
+    }
+
+
+class _quiet:
+    """Silence numpy's all-NaN RuntimeWarnings."""
+
+    def __enter__(self) -> None:
+        import warnings
+
+        self._cm = warnings.catch_warnings()
+        self._cm.__enter__()
+        warnings.simplefilter("ignore", RuntimeWarning)
+
+    def __exit__(self, *exc: object) -> None:
+        self._cm.__exit__(*exc)
+
+
+# ----------------------------------------------------------------------------- the page
+def _json_for_script(data: Any) -> str:
+    """JSON safe inside ``<script type="application/json">``: no ``<``, ``>``, ``&``."""
+    text = json.dumps(data, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    for char, escaped in (
+        ("<", "\\u003c"),
+        (">", "\\u003e"),
+        ("&", "\\u0026"),
+        ("\u2028", "\\u2028"),
+        ("\u2029", "\\u2029"),
+    ):
+        text = text.replace(char, escaped)
+    return text
+
+
+_SCRIPT_END = re.compile(r"</script|<!--", re.IGNORECASE)
+
+
+def viewer_html(payload: dict[str, Any], /, *, title: str | None = None) -> str:
+    """The self-contained viewer page for a payload of :func:`viewer_payload`.
+
+    Parameters
+    ----------
+    payload : dict
+        From :func:`viewer_payload`.
+    title : str, optional
+        Page title (escaped); default: "kinelab attention points — <source>".
+
+    Returns
+    -------
+    str
+        The HTML page: the bundle inlined as a module script and the data as JSON (every
+        ``<``, ``>`` and ``&`` escaped, so labels and file names stay data).
+
+    Raises
+    ------
+    kinelab.KinelabError
+        When the bundle is not built, or would end its script element early.
+    """
+    bundle = read_bundle()
+    if _SCRIPT_END.search(bundle):
+        raise KinelabError(f"{str(bundle_path())!r}: the bundle contains '</script' or '<!--'")
+    if title is None:
+        source = str(payload.get("title") or "")
+        title = f"kinelab attention points — {source}" if source else "kinelab attention points"
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        '<meta name="generator" content="kinelab">\n'
+        f"<title>{html.escape(title)}</title>\n"
+        "<style>html,body{margin:0;background:#fff;font-family:system-ui,sans-serif}"
+        "#kinelab-viewer{padding:6px}</style>\n</head>\n<body>\n"
+        '<div id="kinelab-viewer"></div>\n'
+        '<script type="application/json" id="kinelab-viewer-data">'
+        f"{_json_for_script(payload)}</script>\n"
+        f'<script type="module">\n{bundle}\n</script>\n</body>\n</html>\n'
+    )
+
+
+def write_viewer_html(result: Any, path: str | Path, /, **kwargs: Any) -> Path:
+    """Write the viewer page of ``result`` to ``path`` (atomically).
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation to show.
+    path : str or pathlib.Path
+        Output ``.html`` file (its folder must exist).
+    **kwargs
+        Passed to :func:`viewer_payload`.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
+    from kinelab._atomic import atomic_path
+
+    path = Path(path)
+    text = viewer_html(viewer_payload(result, **kwargs))
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(text, encoding="utf-8", newline="\n")
+    return path
