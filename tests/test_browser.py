@@ -1,24 +1,31 @@
-"""The exported HTML animation plays in a real headless browser, with no server and no network.
+"""The exported WebGL viewer in a real headless browser, with no server and no network.
 
 Uses Debian's chromium (installed by .ci/run) driven by Playwright's Python client with
-``executable_path`` (Playwright's own browser download is never used). Skips with a reason
-where either is missing.
+``executable_path`` (Playwright's own browser download is never used), WebGL through
+SwiftShader (``--use-angle=swiftshader``: no GPU needed). Skips with a reason where either
+is missing, or where the viewer bundle is not built (``make viewer``).
 """
 
 from __future__ import annotations
 
 import io
+import os
 import shutil
 
 import numpy as np
 import pytest
 
 import kinelab
+from kinelab.viz.webgl import bundle_path
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium browser on this machine")
+pytestmark = [
+    pytest.mark.skipif(CHROMIUM is None, reason="no chromium browser on this machine"),
+    pytest.mark.skipif(not bundle_path().is_file(), reason="viewer bundle not built (make viewer)"),
+]
 
-# Flags that keep Chromium from reaching for the network on a closed machine, as root.
+# Flags that keep Chromium from reaching for the network on a closed machine, as root, and
+# give it WebGL without a GPU (SwiftShader).
 FLAGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -27,7 +34,11 @@ FLAGS = [
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
 ]
+HOSTILE = "</script><img src=x onerror=alert(1)>"
+SNAPSHOT = "window.kinelabViewer.snapshot()"
 
 
 def _pixels(png: bytes) -> np.ndarray:
@@ -37,42 +48,196 @@ def _pixels(png: bytes) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def html_file(tmp_path_factory):
-    rec = kinelab.synthetic_dancer(duration=4.0, seed=3)
-    result = kinelab.segment(rec.positions)
+def two_minutes(tmp_path_factory):
+    """A 2-minute, 39-marker recording shown marker by marker (39 joints at 100 Hz)."""
+    rec = kinelab.synthetic_dancer(duration=120.0, seed=3, gaps=4)
+    result = kinelab.segment(rec.positions, model="markers")
     path = tmp_path_factory.mktemp("html") / "attention points é.html"
-    kinelab.export_animation(result, path, fps=10, progress=False, autoplay=False)
-    return path
+    kinelab.export_animation(result, path, autoplay=False)
+    return result, path
 
 
-def test_exported_html_draws_and_plays_offline(html_file):
+@pytest.fixture(scope="module")
+def browser():
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
     with sync_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        chromium = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS, timeout=60_000)
         try:
-            context = browser.new_context(viewport={"width": 900, "height": 900})
-            requests: list[str] = []
-            context.on("request", lambda r: requests.append(r.url))
-            page = context.new_page()
-            page.goto(html_file.as_uri())
-            page.wait_for_function("document.getElementById('kl-frame').complete")
-            frame = page.locator("#kl-frame")
-            before = _pixels(frame.screenshot())
-            start_value = page.eval_on_selector("#kl-scrub", "e => Number(e.value)")
-            page.click("#kl-play")
-            page.wait_for_function(
-                "Number(document.getElementById('kl-scrub').value) >= 5", timeout=15_000
-            )
-            page.click("#kl-play")  # pause
-            after = _pixels(frame.screenshot())
-            end_value = page.eval_on_selector("#kl-scrub", "e => Number(e.value)")
+            yield chromium
         finally:
-            browser.close()
-    # the figure is drawn: a real picture, not a blank page
-    assert before.std() > 5 and (before < 200).mean() > 0.005
-    # pressing play advances the frames and changes what is shown
-    assert end_value > start_value
-    assert np.abs(after - before).mean() > 0.1
-    assert (np.abs(after - before) > 30).sum() > 50
-    # self-contained: nothing but the file itself (and data: URIs) was requested
-    assert all(u.startswith(("file:", "data:")) for u in requests), requests
+            chromium.close()
+
+
+class Page:
+    """A page of ``browser`` recording every request, page error and dialog."""
+
+    def __init__(self, browser, url):
+        self.context = browser.new_context(viewport={"width": 1366, "height": 768})
+        self.requests: list[str] = []
+        self.errors: list[str] = []
+        self.dialogs: list[str] = []
+        self.context.on("request", lambda r: self.requests.append(r.url))
+        # anything but the file itself is refused (and recorded above)
+        self.context.route(
+            "**/*",
+            lambda route: (
+                route.continue_() if route.request.url == url else route.abort("blockedbyclient")
+            ),
+        )
+        self.page = self.context.new_page()
+        self.page.set_default_timeout(30_000)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.page.on("dialog", lambda d: (self.dialogs.append(d.message), d.dismiss()))
+        self.page.goto(url)
+        self.page.wait_for_function(
+            "window.kinelabViewer && window.kinelabViewer.stats.renders > 0"
+        )
+
+    def snapshot(self):
+        return self.page.evaluate(SNAPSHOT)
+
+    def canvas(self) -> np.ndarray:
+        return _pixels(self.page.locator(".klv-stage canvas").screenshot())
+
+    def close(self):
+        self.context.close()
+
+
+def test_size_is_at_most_1_mb_per_recorded_minute(two_minutes):
+    _, path = two_minutes
+    size = path.stat().st_size
+    assert size <= 2 * 1_000_000, f"{size / 2e6:.2f} MB per minute"
+    # the data, bundle apart, is much smaller than float32 positions (12000 x 39 x 3 x 4 bytes)
+    data = size - bundle_path().stat().st_size
+    assert data < 0.3 * 12_000 * 39 * 3 * 4
+
+
+def test_viewer_draws_plays_rotates_and_jumps_offline(browser, two_minutes):
+    result, path = two_minutes
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        webgl = page.evaluate(
+            "window.kinelabViewer.renderer.getContext() instanceof WebGL2RenderingContext"
+        )
+        first = p.snapshot()
+        before = p.canvas()
+        # Space plays: time runs and the picture changes
+        page.keyboard.press("Space")
+        page.wait_for_function(f"{SNAPSHOT}.time > 0.8")
+        playing = p.snapshot()
+        page.keyboard.press("Space")  # pause
+        paused = p.snapshot()
+        after_play = p.canvas()
+        # a drag on the paused canvas rotates the view
+        box = page.locator(".klv-stage canvas").bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(x, y)
+        page.mouse.down()
+        page.mouse.move(x + 180, y + 30, steps=8)
+        page.mouse.up()
+        page.wait_for_timeout(100)
+        rotated = p.snapshot()
+        after_drag = p.canvas()
+        # ArrowRight steps one frame
+        page.keyboard.press("ArrowRight")
+        stepped = p.snapshot()
+        # a click on a kept bell of the timeline jumps to its start
+        bell = page.evaluate(
+            """() => {
+              const v = window.kinelabViewer, b = v.bells, r = v.timeline.getBoundingClientRect();
+              const k = b.kept.findIndex((kept, i) => kept && b.end[i] - b.start[i] > 0.4
+                                                  && b.start[i] > 10);
+              const row = v._rows.indexOf(b.joint[k]);
+              const x = r.left + v._timeToX((b.start[k] + b.end[k]) / 2, r.width);
+              const y = r.top + 4 + (row + 0.5) * v._rowHeight;
+              return {x, y, start: b.start[k], joint: v.data.joints[b.joint[k]]};
+            }"""
+        )
+        page.mouse.click(bell["x"], bell["y"])
+        jumped = p.snapshot()
+        # the removed bells appear on demand
+        page.check(".klv-side input[type=checkbox] >> nth=1")
+        rows_with_removed = page.evaluate("window.kinelabViewer._rows.length")
+        rows_kept = len(set(result.segments["joint"]))
+    finally:
+        p.close()
+    assert webgl
+    assert first["playing"] is False and first["time"] == 0
+    assert playing["playing"] and not paused["playing"] and paused["time"] > 0.8
+    assert (
+        np.abs(after_play - before).mean() > 0.05 and (np.abs(after_play - before) > 30).sum() > 50
+    )
+    assert before.std() > 3 and (before < 200).mean() > 0.002  # a real picture, not blank
+    assert rotated["camera"] != paused["camera"] and rotated["time"] == paused["time"]
+    assert (np.abs(after_drag - after_play) > 30).sum() > 200
+    assert stepped["frame"] == paused["frame"] + 1
+    assert jumped["time"] == pytest.approx(bell["start"]) and not jumped["playing"]
+    assert rows_with_removed > rows_kept
+    assert p.errors == [] and p.dialogs == []
+    # self-contained: nothing but the file itself was requested
+    assert p.requests == [path.as_uri()], p.requests
+
+
+def test_playing_reaches_50_frames_per_second(browser, two_minutes):
+    load = os.getloadavg()[0] / (os.cpu_count() or 1)
+    _, path = two_minutes
+    p = Page(browser, path.as_uri())
+    try:
+        p.page.keyboard.press("Space")
+        p.page.wait_for_timeout(500)
+        a = p.snapshot()
+        p.page.wait_for_timeout(2000)
+        b = p.snapshot()
+    finally:
+        p.close()
+    fps = (b["playingFrames"] - a["playingFrames"]) / (b["playingMs"] - a["playingMs"]) * 1000
+    assert b["time"] > a["time"] and p.errors == []
+    if fps < 50 and load > 1.0:
+        pytest.skip(
+            f"{fps:.0f} frames/s while the machine is loaded ({load:.1f} runnable per core)"
+        )
+    assert fps >= 50, f"{fps:.1f} frames per second"
+
+
+def test_hostile_labels_stay_text(browser, tmp_path):
+    rec = kinelab.synthetic_dancer(duration=3.0, seed=5)
+    ds = rec.positions
+    labels = [str(m) for m in ds["marker"].values]
+    labels[labels.index("RFIN")] = HOSTILE
+    ds = ds.assign_coords(marker=labels)
+    ds.attrs["source"] = f"{HOSTILE}.c3d"
+    result = kinelab.segment(ds, model="markers", rule="none")
+    path = tmp_path / f"{'x' * 3}.html"
+    kinelab.export_animation(result, path, autoplay=False)
+    text = path.read_text(encoding="utf-8")
+    assert text.count("</script>") == 2  # the JSON's and the module's own ends, no other
+    assert "<img" not in text.split('<script type="module">')[0]
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        images = page.evaluate("document.images.length")
+        title = page.title()
+        shown = page.locator(".klv-title").text_content()
+        joints = page.evaluate("window.kinelabViewer.data.joints")
+        # the hostile joint's label, shown while its bell is active, is text
+        k = page.evaluate(f"window.kinelabViewer.data.joints.indexOf({HOSTILE!r})")
+        start = page.evaluate(
+            f"(() => {{ const b = window.kinelabViewer.bells; "
+            f"const i = b.joint.findIndex((j, i) => j === {k} && b.kept[i]); "
+            f"return i < 0 ? null : b.middle[i]; }})()"
+        )
+        label = None
+        if start is not None:
+            page.evaluate(f"window.kinelabViewer.seek({start})")
+            page.wait_for_timeout(150)
+            label = page.evaluate(
+                "[...document.querySelectorAll('.klv-label')].map(e => e.textContent)"
+            )
+    finally:
+        p.close()
+    assert images == 0 and p.dialogs == [] and p.errors == []
+    assert HOSTILE in title and HOSTILE in shown
+    assert HOSTILE in joints
+    assert start is not None and HOSTILE in label
+    assert all(u.startswith("file:") for u in p.requests)

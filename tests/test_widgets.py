@@ -1,4 +1,4 @@
-"""The notebook player (kinelab.widgets.AttentionPlayer), driven programmatically."""
+"""The notebook player (kinelab.widgets.AttentionPlayer: anywidget viewer + research controls)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,17 @@ import pandas as pd
 import pytest
 
 pytest.importorskip("ipywidgets")
+pytest.importorskip("anywidget")
 
 import kinelab  # noqa: E402
 from kinelab.errors import KinelabError  # noqa: E402
-from kinelab.plot import view_angles  # noqa: E402
-from kinelab.widgets import AttentionPlayer  # noqa: E402
+from kinelab.viz.webgl import bells_payload, bundle_path, decode_channels  # noqa: E402
 
-FPS = 5.0
+pytestmark = pytest.mark.skipif(
+    not bundle_path().is_file(), reason="viewer bundle not built (make viewer)"
+)
+
+from kinelab.widgets import AttentionPlayer  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -32,28 +36,29 @@ def result(recording):
 
 @pytest.fixture
 def player(result):
-    return AttentionPlayer(result, fps=FPS)
+    return AttentionPlayer(result)
 
 
 def kept_spans(result):
     kept = result.segments
-    return {j: sorted(zip(g["start"], g["end"], strict=True)) for j, g in kept.groupby("joint")}
+    return {
+        j: sorted((float(s), float(e)) for s, e in zip(g["start"], g["end"], strict=True))
+        for j, g in kept.groupby("joint")
+    }
 
 
 def assert_timeline_matches(player):
     drawn = player.timeline_bars()
     expected = kept_spans(player.result)
-    assert set(drawn) == set(player.timeline_rows)
-    for joint in player.timeline_rows:
-        want = np.array(expected.get(joint, []), dtype=float).reshape(-1, 2)
-        got = np.array(drawn[joint], dtype=float).reshape(-1, 2)
-        np.testing.assert_allclose(got, want, atol=1e-9)
-    # every kept bell's joint has a row
-    assert set(expected) <= set(drawn)
+    assert set(drawn) == set(expected)
+    for joint, spans in expected.items():
+        np.testing.assert_allclose(drawn[joint], spans, atol=1e-4)
 
 
-def test_importing_kinelab_does_not_import_ipywidgets():
-    code = "import sys, kinelab; sys.exit('ipywidgets' in sys.modules)"
+def test_importing_kinelab_imports_neither_ipywidgets_nor_anywidget():
+    code = (
+        "import sys, kinelab; sys.exit('ipywidgets' in sys.modules or 'anywidget' in sys.modules)"
+    )
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 
 
@@ -62,122 +67,59 @@ def test_rejects_what_is_not_a_segmentation(result):
         AttentionPlayer(result.bells)
 
 
-def test_slider_moves_the_animator_and_highlights_the_attention_points(recording):
-    # the chain rule keeps the head nod made during the reach at 4.3-5.3 s
-    result = kinelab.segment(recording.positions, rule="chain")
-    player = AttentionPlayer(result, fps=FPS)
-    times = player.animator.times
-    lit = [len(result.attention_at(t)) for t in times]
-    assert max(lit) >= 2, "the 8 s dancer has a nod during a reach"
-    frames = [int(np.argmax(np.array(lit) >= 2)), int(np.argmax(np.array(lit) == 1)), 0]
-    assert len(set(frames)) == 3
-    renders = player.renders
-    images = set()
-    for frame in frames:
-        player.frame_slider.value = frame
-        assert player.animator.frame == frame
-        assert player.play.value == frame  # linked both ways
-        assert player.highlighted == result.attention_at(times[frame])
-        assert player.highlighted == result.attention_at(player.time)
-        cursor = player._cursor.get_xdata()
-        assert cursor[0] == pytest.approx(times[frame])
-        assert player.image.value[:8] == b"\x89PNG\r\n\x1a\n"
-        images.add(player.image.value)
-    assert player.renders == renders + 3
-    assert len(images) == 3  # each frame drew something different
-    assert "Head" in result.attention_at(times[frames[0]])
-
-
-def test_play_widget_drives_the_frame(player):
-    player.play.value = 7
-    assert player.frame_slider.value == 7
-    assert player.animator.frame == 7
-    assert player.play.max == player.frame_slider.max == player.animator.n_frames - 1
-    assert player.animator.n_frames == 40  # 8 s at 5 frames/s
-
-
-def test_playback_speed_sets_the_play_interval(player):
-    assert player.play.interval == 200  # 1000 / 5 fps
-    player.speed.value = 2.0
-    assert player.play.interval == 100
-    player.speed.value = 0.25
-    assert player.play.interval == 800
-
-
-def test_view_controls_turn_the_stick_figure(player, result):
-    joints = kinelab.to_units(result.joints, "m")
-    display = joints.position.transpose("time", "marker", "axis").values @ player.animator.matrix.T
-    azim, elev = view_angles("side", player.animator.joints, display)
-    player.view.value = "side"
-    assert player.azimuth.value == pytest.approx(azim)
-    assert player.elevation.value == pytest.approx(elev)
-    assert player.animator.ax.azim == pytest.approx(azim)
-    player.azimuth.value = 45.0
-    assert player.view.value == "custom"
-    assert player.animator.ax.azim == pytest.approx(45.0)
-    player.elevation.value = 30.0
-    assert player.animator.ax.elev == pytest.approx(30.0)
-
-
-def test_rule_dropdown_resegments_and_updates_the_timeline_in_place(player, result):
-    assert set(player.rule.options) == set(kinelab.rules())
-    assert player.rule.value == "paper"
+def test_the_viewer_is_the_bundle_with_the_data_sent_once(player, result):
+    viewer = player.viewer
+    assert viewer._esm == bundle_path().read_text(encoding="utf-8")
+    payload = viewer.payload
+    assert payload["format"] == "kinelab-viewer" and "bells" not in payload
+    assert payload["joints"] == result.joint_names
+    xyz = decode_channels(payload["positions"]).reshape(len(result.joint_names), 3, -1)
+    head = result.joint_names.index("Head")
+    assert np.nanmin(xyz[head, 2]) > 1.4  # display frame: z up, metres
+    speed = decode_channels(viewer.speed)
+    np.testing.assert_allclose(speed, result.speed.values.T, atol=0.0005 + 1e-9)
+    assert viewer.bells == bells_payload(result, result.joint_names, 0.0, 7.99)
     assert_timeline_matches(player)
-    figure, axes, bars = player.figure, player.timeline_ax, dict(player.bars)
-    player.frame_slider.value = 6  # t = 1.2 s, during the first reach
-    assert player.highlighted == ["RHand"]
-    n_paper = int(player.result.bells["kept"].sum())
 
+
+def test_seeking_from_python_and_the_highlighted_joints(recording):
+    result = kinelab.segment(recording.positions, rule="chain")
+    player = AttentionPlayer(result)
+    times = np.arange(0, 8, 0.1)
+    lit = [len(result.attention_at(t)) for t in times]
+    t = float(times[int(np.argmax(np.array(lit) >= 2))])
+    player.show_time(t)
+    assert player.time == pytest.approx(t)
+    assert len(player.highlighted) >= 2 and player.highlighted == result.attention_at(t)
+    player.show_time(99.0)
+    assert player.time == pytest.approx(7.99)
+
+
+def test_a_rule_change_sends_only_the_new_bells(player, result):
+    payload = player.viewer.payload
+    speed = player.viewer.speed
     player.rule.value = "none"
     assert player.result.params["rule"] == "none"
-    assert player.result is not result
-    assert int(player.result.bells["kept"].sum()) == len(result.bells) > n_paper
-    assert player.figure is figure and player.timeline_ax is axes
-    assert all(player.bars[j] is bars[j] for j in bars)  # same artists, new vertices
+    assert player.sent == {"payload": 0, "bells": 1, "speed": 0}
+    assert player.viewer.payload is payload and player.viewer.speed is speed
+    assert sum(player.viewer.bells["kept"]) == len(player.result.bells) > len(result.segments)
     assert_timeline_matches(player)
-    assert player.animator.frame == 6  # the frame shown is kept
-    assert player.highlighted == player.result.attention_at(player.time)
-    assert {"RElbow", "RWrist", "RHand"} <= set(player.highlighted)  # dependent bells too
+    assert "rule <b>none</b>" in player.status.value
 
-    player.rule.value = "chain"
-    assert player.result.params["rule"] == "chain"
-    assert player.result.params["rule_params"] == {"max_links": 1, "min_overlap": 0.5}
-    assert_timeline_matches(player)
-    pd.testing.assert_series_equal(
-        player.result.bells["kept"], kinelab.segment(result.joints, rule="chain").bells["kept"]
+
+def test_a_cutoff_change_sends_the_new_speed_and_bells(player, result):
+    player.cutoff.value = 4.0
+    assert player.result.params["cutoff"] == 4.0
+    assert player.sent == {"payload": 0, "bells": 1, "speed": 1}
+    np.testing.assert_allclose(
+        decode_channels(player.viewer.speed), player.result.speed.values.T, atol=0.0005 + 1e-9
     )
-
-
-def test_resegmentation_reuses_the_animator_its_axes_and_artists(player, result):
-    animator, ax = player.animator, player.animator.ax
-    points, skeleton = animator.artists["points"], animator.artists["skeleton"]
-    n_texts, n_axes = len(player.figure.texts), len(player.figure.axes)
-    player.elevation.value = 25.0  # a custom view survives the re-segmentation
-    player.frame_slider.value = 6
-    player.rule.value = "none"
-    assert player.animator is animator and animator.ax is ax
-    assert animator.result is player.result
-    assert animator.artists["points"] is points and animator.artists["skeleton"] is skeleton
-    assert len(player.figure.texts) == n_texts and len(player.figure.axes) == n_axes
-    assert ax.elev == pytest.approx(25.0)
-    sizes = np.asarray(points._sizes3d)  # joint order (get_sizes is in drawing order)
-    lit = [n for n, size in zip(animator.joints, sizes, strict=True) if size > 14.0]
-    assert lit == player.result.attention_at(player.time) == player.highlighted
-    assert {"RElbow", "RWrist", "RHand"} <= set(animator.artists["trails"])
-
-
-def test_timeline_and_trails_share_the_joint_colours(player):
-    from matplotlib.colors import to_rgba
-
-    from kinelab.plot import joint_colours
-
-    colours = joint_colours(player.result.joint_names)
-    before = {j: tuple(c.get_facecolor()[0]) for j, c in player.bars.items()}
-    player.rule.value = "none"
-    for joint, bars in player.bars.items():
-        assert tuple(bars.get_facecolor()[0]) == colours[joint] == before[joint]
-    for joint, line in player.animator.artists["trails"].items():
-        assert to_rgba(line.get_color()) == colours[joint]
+    assert not np.allclose(player.result.speed.values, result.speed.values, equal_nan=True)
+    player.rest_speed.value = 0.1
+    assert player.result.params["rest_speed"] == 0.1
+    assert player.result.params["cutoff"] == 4.0  # earlier settings stay
+    assert player.sent["speed"] == 1
+    assert_timeline_matches(player)
 
 
 def test_a_registered_rule_can_be_chosen(result):
@@ -186,52 +128,29 @@ def test_a_registered_rule_can_be_chosen(result):
         keep = bells["joint"] == "Head"
         return pd.DataFrame({"kept": keep, "dependent_on": ""}, index=bells.index)
 
-    player = AttentionPlayer(result, fps=FPS)
+    player = AttentionPlayer(result)
     assert "test-widgets-head-only" in player.rule.options
     player.rule.value = "test-widgets-head-only"
     assert set(player.result.segments["joint"]) == {"Head"}
-    assert set(player.timeline_bars()["RHand"]) == set()
+    assert set(player.timeline_bars()) == {"Head"}
     assert_timeline_matches(player)
-
-
-def test_sliders_resegment_with_the_new_settings(player, result):
-    player.cutoff.value = 4.0
-    assert player.result.params["cutoff"] == 4.0
-    assert player.result.speed.attrs["cutoff"] == 4.0
-    assert not np.allclose(player.result.speed.values, result.speed.values, equal_nan=True)
-    player.rest_speed.value = 0.1
-    assert player.result.params["rest_speed"] == 0.1
-    assert player.result.extrema.attrs["rest_speed"] == 0.1
-    assert player.result.params["cutoff"] == 4.0  # earlier settings stay
-    assert_timeline_matches(player)
-
-
-def test_a_change_of_rows_redraws_the_timeline_in_the_same_axes(player):
-    assert "Head" in player.timeline_rows
-    axes, figure = player.timeline_ax, player.figure
-    player.min_distance.value = 0.1  # more than a nod travels (4-6 cm): no Head bells left
-    assert player.result.params["min_distance"] == 0.1
-    assert "Head" not in set(player.result.bells["joint"])
-    assert "Head" not in player.timeline_rows
-    assert player.timeline_ax is axes and player.figure is figure
-    assert_timeline_matches(player)
-    assert len(figure.axes) == 2  # the old stick-figure axes were removed
 
 
 def test_a_failed_resegmentation_keeps_the_result_and_reports(result):
     @kinelab.register_rule("test-widgets-broken", replace=True)
     def broken(bells, speed, /, *, skeleton=None):
-        raise RuntimeError("this rule is broken")
+        raise RuntimeError("this rule is broken <b>")
 
-    player = AttentionPlayer(result, fps=FPS)
+    player = AttentionPlayer(result)
     player.rule.value = "test-widgets-broken"
     assert player.result is result
     assert player.rule.value == "paper"  # the control shows the rule still in use
-    assert "this rule is broken" in player.status.value
+    assert "this rule is broken &lt;b&gt;" in player.status.value
     returned = player.recompute(cutoff=1000.0)  # above the Nyquist frequency
     assert returned is result
     assert "Nyquist" in player.status.value
     assert player.cutoff.value == 6.0
+    assert player.sent == {"payload": 0, "bells": 0, "speed": 0}
 
 
 def test_recompute_sets_the_controls(player):
@@ -240,3 +159,10 @@ def test_recompute_sets_the_controls(player):
     assert player.rest_speed.value == pytest.approx(0.04)
     assert player.result.params["rule"] == "peak_speed"
     assert player.result.params["rest_speed"] == pytest.approx(0.04)
+
+
+def test_the_player_displays_as_one_widget_box(player):
+    bundle = player._repr_mimebundle_()
+    assert "application/vnd.jupyter.widget-view+json" in bundle
+    assert player.viewer in player.widget.children
+    assert "AttentionPlayer: 20 joints" in repr(player)

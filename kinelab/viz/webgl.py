@@ -217,7 +217,13 @@ def _subjects(
     return [index[p] for p in prefixes], subjects, props
 
 
-def bells_payload(result: Any, /, names: Sequence[str] | None = None) -> dict[str, list]:
+def bells_payload(
+    result: Any,
+    /,
+    names: Sequence[str] | None = None,
+    start: float | None = None,
+    stop: float | None = None,
+) -> dict[str, list]:
     """Every bell of a segmentation, column by column, for the viewer.
 
     Parameters
@@ -226,6 +232,8 @@ def bells_payload(result: Any, /, names: Sequence[str] | None = None) -> dict[st
         The segmentation.
     names : sequence of str, optional
         Joint order of the viewer; default: the result's joints.
+    start, stop : float, optional
+        Only bells overlapping this window (s) are sent; default: all.
 
     Returns
     -------
@@ -252,7 +260,12 @@ def bells_payload(result: Any, /, names: Sequence[str] | None = None) -> dict[st
     if not len(bells):
         return out
     joint = bells["joint"].astype(str).map(index)
-    chosen = bells.loc[joint.notna()].assign(_j=joint[joint.notna()].astype(int))
+    inside = joint.notna().to_numpy().copy()
+    if start is not None:
+        inside &= bells["end"].to_numpy(dtype=float) >= float(start)
+    if stop is not None:
+        inside &= bells["start"].to_numpy(dtype=float) <= float(stop)
+    chosen = bells.loc[inside].assign(_j=joint[inside].astype(int))
     chosen = chosen.sort_values(["start", "_j"], kind="stable")
     depends = chosen["dependent_on"].astype(str).map(index).fillna(-1).astype(int)
     out["joint"] = chosen["_j"].astype(int).tolist()
@@ -433,7 +446,9 @@ def viewer_payload(
         "edges": edges,
         "positions": _encode_channels(channels, step),
         "speed": speed_payload(result, names, frames),
-        "bells": bells_payload(result, names),
+        "bells": bells_payload(
+            result, names, float(times[frames.start]), float(times[frames.stop - 1])
+        ),
         "views": views,
         "view": view,
         "axes": list(axes),
