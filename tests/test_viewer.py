@@ -1,0 +1,188 @@
+"""The WebGL viewer's data payload and page (kinelab.viz.webgl), without a browser."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+import kinelab
+from kinelab.errors import KinelabError
+from kinelab.plot import display_frame
+from kinelab.viz import webgl
+from kinelab.viz.webgl import (
+    POSITION_STEP,
+    bells_payload,
+    decode_channels,
+    viewer_html,
+    viewer_payload,
+)
+
+HOSTILE = "</script><img src=x onerror=alert(1)>"
+needs_bundle = pytest.mark.skipif(
+    not webgl.bundle_path().is_file(), reason="viewer bundle not built (make viewer)"
+)
+
+
+@pytest.fixture(scope="module")
+def markers():
+    """20 s of the dancer's 39 markers, with occlusions, segmented marker by marker."""
+    rec = kinelab.synthetic_dancer(duration=20.0, seed=11, gaps=6)
+    return kinelab.segment(rec.positions, model="markers")
+
+
+def _display_m(result):
+    pos = result.joints["position"].transpose("time", "marker", "axis").values / 1000.0
+    matrix, _ = display_frame(result.joint_names, pos)
+    return pos @ matrix.T  # (time, joint, 3)
+
+
+def test_quantisation_error_is_at_most_a_quarter_millimetre(markers):
+    p = viewer_payload(markers)
+    xyz = decode_channels(p["positions"])  # (3 * joint, time)
+    truth = np.transpose(_display_m(markers), (1, 2, 0)).reshape(xyz.shape)
+    missing = np.isnan(truth)
+    assert missing.any(), "the recording has occlusions"
+    np.testing.assert_array_equal(np.isnan(xyz), missing)  # gaps stay gaps
+    error = np.abs(xyz - truth)[~missing]
+    assert error.max() <= POSITION_STEP / 2 + 1e-12  # 0.25 mm
+    assert 0.1e-3 < np.sqrt(np.mean(error**2)) < 0.16e-3  # ~ step / sqrt(12) = 0.144 mm
+
+
+def test_speed_and_bells_are_sent_with_their_numbers(markers):
+    p = viewer_payload(markers)
+    speed = decode_channels(p["speed"])
+    np.testing.assert_allclose(speed, markers.speed.values.T, atol=0.0005 + 1e-12, equal_nan=True)
+    b = p["bells"]
+    names = p["joints"]
+    assert len(b["start"]) == len(markers.bells) and sum(b["kept"]) == len(markers.segments)
+    got = sorted(
+        (names[j], s, e)
+        for j, s, e, k in zip(b["joint"], b["start"], b["end"], b["kept"], strict=True)
+        if k
+    )
+    want = sorted(
+        (str(r.joint), round(float(r.start), 4), round(float(r.end), 4))
+        for r in markers.segments.itertuples()
+    )
+    assert got == want
+    removed = [k for k, kept in enumerate(b["kept"]) if not kept]
+    assert removed and all(b["dependent_on"][k] >= 0 for k in removed)
+    assert b["start"] == sorted(b["start"])
+
+
+def test_a_window_sends_its_frames_and_its_bells_only(markers):
+    p = viewer_payload(markers, start=5.0, stop=9.0)
+    assert p["t0"] == pytest.approx(5.0) and p["n"] == 401
+    assert p["positions"]["shape"] == [3 * 39, 401]
+    b = p["bells"]
+    assert all(e >= 5.0 for e in b["end"]) and all(s <= 9.0 for s in b["start"])
+    assert len(b["start"]) == len(bells_payload(markers, None, 5.0, 9.0)["start"])
+    with pytest.raises(KinelabError, match="start/stop"):
+        viewer_payload(markers, start=9.0, stop=5.0)
+
+
+def test_size_per_minute_of_39_markers_at_100_hz(markers):
+    p = viewer_payload(markers)
+    size = len(json.dumps(p))
+    per_minute = size * 60.0 / 20.0
+    assert per_minute < 0.7e6, f"{per_minute / 1e6:.2f} MB of data per minute"
+
+
+def test_a_long_sprint_still_fits_int16_with_a_coarser_step():
+    rec = kinelab.synthetic_dancer(duration=4.0, seed=2)
+    ds = rec.positions.copy(deep=True)
+    travel = np.linspace(0.0, 40_000.0, ds.sizes["time"])  # 40 m along x, in mm
+    ds["position"].loc[{"axis": "x"}] = ds["position"].sel(axis="x") + travel[:, None]
+    result = kinelab.segment(ds)
+    p = viewer_payload(result)
+    assert p["follow"] is True  # the camera follows a body that travels
+    step = p["positions"]["step"]
+    assert POSITION_STEP < step < 0.001  # 40 m / 65000 = 0.6 mm
+    xyz = decode_channels(p["positions"])
+    truth = np.transpose(_display_m(result), (1, 2, 0)).reshape(xyz.shape)
+    assert np.nanmax(np.abs(xyz - truth)) <= step / 2 + 1e-9
+    assert viewer_payload(kinelab.segment(rec.positions))["follow"] is False
+
+
+def test_views_subjects_props_and_colours():
+    rec = kinelab.synthetic_dancer(duration=3.0, seed=1)
+    joints = rec.joint_centres
+    names = [str(m) for m in joints["marker"].values]
+    two = joints.assign_coords(marker=[f"Ann:{n}" for n in names])
+    other = joints.assign_coords(marker=[f"Bob:{n}" for n in names])
+    other = other.assign(position=other["position"] + np.array([800.0, 0.0, 0.0]))
+    import xarray as xr
+
+    both = xr.concat([two, other], dim="marker", combine_attrs="override")
+    both = both.assign_attrs(skeleton_edges=[])
+    result = kinelab.segment(both, model="markers")
+    p = viewer_payload(result, props=["Bob:Head"], view=(30, 20))
+    assert p["subjects"] == ["Ann", "Bob"]
+    assert p["subject"] == [0] * 20 + [1] * 20
+    assert p["subject_colours"][0] != p["subject_colours"][1]
+    assert p["prop"].count(True) == 1 and p["prop"][p["joints"].index("Bob:Head")]
+    assert p["view"] == "custom" and p["views"]["custom"] == [30.0, 20.0]
+    assert all(re.fullmatch("#[0-9a-f]{6}", c) for c in p["colours"] + p["lut"])
+    assert len(p["lut"]) == 32 and p["lut"][0] != p["lut"][-1]
+    with pytest.raises(KinelabError, match="props"):
+        viewer_payload(result, props=["Nobody"])
+    with pytest.raises(KinelabError, match="view"):
+        viewer_payload(result, view="under")
+
+
+def test_front_view_is_the_inferred_front(markers):
+    from kinelab.plot import view_angles
+
+    p = viewer_payload(markers)
+    display = _display_m(markers)
+    assert p["views"]["front"] == [
+        round(v, 3) for v in view_angles("front", markers.joint_names, display)
+    ]
+    assert p["views"]["top"][1] == 90.0
+
+
+@needs_bundle
+def test_the_page_keeps_hostile_labels_as_json_data():
+    rec = kinelab.synthetic_dancer(duration=2.0, seed=5)
+    ds = rec.positions
+    labels = [str(m) for m in ds["marker"].values]
+    labels[0] = HOSTILE
+    ds = ds.assign_coords(marker=labels)
+    ds.attrs["source"] = f"{HOSTILE} & <!-- .c3d"
+    p = viewer_payload(kinelab.segment(ds, model="markers"))
+    page = viewer_html(p)
+    head, rest = page.split('<script type="application/json" id="kinelab-viewer-data">')
+    data, module = rest.split("</script>", 1)
+    assert "<" not in data and ">" not in data and "&" not in data
+    assert json.loads(data)["joints"][0] == HOSTILE  # the same text, decoded
+    assert "&lt;/script&gt;&lt;img" in head and "<img" not in head
+    assert module.count("</script>") == 1 and "<img" not in module
+    assert "<link" not in page  # nothing loaded from elsewhere
+
+
+def test_an_unbuilt_bundle_is_one_clear_error(monkeypatch, tmp_path, markers):
+    monkeypatch.setattr(webgl, "bundle_path", lambda: tmp_path / "viewer.js")
+    with pytest.raises(KinelabError, match="not built; run `make`"):
+        viewer_html(viewer_payload(markers, stop=1.0))
+
+
+def test_bad_input_is_refused(markers):
+    with pytest.raises(KinelabError, match="Segmentation"):
+        viewer_payload(markers.bells)
+    with pytest.raises(KinelabError, match="trail"):
+        viewer_payload(markers, trail=-1)
+    with pytest.raises(KinelabError, match="step"):
+        viewer_payload(markers, step=0)
+    with pytest.raises(KinelabError, match="channel block"):
+        decode_channels({"coding": "raw"})
+
+
+def test_input_is_not_modified(markers):
+    before = markers.joints["position"].values.copy()
+    bells = markers.bells.copy()
+    viewer_payload(markers)
+    np.testing.assert_array_equal(markers.joints["position"].values, before)
+    assert markers.bells.equals(bells)
