@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import base64
 import io
+import json
 import re
 import shutil
 
@@ -30,6 +30,7 @@ from kinelab.plot import (  # noqa: E402
 )
 from kinelab.sample_data import synthetic_dancer  # noqa: E402
 from kinelab.segmentation import segment  # noqa: E402
+from kinelab.viz.webgl import bundle_path  # noqa: E402
 
 #: The HTML size budget for the 30 s sample, in bytes.
 HTML_BUDGET = 10_000_000
@@ -309,35 +310,29 @@ def test_animate_returns_a_funcanimation_that_saves(result, tmp_path):
 
 
 # ------------------------------------------------------------------------------ export
-def test_html_export_is_one_offline_file_within_the_size_budget(result, tmp_path, capsys):
-    path = export_animation(result, tmp_path / "dancer.html", stop=3.0)
+@pytest.mark.skipif(not bundle_path().is_file(), reason="viewer bundle not built (make viewer)")
+def test_html_export_is_the_webgl_viewer_in_one_offline_file(result, tmp_path):
+    path = export_animation(result, tmp_path / "dancer.html", stop=3.0, view="side")
     assert [p.name for p in tmp_path.iterdir()] == ["dancer.html"]  # no temporary left
-    assert "rendering dancer.html" in capsys.readouterr().err  # the progress bar
     text = path.read_text(encoding="utf-8")
-    frames = re.findall(r'^"([A-Za-z0-9+/=]+)",$', text, flags=re.M)
-    assert len(frames) == 46  # 0..3 s at 15 frames/s
-    first = Image.open(io.BytesIO(base64.b64decode(frames[0])))
-    assert first.format == "PNG" and first.size == (512, 576)
-    page = re.sub(r'"[A-Za-z0-9+/=]{40,}"', '""', text)
-    assert len(page) < 20_000
-    assert "http" not in page.lower()  # no URL of any kind outside the image data
+    data = text.split('id="kinelab-viewer-data">')[1].split("</script>")[0]
+    payload = json.loads(data)
+    assert payload["format"] == "kinelab-viewer" and payload["n"] == 301  # 0..3 s at 100 Hz
+    assert payload["view"] == "side" and payload["autoplay"] is True
+    page = text.replace(data, "").replace(bundle_path().read_text(encoding="utf-8"), "")
+    assert len(page) < 2_000
     assert not re.search(r"<(script|img|link|iframe)[^>]*\s(src|href)\s*=", page, re.I)
     assert "@import" not in page and "url(" not in page
-    for needle in ('id="kl-play"', 'id="kl-scrub"', "requestAnimationFrame", "KL.frames"):
-        assert needle in page
-    # 30 s at the same frame size stays under 10 MB, with a factor-2 margin
-    per_frame = (len(text) - len(page)) / len(frames)
-    assert len(page) + per_frame * 451 < HTML_BUDGET / 2
+    # 30 s of 20 joints: far under the old 10 MB budget
+    assert len(text) + len(data) * 9 < HTML_BUDGET / 10
 
 
-def test_html_export_with_jpeg_frames(result, tmp_path):
-    path = export_animation(
-        result, tmp_path / "d.htm", fps=5, dpi=40, frame_format="jpeg", stop=1.0, progress=False
-    )
-    frames = re.findall(r'^"([A-Za-z0-9+/=]+)",$', path.read_text(), flags=re.M)
-    assert len(frames) == 6
-    assert Image.open(io.BytesIO(base64.b64decode(frames[-1]))).format == "JPEG"
-    assert '"mime": "image/jpeg"' in path.read_text()
+def test_html_export_refuses_frame_settings(result, tmp_path):
+    with pytest.raises(KinelabError, match="fps and dpi apply to .gif/.mp4"):
+        export_animation(result, tmp_path / "d.htm", fps=5)
+    with pytest.raises(KinelabError, match="format must be"):
+        export_animation(result, tmp_path / "d.htm", format="webm")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_gif_export_has_one_frame_per_animation_frame(result, tmp_path):
@@ -371,6 +366,4 @@ def test_export_rejects_unknown_suffixes_and_missing_folders(result, tmp_path):
         export_animation(result, tmp_path / "a.avi")
     with pytest.raises(OutputError, match="does not exist"):
         export_animation(result, tmp_path / "nowhere" / "a.html")
-    with pytest.raises(KinelabError, match="frame_format"):
-        export_animation(result, tmp_path / "a.html", frame_format="webp")
     assert list(tmp_path.iterdir()) == []

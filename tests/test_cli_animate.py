@@ -34,12 +34,19 @@ def test_segment_with_figures_writes_pngs_and_html(short_recording, tmp_path, ca
 @pytest.mark.parametrize("suffix", [".html", ".gif"])
 def test_animate_writes_the_requested_format(short_recording, tmp_path, suffix, capsys):
     out = tmp_path / f"anim{suffix}"
-    args = ["animate", str(short_recording), "--out", str(out), "--fps", "5", "--no-progress"]
+    args = ["animate", str(short_recording), "--out", str(out), "--no-progress"]
+    if suffix == ".gif":
+        args += ["--fps", "5"]
+    else:
+        args += ["--view", "30,20"]
     assert main(args) == 0
     assert out.stat().st_size > 10_000
     if suffix == ".gif":
         with Image.open(out) as gif:
             assert gif.n_frames == 20  # 4 s at 5 frames per second
+    else:
+        text = out.read_text(encoding="utf-8")
+        assert '<script type="module">' in text and '"custom":[30.0,20.0]' in text
     assert str(out) in capsys.readouterr().out
     assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left
 

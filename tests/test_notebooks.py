@@ -145,7 +145,7 @@ def test_notebook_code_is_python_and_calls_the_library(path):
 def test_the_widget_notebook_drives_the_player_and_exports_html():
     sources = "\n".join(c.source for c in code_cells(read(NOTEBOOKS / "05_animation.ipynb")))
     assert "AttentionPlayer(" in sources
-    assert "frame_slider.value" in sources and "rule.value" in sources
+    assert "viewer.time" in sources and "rule.value" in sources
     assert "export_animation(" in sources and "TemporaryDirectory" in sources
 
 
