@@ -24,7 +24,12 @@ function showError(root, error) {
 }
 
 async function render({ model, el }) {
-  const payload = { ...model.get("payload"), bells: model.get("bells"), speed: model.get("speed") };
+  const payload = {
+    ...model.get("payload"),
+    bells: model.get("bells"),
+    speed: model.get("speed"),
+    view: model.get("view") || model.get("payload").view,
+  };
   let viewer;
   try {
     viewer = await createViewer(el, payload, {
