@@ -32,14 +32,14 @@ $(VIEWER): $(VIEWER_SOURCES)
 
 viewer: $(VIEWER)
 
-$(STAMP): pyproject.toml $(VIEWER)
+$(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "kinelab needs Python >= 3.10")'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[notebook,test]"
 	@touch $(STAMP)
 
-install: $(STAMP)
+install: $(STAMP) $(VIEWER)
 
 demo: $(STAMP) $(VIEWER)
 	$(BIN)/kinelab info $(SAMPLE)
@@ -67,10 +67,11 @@ samples: $(STAMP)
 # Benchmarks print ratios against baselines measured in the same run; they generate their
 # data (benchmarks/_data, gitignored) and never pass or fail on absolute times.
 BENCH_MINUTES ?= 1 10 60
-bench: $(STAMP)
+bench: $(STAMP) $(VIEWER)
 	$(BIN)/python benchmarks/bench_load.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_frame_update.py
+	$(BIN)/python benchmarks/bench_viewer_payload.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
 

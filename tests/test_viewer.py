@@ -186,3 +186,19 @@ def test_input_is_not_modified(markers):
     viewer_payload(markers)
     np.testing.assert_array_equal(markers.joints["position"].values, before)
     assert markers.bells.equals(bells)
+
+
+def test_the_bundle_is_package_data_and_ignored_by_git():
+    from pathlib import Path
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        tomllib = pytest.importorskip("tomli")
+    root = Path(__file__).resolve().parents[1]
+    data = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "viz/static/viewer.js" in data["package-data"]["kinelab"]
+    assert webgl.bundle_path() == root / "kinelab" / "viz" / "static" / "viewer.js"
+    assert "/kinelab/viz/static/viewer.js" in (root / ".gitignore").read_text().splitlines()
+    lock = (root / "js" / "package-lock.json").read_text()
+    assert '"node_modules/three"' in lock and '"node_modules/esbuild"' in lock
