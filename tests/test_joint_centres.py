@@ -12,7 +12,6 @@ import pytest
 import xarray as xr
 
 import kinelab
-from kinelab.dataset import make_positions, to_units
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -28,6 +27,7 @@ from kinelab.joint_centres import (
     joint_models,
     skeleton,
 )
+from kinelab.model.positions import make_positions, to_units
 from tests.conftest import shared_file
 
 PIG_JOINTS = [
@@ -315,7 +315,7 @@ def test_time_coordinate_is_kept_when_sliced(tennis):
 
 @pytest.fixture(scope="module")
 def dancer():
-    from kinelab.sample_data import synthetic_dancer
+    from kinelab.synthetic.dancer import synthetic_dancer
 
     return synthetic_dancer(
         duration=20.0, rate=50.0, seed=5, noise=0.5, gaps=10, distractors=("head_nod", "left_reach")
@@ -377,7 +377,8 @@ def test_dancer_gaps_give_nan_exactly_where_a_needed_marker_is_missing(dancer):
 
 
 def _mapping(name: str) -> dict:
-    text = (resources.files("kinelab") / "models" / f"{name}.json").read_text(encoding="utf-8")
+    folder = resources.files("kinelab.joint_centres") / "models"
+    text = (folder / f"{name}.json").read_text(encoding="utf-8")
     return json.loads(text)
 
 

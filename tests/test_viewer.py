@@ -10,8 +10,8 @@ import pytest
 
 import kinelab
 from kinelab.errors import KinelabError
-from kinelab.plot import display_frame
 from kinelab.viz import webgl
+from kinelab.viz.figures import display_frame
 from kinelab.viz.webgl import (
     POSITION_STEP,
     bells_payload,
@@ -134,7 +134,7 @@ def test_views_subjects_props_and_colours():
 
 
 def test_front_view_is_the_inferred_front(markers):
-    from kinelab.plot import view_angles
+    from kinelab.viz.figures import view_angles
 
     p = viewer_payload(markers)
     display = _display_m(markers)

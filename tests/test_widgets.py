@@ -20,7 +20,7 @@ pytestmark = pytest.mark.skipif(
     not bundle_path().is_file(), reason="viewer bundle not built (make viewer)"
 )
 
-from kinelab.widgets import AttentionPlayer  # noqa: E402
+from kinelab.viz.widgets import AttentionPlayer  # noqa: E402
 
 
 @pytest.fixture(scope="module")

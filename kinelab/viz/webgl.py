@@ -8,7 +8,7 @@ joints, the skeleton and the attention points, in two hosts:
   :func:`kinelab.export_animation` for ``.html``): the bundle inlined in a
   ``<script type="module">``, the data as JSON in a ``<script type="application/json">``;
   the page makes no network request;
-- the notebook (:class:`kinelab.widgets.AttentionPlayer`): the same module as an anywidget.
+- the notebook (:class:`kinelab.viz.widgets.AttentionPlayer`): the same module as an anywidget.
 
 :func:`viewer_payload` builds the data: joint positions in the display frame (metres, z up,
 :func:`kinelab.plot.display_frame`) quantised to int16 per coordinate channel with an offset
@@ -369,7 +369,7 @@ def viewer_payload(
     >>> p["n"], len(p["joints"]), p["positions"]["shape"]
     (200, 20, [60, 200])
     """
-    from kinelab.plot import display_frame, joint_colours, point_style, view_angles
+    from kinelab.viz.figures import display_frame, joint_colours, point_style, view_angles
 
     _check(result)
     named = ("front", "side", "top", "back", "left")

@@ -114,7 +114,7 @@ class AttentionPlayer:
     Examples
     --------
     >>> import kinelab
-    >>> from kinelab.widgets import AttentionPlayer
+    >>> from kinelab.viz.widgets import AttentionPlayer
     >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=3.0).positions)
     >>> player = AttentionPlayer(seg)
     >>> player.viewer.time = 1.6                 # seek (the browser follows)
@@ -319,8 +319,8 @@ class AttentionPlayer:
             self._busy = False
 
     def _resegment(self, settings: dict[str, Any]) -> Any:
+        from kinelab.pipeline import segment
         from kinelab.pruning import rule_parameters
-        from kinelab.segmentation import segment
         from kinelab.viz.webgl import bells_payload, speed_payload
 
         old = self.result

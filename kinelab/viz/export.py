@@ -94,8 +94,8 @@ def export_animation(
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from kinelab.sample_data import synthetic_dancer
-    >>> from kinelab.segmentation import segment
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
     >>> result = segment(synthetic_dancer(duration=1).positions)
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "dancer.gif"
     >>> export_animation(result, out, fps=5, dpi=30, progress=False).stat().st_size > 0
@@ -130,7 +130,7 @@ def export_animation(
     if not dpi > 0:
         raise KinelabError(f"dpi must be positive, got {dpi}")
 
-    from kinelab.animation import AttentionAnimator
+    from kinelab.viz.animation import AttentionAnimator
 
     animator = AttentionAnimator(result, fps=fps, dpi=dpi, **kwargs)
     with atomic_path(path) as tmp:
