@@ -8,16 +8,29 @@ STAMP  := $(VENV)/.kinelab-installed
 SAMPLE := data_samples/dancer_30s.c3d
 OUT    ?= out/demo
 
-.PHONY: help install demo test lint format samples bench bench-quick fuzz clean
+VIEWER := kinelab/viz/static/viewer.js
+VIEWER_SOURCES := $(wildcard js/src/*.js) js/package.json js/package-lock.json
+
+.PHONY: help install viewer demo test test-js lint format samples bench bench-quick fuzz clean
 
 help:
 	@echo "make demo     set up .venv and run kinelab on the bundled sample (outputs in $(OUT))"
 	@echo "make test     set up .venv and run the whole test suite (lint, unit, real data, notebooks)"
+	@echo "make viewer   build the WebGL viewer bundle (npm ci + esbuild in js/)"
 	@echo "make lint     ruff check + format check"
 	@echo "make samples  regenerate data_samples/ (byte-for-byte reproducible)"
 	@echo "make bench    speed, memory and accuracy benchmarks (ratios against same-run baselines)"
 	@echo "make bench-quick  the same on short recordings only (1 min), a few minutes in all"
 	@echo "make fuzz     fuzz every reader for FUZZ_MINUTES (default 5); failures kept in tests/"
+
+# The WebGL viewer: npm packages pinned in js/package-lock.json, bundled by esbuild into one ES
+# module shipped inside the Python package (package-data; gitignored, rebuilt when js/ changes).
+$(VIEWER): $(VIEWER_SOURCES)
+	@command -v npm >/dev/null 2>&1 || { echo "make: npm is needed to build the viewer (apt-get install nodejs npm)" >&2; exit 1; }
+	cd js && npm ci --no-audit --no-fund --loglevel=error && npm run --silent build
+	@touch $@
+
+viewer: $(VIEWER)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "kinelab needs Python >= 3.10")'
@@ -26,15 +39,19 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[notebook,test]"
 	@touch $(STAMP)
 
-install: $(STAMP)
+install: $(STAMP) $(VIEWER)
 
-demo: $(STAMP)
+demo: $(STAMP) $(VIEWER)
 	$(BIN)/kinelab info $(SAMPLE)
 	$(BIN)/kinelab segment $(SAMPLE) --out $(OUT) --figures
 	@echo "kinelab demo outputs are in $(abspath $(OUT))"
 
-test: $(STAMP) lint
+test: $(STAMP) $(VIEWER) lint test-js
 	$(BIN)/python -m pytest
+
+# Unit tests of the viewer's pure functions (node's own test runner, no browser).
+test-js: $(VIEWER)
+	cd js && node --test test/
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -50,16 +67,19 @@ samples: $(STAMP)
 # Benchmarks print ratios against baselines measured in the same run; they generate their
 # data (benchmarks/_data, gitignored) and never pass or fail on absolute times.
 BENCH_MINUTES ?= 1 10 60
-bench: $(STAMP)
+BENCH_DECOMPOSE ?=
+bench: $(STAMP) $(VIEWER)
 	$(BIN)/python benchmarks/bench_load.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_frame_update.py
+	$(BIN)/python benchmarks/bench_viewer_payload.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
+	$(BIN)/python benchmarks/bench_decompose.py $(BENCH_DECOMPOSE)
 	$(BIN)/python benchmarks/bench_online.py --minutes $(BENCH_MINUTES)
 
 bench-quick: $(STAMP)
-	$(MAKE) bench BENCH_MINUTES=1
+	$(MAKE) bench BENCH_MINUTES=1 BENCH_DECOMPOSE=--quick
 
 # A longer fuzz run than the bounded one in `make test`; any input that breaks a promise is
 # saved under tests/robustness/regressions/ and replayed by the test suite from then on.
@@ -68,4 +88,4 @@ fuzz: $(STAMP)
 	$(BIN)/python fuzz/run.py --minutes $(FUZZ_MINUTES)
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis js/node_modules $(VIEWER)

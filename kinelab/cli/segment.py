@@ -39,6 +39,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also write speed_bells.png, timeline.png and animation.html (plays in any browser)",
     )
+    p.add_argument(
+        "--submovements",
+        action="store_true",
+        help=(
+            "decompose each joint's velocity into minimum-jerk submovements and prune those "
+            "instead of bells; also writes submovements.csv"
+        ),
+    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_segment)
 
@@ -103,6 +111,8 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     if args.min_distance is not None:
         options["min_distance"] = args.min_distance
     options.update(parse_rule_params(args.rule_param))
+    if getattr(args, "submovements", False):
+        options["level"] = "submovement"
     return options
 
 
@@ -137,10 +147,11 @@ def write_figures(
     from kinelab.viz.figures import plot_speed_bells, plot_timeline
 
     written = []
+    overlay = True if getattr(result, "submovements", None) is not None else None
     kept = result.segments
     joints = list(dict.fromkeys(kept["joint"])) or None
     for name, draw in (
-        ("speed_bells.png", lambda: plot_speed_bells(result, joints)),
+        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
         ("timeline.png", lambda: plot_timeline(result)),
     ):
         artists = draw()
@@ -163,6 +174,8 @@ def _cmd_segment(args: argparse.Namespace) -> int:
 
     result = segment_file(path, out, options, args.format)
     written = [out / name for name in OUTPUT_FILES]
+    if result.submovements is not None:
+        written.append(out / "submovements.csv")
     if args.figures:
         written += write_figures(result, out)
     print(result.summary())
