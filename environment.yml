@@ -8,6 +8,7 @@ dependencies:
   - pip
   - numpy>=1.24
   - scipy>=1.10
+  - threadpoolctl>=3.1
   - pandas>=2.0
   - xarray>=2023.6
   - h5netcdf>=1.2
@@ -17,6 +18,7 @@ dependencies:
   - ezc3d>=1.5
   - tqdm>=4.60
   - dask>=2023.6
+  - anywidget>=0.9
   - jupyterlab>=4.0
   - ipykernel>=6.0
   - pytest>=7.4
@@ -25,6 +27,8 @@ dependencies:
   - ruff>=0.5
   - c3d>=0.5
   - playwright>=1.40
+  - pylsl>=1.16
+  - psutil>=5.9
   - sphinx>=7.2
   - myst-nb>=1.1
   - pydata-sphinx-theme>=0.15

@@ -16,6 +16,7 @@ The method, one module per step (each usable alone from a notebook):
 from kinelab._version import __version__ as __version__
 from kinelab.batch import run_batch
 from kinelab.bells import find_bells
+from kinelab.decompose import decompose
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -33,10 +34,12 @@ from kinelab.joint_centres.markersets import Recognition, recognise
 from kinelab.model.contracts import validate_positions
 from kinelab.model.positions import make_positions, to_units
 from kinelab.model.skeleton import Skeleton
+from kinelab.online import OnlineSegmenter
 from kinelab.pipeline import Segmentation, segment, segment_chunked
 from kinelab.pruning import prune, register_rule, rule_parameters, rules
 from kinelab.speed import speed
 from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
+from kinelab.synthetic.overlapping import overlapping_reaches
 from kinelab.viz.animation import AttentionAnimator, animate
 from kinelab.viz.export import export_animation
 from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
@@ -49,6 +52,7 @@ __all__ = [
     "KinelabError",
     "KinelabWarning",
     "MissingMarkersError",
+    "OnlineSegmenter",
     "OutputError",
     "Recognition",
     "Segmentation",
@@ -57,6 +61,7 @@ __all__ = [
     "UnsupportedFormatError",
     "ValidationError",
     "animate",
+    "decompose",
     "export_animation",
     "find_bells",
     "find_extrema",
@@ -65,6 +70,7 @@ __all__ = [
     "joint_skeleton",
     "load",
     "make_positions",
+    "overlapping_reaches",
     "plot_pose",
     "plot_speed_bells",
     "plot_timeline",
