@@ -97,7 +97,7 @@ $(DOCS_STAMP): $(STAMP) pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[notebook,test,docs]"
 	@touch $(DOCS_STAMP)
 
-docs: $(DOCS_STAMP)
+docs: $(DOCS_STAMP) $(VIEWER)
 	$(BIN)/python -m sphinx -b html -W --keep-going -n -q docs docs/_build/html
 	KINELAB_DOCS_BUILT=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_docs_site.py
 
