@@ -11,11 +11,19 @@ The method, one module per step (each usable alone from a notebook):
 7. :func:`segment` runs them all and returns a :class:`Segmentation`;
 8. :func:`plot_speed_bells`, :func:`plot_timeline`, :func:`plot_pose`, :func:`animate` and
    :func:`export_animation` show the attention points (matplotlib is imported only then).
+
+``import kinelab`` is light: each public name's module is imported the first time the name
+is used (PEP 562), so a script that only loads files never imports the pipeline, pandas
+or scipy, and none of scipy.signal, matplotlib, dask or ipywidgets is imported before a
+function needs it.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
 from kinelab._version import __version__ as __version__
-from kinelab.batch import run_batch
-from kinelab.bells import find_bells
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -25,22 +33,80 @@ from kinelab.errors import (
     UnsupportedFormatError,
     ValidationError,
 )
-from kinelab.extrema import find_extrema
-from kinelab.io import load, readers, register_reader, save
+
+# Imported now, not lazily: these two names are also the names of submodules, which the
+# import system would bind over the functions when another module imports them later.
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
-from kinelab.joint_centres.markersets import Recognition, recognise
-from kinelab.model.contracts import validate_positions
-from kinelab.model.positions import make_positions, to_units
-from kinelab.model.skeleton import Skeleton
-from kinelab.pipeline import Segmentation, segment, segment_chunked
-from kinelab.pruning import prune, register_rule, rule_parameters, rules
 from kinelab.speed import speed
-from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
-from kinelab.viz.animation import AttentionAnimator, animate
-from kinelab.viz.export import export_animation
-from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
-from kinelab.viz.widgets import AttentionPlayer
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time __getattr__ imports these
+    from kinelab.batch import run_batch
+    from kinelab.bells import find_bells
+    from kinelab.extrema import find_extrema
+    from kinelab.io import load, readers, register_reader, save
+    from kinelab.joint_centres.markersets import Recognition, recognise
+    from kinelab.model.contracts import validate_positions
+    from kinelab.model.positions import make_positions, to_units
+    from kinelab.model.skeleton import Skeleton
+    from kinelab.pipeline import Segmentation, segment, segment_chunked
+    from kinelab.pruning import prune, register_rule, rule_parameters, rules
+    from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
+    from kinelab.viz.animation import AttentionAnimator, animate
+    from kinelab.viz.export import export_animation
+    from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
+    from kinelab.viz.widgets import AttentionPlayer
+
+# public name -> (module, attribute in that module); kept in step with the imports above
+# by tests/test_imports.py
+_LAZY: dict[str, tuple[str, str]] = {
+    "run_batch": ("kinelab.batch", "run_batch"),
+    "find_bells": ("kinelab.bells", "find_bells"),
+    "find_extrema": ("kinelab.extrema", "find_extrema"),
+    "load": ("kinelab.io", "load"),
+    "readers": ("kinelab.io", "readers"),
+    "register_reader": ("kinelab.io", "register_reader"),
+    "save": ("kinelab.io", "save"),
+    "Recognition": ("kinelab.joint_centres.markersets", "Recognition"),
+    "recognise": ("kinelab.joint_centres.markersets", "recognise"),
+    "validate_positions": ("kinelab.model.contracts", "validate_positions"),
+    "make_positions": ("kinelab.model.positions", "make_positions"),
+    "to_units": ("kinelab.model.positions", "to_units"),
+    "Skeleton": ("kinelab.model.skeleton", "Skeleton"),
+    "Segmentation": ("kinelab.pipeline", "Segmentation"),
+    "segment": ("kinelab.pipeline", "segment"),
+    "segment_chunked": ("kinelab.pipeline", "segment_chunked"),
+    "prune": ("kinelab.pruning", "prune"),
+    "register_rule": ("kinelab.pruning", "register_rule"),
+    "rule_parameters": ("kinelab.pruning", "rule_parameters"),
+    "rules": ("kinelab.pruning", "rules"),
+    "SyntheticRecording": ("kinelab.synthetic.dancer", "SyntheticRecording"),
+    "synthetic_dancer": ("kinelab.synthetic.dancer", "synthetic_dancer"),
+    "AttentionAnimator": ("kinelab.viz.animation", "AttentionAnimator"),
+    "animate": ("kinelab.viz.animation", "animate"),
+    "export_animation": ("kinelab.viz.export", "export_animation"),
+    "plot_pose": ("kinelab.viz.figures", "plot_pose"),
+    "plot_speed_bells": ("kinelab.viz.figures", "plot_speed_bells"),
+    "plot_timeline": ("kinelab.viz.figures", "plot_timeline"),
+    "AttentionPlayer": ("kinelab.viz.widgets", "AttentionPlayer"),
+}
+
+
+def __getattr__(name: str) -> object:
+    """Import the module of public ``name`` on first use and cache the object (PEP 562)."""
+    try:
+        module, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'kinelab' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value  # later look-ups bypass __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    """The module's names, including the public ones not imported yet."""
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "AttentionAnimator",

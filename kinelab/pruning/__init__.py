@@ -80,7 +80,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import xarray as xr
-from scipy.integrate import cumulative_trapezoid
 
 from kinelab.errors import KinelabError
 from kinelab.model.skeleton import Skeleton
@@ -591,7 +590,10 @@ def _mutual_overlap(
         time = np.asarray(speed["time"].values, dtype=float)
         values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
         if time.size > 1:
-            cumulative = cumulative_trapezoid(values, x=time, axis=0, initial=0.0)
+            # The trapezoid rule as scipy.integrate.cumulative_trapezoid computes it (same
+            # operations, same order: bit-identical), without importing scipy.integrate (~0.5 s).
+            steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
+            cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
         else:
             cumulative = np.zeros_like(values)
         column = {j: i for i, j in enumerate(involved)}
