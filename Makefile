@@ -51,11 +51,14 @@ samples: $(STAMP)
 # data (benchmarks/_data, gitignored) and never pass or fail on absolute times.
 BENCH_MINUTES ?= 1 10 60
 bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_import.py
 	$(BIN)/python benchmarks/bench_load.py --minutes $(BENCH_MINUTES)
-	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES)
+	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES) --repeats 5
+	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/bench_frame_update.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
+	$(BIN)/python benchmarks/summary.py
 
 bench-quick: $(STAMP)
 	$(MAKE) bench BENCH_MINUTES=1

@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import os
 import statistics
 import sys
 import time
@@ -154,6 +155,8 @@ def worker(minutes: float, repeats: int) -> None:
         "bells": int(len(bells)),
         "joints": int(joints.sizes["marker"]),
         "nan_free": bool(np.isfinite(pos).all()),
+        "cores": os.cpu_count(),
+        "loadavg": os.getloadavg()[0],
     }
     print(json.dumps(report))
 
