@@ -21,6 +21,7 @@ function needs it.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import TYPE_CHECKING
 
 from kinelab._version import __version__ as __version__
@@ -94,11 +95,13 @@ _LAZY: dict[str, tuple[str, str]] = {
 
 def __getattr__(name: str) -> object:
     """Import the module of public ``name`` on first use and cache the object (PEP 562)."""
-    try:
+    if name in _LAZY:
         module, attribute = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module 'kinelab' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module), attribute)
+        value = getattr(importlib.import_module(module), attribute)
+    elif not name.startswith("__") and importlib.util.find_spec(f"kinelab.{name}") is not None:
+        value = importlib.import_module(f"kinelab.{name}")  # kinelab.viz etc., as before
+    else:
+        raise AttributeError(f"module 'kinelab' has no attribute {name!r}")
     globals()[name] = value  # later look-ups bypass __getattr__
     return value
 

@@ -51,6 +51,12 @@ def test_every_public_name_resolves_and_dir_lists_it():
     assert callable(kinelab.joint_centres) and kinelab.joint_centres.__name__ == "joint_centres"
 
 
+def test_submodules_are_attributes_as_before():
+    code = "import kinelab; print(kinelab.viz.figures.__name__, kinelab.pipeline.__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["kinelab.viz.figures", "kinelab.pipeline"]
+
+
 def test_unknown_name_is_an_attribute_error():
     try:
         kinelab.no_such_name  # noqa: B018
