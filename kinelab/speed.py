@@ -175,50 +175,34 @@ def speed_unchecked(
     # Rows are set to NaN only where runs leave gaps (most rows are one run, written once).
     out = np.empty((n_marker, n_time))
     dt = 1.0 / rate
-    # joints copied (and, when each is one whole run, filtered) together: one sosfiltfilt
-    # call per group instead of one per joint on short recordings, where its fixed cost
-    # dominates; on long ones a group is _GROUP_JOINTS joints and the memory stays small
-    per_group = max(_GROUP_JOINTS, _BATCH_VALUES // max(1, 3 * n_time))
     for first, block in _marker_blocks(joints):
         group = np.empty(
-            (min(per_group, block.shape[1]), 3, n_time),
+            (min(_GROUP_JOINTS, block.shape[1]), 3, n_time),
             dtype=np.result_type(block.dtype, factor),
         )
-        for g0 in range(0, block.shape[1], per_group):
-            k_count = min(per_group, block.shape[1] - g0)
-            _copy_in_metres(block[:, g0 : g0 + k_count, :], factor, out=group)
-            whole: list[int] = []  # joints of this group that are one run over all frames
-            for g in range(k_count):
-                chans = group[g]  # this joint, in metres, one contiguous row per axis
-                valid = np.isfinite(chans).all(axis=0)
-                fill = _bridgeable(valid, max_missing)
-                runs = [
-                    (s, e)
-                    for s, e in zip(*valid_runs(valid | fill), strict=True)
-                    if e - s >= min_run
-                ]
-                dest = out[first + g0 + g]
-                if runs != [(0, n_time)]:
-                    dest.fill(np.nan)
-                if not runs:
-                    continue
-                if not valid.all():
-                    chans[:, ~valid] = np.nan
-                    _interpolate_short_gaps(chans, valid, fill)
-                if runs == [(0, n_time)] and sos is not None:
-                    whole.append(g)
-                    continue
-                for s, e in runs:
-                    seg = chans[:, s:e]
-                    if sos is not None:
-                        seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
-                    _norm_of_gradient(seg, dt, out=dest[s:e])
-            if whole:
-                # rows are filtered independently: the same numbers as joint by joint
-                rows = group[whole].reshape(3 * len(whole), n_time)
-                filtered = _filter_detrended(sos, rows, padlen=min(padmax, n_time - 1))
-                for i, g in enumerate(whole):
-                    _norm_of_gradient(filtered[3 * i : 3 * i + 3], dt, out=out[first + g0 + g])
+        for k in range(block.shape[1]):
+            g = k % _GROUP_JOINTS
+            if g == 0:
+                _copy_in_metres(block[:, k : k + _GROUP_JOINTS, :], factor, out=group)
+            chans = group[g]  # this joint, in metres, one contiguous row per axis
+            valid = np.isfinite(chans).all(axis=0)
+            fill = _bridgeable(valid, max_missing)
+            runs = [
+                (s, e) for s, e in zip(*valid_runs(valid | fill), strict=True) if e - s >= min_run
+            ]
+            dest = out[first + k]
+            if runs != [(0, n_time)]:
+                dest.fill(np.nan)
+            if not runs:
+                continue
+            if not valid.all():
+                chans[:, ~valid] = np.nan
+                _interpolate_short_gaps(chans, valid, fill)
+            for s, e in runs:
+                seg = chans[:, s:e]
+                if sos is not None:
+                    seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
+                _norm_of_gradient(seg, dt, out=dest[s:e])
 
     return xr.DataArray(
         out.T,
@@ -247,9 +231,6 @@ def speed_unchecked(
 #: The working memory is a few copies of this many joints, whatever the number of joints.
 _GROUP_JOINTS = 2
 _COPY_FRAMES = 4096
-#: Up to this many position values (joints x 3 x frames) are filtered in one sosfiltfilt
-#: call when the recording is short (1 min at 120 Hz: 20 joints; 10 min: 4; 60 min: 2).
-_BATCH_VALUES = 1 << 20
 
 
 def _copy_in_metres(block: np.ndarray, factor: float, *, out: np.ndarray) -> None:
