@@ -24,7 +24,11 @@ import importlib
 import importlib.util
 from typing import TYPE_CHECKING
 
+# decompose, joint_centres, speed are imported now, not lazily: these names are also names
+# of submodules, which the import system would bind over the functions when another module
+# imports them later.
 from kinelab._version import __version__ as __version__
+from kinelab.decompose import decompose
 from kinelab.errors import (
     FileReadError,
     KinelabError,
@@ -34,9 +38,6 @@ from kinelab.errors import (
     UnsupportedFormatError,
     ValidationError,
 )
-
-# Imported now, not lazily: these two names are also the names of submodules, which the
-# import system would bind over the functions when another module imports them later.
 from kinelab.joint_centres import joint_centres, joint_models
 from kinelab.joint_centres import skeleton as joint_skeleton
 from kinelab.speed import speed
@@ -53,6 +54,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time __getattr__ im
     from kinelab.pipeline import Segmentation, segment, segment_chunked
     from kinelab.pruning import prune, register_rule, rule_parameters, rules
     from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
+    from kinelab.synthetic.overlapping import overlapping_reaches
     from kinelab.viz.animation import AttentionAnimator, animate
     from kinelab.viz.export import export_animation
     from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
@@ -83,6 +85,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "rules": ("kinelab.pruning", "rules"),
     "SyntheticRecording": ("kinelab.synthetic.dancer", "SyntheticRecording"),
     "synthetic_dancer": ("kinelab.synthetic.dancer", "synthetic_dancer"),
+    "overlapping_reaches": ("kinelab.synthetic.overlapping", "overlapping_reaches"),
     "AttentionAnimator": ("kinelab.viz.animation", "AttentionAnimator"),
     "animate": ("kinelab.viz.animation", "animate"),
     "export_animation": ("kinelab.viz.export", "export_animation"),
@@ -126,6 +129,7 @@ __all__ = [
     "UnsupportedFormatError",
     "ValidationError",
     "animate",
+    "decompose",
     "export_animation",
     "find_bells",
     "find_extrema",
@@ -134,6 +138,7 @@ __all__ = [
     "joint_skeleton",
     "load",
     "make_positions",
+    "overlapping_reaches",
     "plot_pose",
     "plot_speed_bells",
     "plot_timeline",

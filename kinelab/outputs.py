@@ -15,10 +15,28 @@ from typing import Any
 from kinelab._atomic import atomic_path
 from kinelab.errors import OutputError
 
-__all__ = ["check_output_folder", "write_result", "OUTPUT_FILES"]
+__all__ = ["check_output_folder", "write_result", "OUTPUT_FILES", "SUBMOVEMENT_CSV_COLUMNS"]
 
 #: The files :func:`write_result` writes, in this order.
 OUTPUT_FILES = ("segments.csv", "params.json")
+#: Columns of ``submovements.csv`` (``segment(..., level="submovement")``, the command
+#: line's ``--submovements``): seconds, metres, m/s.
+SUBMOVEMENT_CSV_COLUMNS = (
+    "joint",
+    "start",
+    "peak",
+    "end",
+    "amplitude",
+    "confidence",
+    "duration",
+    "peak_speed",
+    "direction_x",
+    "direction_y",
+    "direction_z",
+    "group",
+    "kept",
+    "dependent_on",
+)
 
 
 def check_output_folder(out: Path, inputs: list[Path]) -> None:
@@ -53,10 +71,11 @@ def check_output_folder(out: Path, inputs: list[Path]) -> None:
 def write_result(result: Any, out: Path, /, *, input: str | Path) -> None:
     """Write ``segments.csv`` and ``params.json`` of a segmentation into ``out`` (atomically).
 
-    ``params.json`` is the result's ``params`` plus ``input`` (the recording's path); it is
-    written last and an older one is removed first, so a ``params.json`` beside
-    ``segments.csv`` always describes that table (an interrupted run leaves no mismatched
-    pair).
+    A result of ``segment(..., level="submovement")`` also gets ``submovements.csv``
+    (:data:`SUBMOVEMENT_CSV_COLUMNS`, one row per submovement). ``params.json`` is the
+    result's ``params`` plus ``input`` (the recording's path); it is written last and an
+    older one is removed first, so a ``params.json`` beside ``segments.csv`` always
+    describes that table (an interrupted run leaves no mismatched pair).
 
     Parameters
     ----------
@@ -90,6 +109,12 @@ def write_result(result: Any, out: Path, /, *, input: str | Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "params.json").unlink(missing_ok=True)
     result.to_csv(out / "segments.csv")
+    subs = getattr(result, "submovements", None)
+    if subs is not None:
+        with atomic_path(out / "submovements.csv") as tmp:
+            subs.loc[:, list(SUBMOVEMENT_CSV_COLUMNS)].to_csv(
+                tmp, index=False, float_format="%.9g", lineterminator="\n"
+            )
     params = dict(result.params, input=str(input))
     with atomic_path(out / "params.json") as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True) + "\n", encoding="utf-8")

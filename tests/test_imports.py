@@ -86,6 +86,7 @@ def test_lazy_table_matches_the_type_checking_imports():
         "OutputError",
         "UnsupportedFormatError",
         "ValidationError",
+        "decompose",
         "joint_centres",
         "joint_models",
         "joint_skeleton",
