@@ -62,7 +62,10 @@ def rows() -> tuple[list[list[str]], list[str]]:
                 ]
             )
             memory = r["segment_peak_mb"] / r["position_mb"]
-            out.append(["segment peak memory vs positions", minutes, f"{memory:.2f}", "< 1", load])
+            mem_goal = "< 1" if r["minutes"] >= 30 else ""  # the memory goal is a 60-min one
+            out.append(
+                ["segment peak memory vs positions", minutes, f"{memory:.2f}", mem_goal, load]
+            )
     else:
         missing.append("bench_segment.json (python benchmarks/bench_segment.py)")
     figures = _read("bench_figures.json")
