@@ -78,6 +78,7 @@ bench: $(STAMP) $(VIEWER)
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
 	$(BIN)/python benchmarks/bench_decompose.py $(BENCH_DECOMPOSE)
+	$(BIN)/python benchmarks/bench_online.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/summary.py
 
 bench-quick: $(STAMP)

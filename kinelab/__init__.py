@@ -51,6 +51,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time __getattr__ im
     from kinelab.model.contracts import validate_positions
     from kinelab.model.positions import make_positions, to_units
     from kinelab.model.skeleton import Skeleton
+    from kinelab.online import OnlineSegmenter
     from kinelab.pipeline import Segmentation, segment, segment_chunked
     from kinelab.pruning import prune, register_rule, rule_parameters, rules
     from kinelab.synthetic.dancer import SyntheticRecording, synthetic_dancer
@@ -76,6 +77,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "make_positions": ("kinelab.model.positions", "make_positions"),
     "to_units": ("kinelab.model.positions", "to_units"),
     "Skeleton": ("kinelab.model.skeleton", "Skeleton"),
+    "OnlineSegmenter": ("kinelab.online", "OnlineSegmenter"),
     "Segmentation": ("kinelab.pipeline", "Segmentation"),
     "segment": ("kinelab.pipeline", "segment"),
     "segment_chunked": ("kinelab.pipeline", "segment_chunked"),
@@ -121,6 +123,7 @@ __all__ = [
     "KinelabError",
     "KinelabWarning",
     "MissingMarkersError",
+    "OnlineSegmenter",
     "OutputError",
     "Recognition",
     "Segmentation",

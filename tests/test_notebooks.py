@@ -28,6 +28,7 @@ EXPECTED = [
     "07_why_bells.ipynb",
     "08_real_recordings.ipynb",
     "09_submovements.ipynb",
+    "10_predicting.ipynb",
 ]
 PATHS = [NOTEBOOKS / name for name in EXPECTED]
 IDS = [p.stem for p in PATHS]
