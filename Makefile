@@ -71,14 +71,17 @@ samples: $(STAMP)
 BENCH_MINUTES ?= 1 10 60
 BENCH_DECOMPOSE ?=
 bench: $(STAMP) $(VIEWER)
+	$(BIN)/python benchmarks/bench_import.py
 	$(BIN)/python benchmarks/bench_load.py --minutes $(BENCH_MINUTES)
-	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES)
+	$(BIN)/python benchmarks/bench_segment.py --minutes $(BENCH_MINUTES) --repeats 5
+	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/bench_frame_update.py
 	$(BIN)/python benchmarks/bench_viewer_payload.py --minutes $(BENCH_MINUTES)
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
 	$(BIN)/python benchmarks/bench_decompose.py $(BENCH_DECOMPOSE)
 	$(BIN)/python benchmarks/bench_online.py --minutes $(BENCH_MINUTES)
+	$(BIN)/python benchmarks/summary.py
 
 bench-quick: $(STAMP)
 	$(MAKE) bench BENCH_MINUTES=1 BENCH_DECOMPOSE=--quick
