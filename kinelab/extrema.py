@@ -17,7 +17,18 @@ import xarray as xr
 from kinelab.errors import KinelabError, ValidationError
 from kinelab.kinematics import valid_runs
 
-__all__ = ["find_extrema", "EXTREMA_COLUMNS", "KINDS", "START_KINDS", "END_KINDS"]
+__all__ = [
+    "find_extrema",
+    "calibrate_rest",
+    "place_at_floor",
+    "EXTREMA_COLUMNS",
+    "KINDS",
+    "START_KINDS",
+    "END_KINDS",
+    "PAPER",
+    "PLACEMENTS",
+    "MERGES",
+]
 
 #: Columns of the table returned by :func:`find_extrema`.
 EXTREMA_COLUMNS = ("joint", "index", "time", "kind", "speed")
@@ -27,6 +38,30 @@ KINDS = ("min", "max", "rest-start", "rest-end", "edge")
 START_KINDS = ("min", "rest-end", "edge")
 #: Kinds that can end a bell.
 END_KINDS = ("min", "rest-start", "edge")
+
+#: Where a rest boundary is placed (see :func:`find_extrema`).
+PLACEMENTS = ("onset", "floor", "crossing")
+#: Over-detection criteria of the dip merging (see :func:`find_extrema`).
+MERGES = ("prominence", "osaki")
+#: Default relative dip depth below which ``merge="prominence"`` merges a dip.
+DEFAULT_MIN_PROMINENCE = 0.15
+#: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
+ONSET_LEVELS = (0.2, 0.5)
+#: ``placement="onset"``: a stop shorter than this (s) gives one boundary, at its minimum.
+ONSET_PAUSE = 0.2
+#: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
+MIN_DISTANCE_TIME = 0.4
+#: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
+#: ``find_extrema(speed, **PAPER)``.
+PAPER = {"rest_speed": 0.05, "min_distance": 0.02, "placement": "crossing", "merge": "osaki"}
+
+# calibrate_rest: noise factor, movement fraction, lowest rest speed (m/s), window (samples).
+_NOISE_FACTOR = 3.0
+_MOVE_FRACTION = 0.05
+_REST_FLOOR = 0.02
+_SAMPLE_CAP = 20_000
+# min_distance="auto": the smallest movement that can be an attention point, m.
+_DISTANCE_FLOOR = 0.01
 
 # Differences of speed below this (m/s, relative to the run's peak when above 1 m/s) are
 # exact plateaus: floating-point ripple of a constant speed is not a sign change.
@@ -40,9 +75,12 @@ def find_extrema(
     speed: xr.DataArray,
     /,
     *,
-    rest_speed: float = 0.05,
-    min_distance: float = 0.02,
+    rest_speed: float | str = "auto",
+    min_distance: float | str = "auto",
     edges: bool = True,
+    placement: str = "onset",
+    merge: str = "prominence",
+    min_prominence: float = DEFAULT_MIN_PROMINENCE,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -51,15 +89,32 @@ def find_extrema(
     speed : xarray.DataArray
         Speed on dims ``("time", "marker")`` in m/s, as returned by
         :func:`kinelab.kinematics.speed`; NaN where unknown.
-    rest_speed : float, default 0.05
-        Speed in m/s below which a joint counts as at rest ("zero" speed).
-    min_distance : float, default 0.02
-        Travelled distance in m (∫ speed dt) below which a dip/peak pair, or an isolated
-        bell between rests, is an over-detection and is merged away.
+    rest_speed : float or "auto", default "auto"
+        Speed in m/s below which a joint counts as at rest ("zero" speed). ``"auto"``:
+        calibrated per joint from the recording itself (:func:`calibrate_rest`); a number
+        is used for every joint (the paper's fixed threshold, e.g. 0.05).
+    min_distance : float or "auto", default "auto"
+        Travelled distance in m (∫ speed dt) below which a dip/peak pair (``merge="osaki"``
+        or ``"prominence"``), or an isolated bell between rests, is an over-detection and
+        is merged away. ``"auto"``: per joint, the distance covered in
+        :data:`MIN_DISTANCE_TIME` (0.4 s) at the joint's rest speed.
     edges : bool, default True
         Report the first and last valid samples of every run as ``"edge"`` boundaries, so
         that movements cut by the start or end of the recording, or by a long gap, still
         form bells.
+    placement : {"floor", "crossing"}, default "floor"
+        Where a rest boundary goes. ``"crossing"`` (the paper): at the sample where speed
+        crosses ``rest_speed`` -- late for departures, early for arrivals, by the time a
+        movement takes to rise through the threshold. ``"floor"``: the threshold only
+        *detects* the rest; the departure is moved back from the crossing, and the arrival
+        forward, to the local speed floor (:func:`place_at_floor`).
+    merge : {"prominence", "osaki"}, default "prominence"
+        The over-detection criterion of rule 4 (see Notes). ``"osaki"``: the spatial
+        criterion of Osaki et al. (a dip/peak pair travelling less than ``min_distance``).
+        ``"prominence"``: that, *or* a dip whose depth below the lower of its two
+        neighbouring peaks is less than ``min_prominence`` times that peak.
+    min_prominence : float, default 0.15
+        Relative depth (0-1) a dip needs to stay a boundary with ``merge="prominence"``.
 
     Returns
     -------
@@ -68,14 +123,18 @@ def find_extrema(
         ``time`` (s), ``kind`` (one of ``"min"``, ``"max"``, ``"rest-start"``,
         ``"rest-end"``, ``"edge"``), ``speed`` (m/s). Sorted by joint, then time (at the
         same frame: a run's first edge, rest-start, rest-end, a run's last edge).
-        ``.attrs`` holds ``rest_speed``, ``min_distance``, ``edges``, ``rate``, ``source``.
+        ``.attrs`` holds ``rest_speed``, ``min_distance`` (the settings as given:
+        numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
+        (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
+        ``min_prominence``, ``rate``, ``source``.
 
     Raises
     ------
     kinelab.ValidationError
         If ``speed`` is not a DataArray on ``("time", "marker")`` with a time coordinate.
     kinelab.KinelabError
-        If ``rest_speed`` or ``min_distance`` is negative or not finite.
+        If ``rest_speed`` or ``min_distance`` is negative, not finite and not ``"auto"``,
+        or ``placement``, ``merge`` or ``min_prominence`` is not one of the choices.
 
     Notes
     -----
@@ -98,7 +157,11 @@ def find_extrema(
        computed — the merging below uses them — and reported when ``edges=True``).
     4. **Dip merging** (the spatial criterion). A ``"min"`` is a dip between two
        neighbouring candidates, a max on at least one side. If the distance travelled
-       between the dip and a neighbouring max is below ``min_distance``, the dip is not a
+       between the dip and a neighbouring max is below ``min_distance`` -- or, with
+       ``merge="prominence"``, if the dip's depth below the lower of its two flanking
+       peaks (the peak's prominence over the dip, as :func:`scipy.signal.find_peaks`
+       measures prominence) is less than ``min_prominence`` times that peak's speed, so
+       that one reach with a wobble stays one bell -- the dip is not a
        real boundary: the dip and the *smaller* of its two flanking peaks are removed (the
        larger survives as the peak of the merged bell). When the other flank is an edge,
        the edge's speed plays the role of that peak (the edge itself is never removed).
@@ -111,6 +174,13 @@ def find_extrema(
        (a noise bump during a pause); when both neighbours are rests, the rest-end and
        rest-start around it go too, so the pause stays one pause.
 
+    6. **Placement** (``placement="floor"``). Each surviving rest boundary is moved from
+       the threshold crossing to the local speed floor: a departure back, an arrival
+       forward, along the monotonic flank, to the nearest local minimum of speed (never
+       past the other end of its rest). A pause whose speed falls and rises again
+       without a flat bottom (a brief stop) thus gives one boundary at its minimum, as a
+       dip would; a flat pause keeps two, where the movement reaches and leaves it.
+
     Rest and edge boundaries are never removed except by rule 5.
 
     **NaN.** NaN speed (long gaps, runs too short to filter, a joint never seen) splits the
@@ -121,7 +191,17 @@ def find_extrema(
     never forms a bell across the gap. A peak that lies in the gap itself (speed only
     falling away from both of its edges) is not observed and yields no max.
 
-    **Defaults**, measured on the nine hand-labelled pick-and-place runs of
+    **Why a crossing is late.** A movement that starts from rest accelerates smoothly:
+    a minimum-jerk reach of duration *T* and peak speed *V* has speed
+    ``16 V (t/T)^2 (1 - t/T)^2``, so it takes ``T * sqrt(rest_speed / 16 V)`` to climb
+    to the threshold -- about 55 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
+    for slow or small movements. The threshold crossing is where the movement is
+    *detected*, not where it began. ``placement="floor"`` keeps the detection and moves
+    the boundary to where speed stops falling, which for a still pause is within a frame
+    or so of the true onset (``benchmarks/bench_accuracy.py`` reports the bias).
+
+    **The paper's fixed defaults** (``rest_speed=0.05, min_distance=0.02,
+    placement="crossing", merge="osaki"``; kept selectable as :data:`PAPER`), measured on the nine hand-labelled pick-and-place runs of
     ``vMCI_segmentation/subject1_run*.tsv`` (Qualisys, 60 Hz; speed of the centroid of the
     three hand markers, 6 Hz filter; 96 labelled boundaries of top-level segments, 33
     pauses between consecutive movements; scored with
@@ -151,7 +231,9 @@ def find_extrema(
     0.68, 0.70, 0.74: the dips merged are real but small sub-movements the annotators did
     not split. ``min_distance = 0.02`` m removes the wiggles that survive filtering (a few
     mm) while keeping movements of 2 cm and more — finger, head and trunk movements of
-    other joints — which larger values, tuned on 20–50 cm reaches, would erase.
+    other joints — which larger values, tuned on 20–50 cm reaches, would erase. Those
+    numbers were chosen and scored on the same runs (in-sample); the self-calibrating
+    defaults replace them, chosen by the protocol of ``benchmarks/bench_accuracy.py``.
 
     Examples
     --------
@@ -164,13 +246,30 @@ def find_extrema(
     [(0, 'edge'), (101, 'rest-end'), (150, 'max'), (199, 'rest-start'), (299, 'edge')]
     """
     values, times, joints = _check_speed(speed)
-    rest = _non_negative(rest_speed, "rest_speed", "m/s")
-    min_dist = _non_negative(min_distance, "min_distance", "m")
+    rest_auto = _is_auto(rest_speed)
+    dist_auto = _is_auto(min_distance)
+    rest = None if rest_auto else _non_negative(rest_speed, "rest_speed", "m/s")
+    min_dist = None if dist_auto else _non_negative(min_distance, "min_distance", "m")
+    _choice(placement, "placement", PLACEMENTS)
+    _choice(merge, "merge", MERGES)
+    prominence = _non_negative(min_prominence, "min_prominence", "(a fraction)")
+    if prominence > 1:
+        raise KinelabError(
+            f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
+        )
+    if merge == "osaki":
+        prominence = 0.0
 
     frames: list[pd.DataFrame] = []
+    used_rest: dict[str, float] = {}
+    used_dist: dict[str, float] = {}
     for j in np.argsort(np.asarray(joints, dtype=str), kind="stable"):
         column = np.ascontiguousarray(values[:, j])  # one pass; the rules make many
-        idx, kind = _joint_extrema(column, times, rest, min_dist)
+        r = calibrate_rest(column) if rest_auto else rest
+        d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if dist_auto else min_dist
+        used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
+        where = {"onset": "onset", "floor": True, "crossing": False}[placement]
+        idx, kind = _joint_extrema(column, times, r, d, prominence, where)
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
@@ -188,13 +287,216 @@ def find_extrema(
             )
     table = pd.concat(frames, ignore_index=True) if frames else _empty()
     table.attrs = {
-        "rest_speed": rest,
-        "min_distance": min_dist,
+        "rest_speed": "auto" if rest_auto else rest,
+        "min_distance": "auto" if dist_auto else min_dist,
+        "rest_speed_by_joint": used_rest,
+        "min_distance_by_joint": used_dist,
         "edges": bool(edges),
+        "placement": str(placement),
+        "merge": str(merge),
+        "min_prominence": float(min_prominence),
         "rate": float(speed.attrs.get("rate", np.nan)),
         "source": str(speed.attrs.get("source", "")),
     }
     return table
+
+
+def calibrate_rest(
+    speed: np.ndarray,
+    /,
+    *,
+    rate: float | None = None,
+    noise_factor: float = _NOISE_FACTOR,
+    move_fraction: float = _MOVE_FRACTION,
+) -> float:
+    """The rest speed of one joint, from its own speed signal (``rest_speed="auto"``).
+
+    Parameters
+    ----------
+    speed : array_like of float
+        One joint's speed in m/s over the recording; NaN ignored.
+    rate : float, optional
+        Sampling rate in Hz; unused (the estimator works on sample counts only, so that it
+        is the same at 50 and 240 Hz); accepted for symmetry with the other stages.
+    noise_factor : float, default 3.0
+        Multiple of the noise floor below which a sample is at rest.
+    move_fraction : float, default 0.05
+        Fraction of the movement scale below which a sample is at rest.
+
+    Returns
+    -------
+    float
+        ``max(noise_factor * floor, move_fraction * scale, 0.001)`` in m/s, where
+        *floor* is the noise floor and *scale* the movement scale (see Notes); 0.001 m/s
+        (1 mm/s) is the lowest rest speed (no optical system resolves a slower drift
+        over the time of one movement). NaN-only input gives 0.001.
+
+    Notes
+    -----
+    **Noise floor.** The finite samples are cut into about 2,000 consecutive blocks (of
+    at least 8 samples); the floor is the 5th percentile of the block medians. A still marker's filtered speed is a chi-3 variable whose median is
+    1.54 times its scale, and whose 99.9th percentile is 2.6 times its median, so
+    ``3 x`` the median of a still stretch bounds all but one in a thousand noise
+    samples. The 5th percentile of block medians is the median speed of the stillest
+    twentieth of the recording: a joint still at least 5 % of the time gives its noise
+    floor; a joint that never stops gives the speed of its slowest phases, which is
+    then the level it is "at rest" relative to.
+
+    **Movement scale.** The 95th percentile of the finite samples: the speed of the
+    joint's fast movements, unlike the maximum not set by one outlier. 5 % of it is the
+    threshold of a fixed-fraction onset detector (the ``3 %``-``5 %`` of peak speed used in
+    reaching studies), so a 60 cm reach and a 2 cm finger movement each get a threshold
+    in proportion, and the two never mix across joints.
+
+    Both are computed on at most 20,000 evenly spaced samples, so the cost per joint is
+    bounded on long recordings.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> still = np.abs(rng.normal(0, 0.003, 3000))               # 3 mm/s noise
+    >>> move = np.r_[still, np.full(300, 0.8), still]            # one fast stretch
+    >>> round(calibrate_rest(move), 3)                            # 5 % of 0.8 m/s
+    0.04
+    >>> 0.005 < calibrate_rest(still) < 0.01                      # 3 x the noise floor
+    True
+    """
+    v = np.asarray(speed, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return _REST_FLOOR
+    if v.size > _SAMPLE_CAP:
+        v = v[:: int(np.ceil(v.size / _SAMPLE_CAP))]
+    width = max(8, v.size // 2000)
+    blocks = v[: (v.size // width) * width].reshape(-1, width) if v.size >= width else v[None]
+    medians = np.median(blocks, axis=1)
+    floor = float(np.percentile(medians, 5))
+    scale = float(np.percentile(v, 95))
+    return float(max(noise_factor * floor, move_fraction * scale, _REST_FLOOR))
+
+
+def place_at_floor(speed: np.ndarray, index: np.ndarray, kind: np.ndarray, /) -> np.ndarray:
+    """Move rest boundaries from the threshold crossing to the local speed floor.
+
+    Parameters
+    ----------
+    speed : array_like of float
+        One finite run of a joint's speed, m/s.
+    index : array_like of int
+        Frame indices (into ``speed``) of the run's extrema, in order.
+    kind : array_like of str or int
+        Their kinds (``"rest-start"``, ``"rest-end"``, ... as in :data:`KINDS`, or the
+        codes ``KINDS.index(kind)``).
+
+    Returns
+    -------
+    numpy.ndarray
+        New indices: each ``"rest-end"`` (departure) moved back, each ``"rest-start"``
+        (arrival) moved forward, while speed keeps falling, i.e. to the nearest local
+        minimum on that side; never past the neighbouring extremum. Other kinds unchanged.
+
+    Examples
+    --------
+    >>> v = np.array([0.5, 0.2, 0.04, 0.01, 0.005, 0.006, 0.003, 0.002, 0.03, 0.3])
+    >>> place_at_floor(v, np.array([2, 7]), np.array(["rest-start", "rest-end"])).tolist()
+    [4, 7]
+    """
+    s = np.asarray(speed, dtype=np.float64)
+    idx = np.asarray(index, dtype=np.int64)
+    k = np.asarray(kind)
+    if k.dtype.kind in "US" or k.dtype == object:
+        k = np.array([KINDS.index(str(x)) for x in k], dtype=np.int64)
+    return _floor_indices(s, idx, k)
+
+
+def _floor_indices(s: np.ndarray, idx: np.ndarray, kind: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`place_at_floor` on codes."""
+    n = s.size
+    if n < 2 or idx.size == 0:
+        return idx
+    out = idx.copy()
+    pos = np.arange(n)
+    # first k >= i with s[k+1] >= s[k] (speed stops falling going forward)
+    stop_fwd = np.r_[s[1:] >= s[:-1], True]
+    nxt_floor = np.minimum.accumulate(np.where(stop_fwd, pos, n)[::-1])[::-1]
+    # last k <= i with s[k-1] >= s[k] (speed stops falling going back)
+    stop_back = np.r_[True, s[:-1] >= s[1:]]
+    prev_floor = np.maximum.accumulate(np.where(stop_back, pos, -1))
+    lo = np.r_[0, idx[:-1]]
+    hi = np.r_[idx[1:], n - 1]
+    arrive = kind == _REST_START
+    depart = kind == _REST_END
+    out[arrive] = np.minimum(nxt_floor[idx[arrive]], hi[arrive])
+    out[depart] = np.maximum(prev_floor[idx[depart]], lo[depart])
+    return out
+
+
+def _onset_indices(
+    s: np.ndarray,
+    idx: np.ndarray,
+    kind: np.ndarray,
+    levels: tuple[float, float] | None = None,
+    min_pause: float = 0.0,
+) -> np.ndarray:
+    """Rest boundaries at the onset extrapolated from the flank (see :func:`place_at_onset`)."""
+    f1, f2 = ONSET_LEVELS if levels is None else levels
+    tau1, tau2 = _mj_phase(f1), _mj_phase(f2)
+    n = s.size
+    out = idx.copy()
+    if n < 3 or idx.size == 0:
+        return out
+    floor = _floor_indices(s, idx, kind)
+    for k in np.flatnonzero((kind == _REST_START) | (kind == _REST_END)):
+        c = int(idx[k])
+        base = float(s[floor[k]])
+        if kind[k] == _REST_END:  # departure: the flank rises from the floor to the next peak
+            far = int(idx[k + 1]) if k + 1 < idx.size else n - 1
+            flank = s[floor[k] : far + 1]
+            sign = 1
+        else:  # arrival: the flank falls from the previous peak to the floor
+            far = int(idx[k - 1]) if k > 0 else 0
+            flank = s[far : floor[k] + 1][::-1]
+            sign = -1
+        if flank.size < 3:
+            continue
+        rise = float(flank.max()) - base
+        if not rise > 0:
+            continue
+        t1 = _crossing(flank, base + f1 * rise)
+        t2 = _crossing(flank, base + f2 * rise)
+        duration = (t2 - t1) / (tau2 - tau1)
+        onset = max(t1 - tau1 * duration, 0.0)  # samples from the floor along the flank
+        out[k] = floor[k] + sign * int(np.floor(onset + 0.5))
+    # a stop shorter than min_pause samples (or an arrival placed after the following
+    # departure): one boundary, at the lowest speed of the stop
+    pairs = np.flatnonzero((kind[:-1] == _REST_START) & (kind[1:] == _REST_END))
+    for k in pairs:
+        if out[k + 1] - out[k] < min_pause:
+            lo, hi = int(idx[k]), int(idx[k + 1])
+            out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
+    return out
+
+
+def _mj_phase(fraction: float) -> float:
+    """Phase t/T at which a minimum-jerk speed profile reaches ``fraction`` of its peak."""
+    return 0.5 * (1.0 - np.sqrt(1.0 - np.sqrt(fraction)))
+
+
+def _crossing(flank: np.ndarray, level: float) -> float:
+    """Fractional sample (from the flank's start) where it first reaches ``level``."""
+    i = int(np.argmax(flank >= level))  # flank[0] < level <= flank[i]
+    lo, hi = flank[i - 1], flank[i]
+    return i - 1 + (level - lo) / (hi - lo) if hi > lo else float(i)
+
+
+def _is_auto(value: object) -> bool:
+    return isinstance(value, str) and value == "auto"
+
+
+def _choice(value: object, name: str, choices: tuple[str, ...]) -> None:
+    if not isinstance(value, str) or value not in choices:
+        raise KinelabError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
 
 
 def _empty() -> pd.DataFrame:
@@ -247,14 +549,24 @@ def _non_negative(value: float, name: str, unit: str) -> float:
 
 
 def _joint_extrema(
-    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float
+    s: np.ndarray,
+    t: np.ndarray,
+    rest: float,
+    min_dist: float,
+    prominence: float = 0.0,
+    floor: bool | str = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order."""
     starts, stops = valid_runs(np.isfinite(s))
     out_idx: list[np.ndarray] = []
     out_kind: list[np.ndarray] = []
     for a, b in zip(starts, stops, strict=True):
-        idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist)
+        idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist, prominence)
+        if floor == "onset":
+            dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+            idx = _onset_indices(s[a:b], idx, kind, min_pause=ONSET_PAUSE / dt)
+        elif floor:
+            idx = _floor_indices(s[a:b], idx, kind)
         out_idx.append(idx + a)
         out_kind.append(kind)
     if not out_idx:
@@ -263,7 +575,7 @@ def _joint_extrema(
 
 
 def _run_extrema(
-    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float
+    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float, prominence: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidates of one finite run (rules 1-3), then merging (rules 4-5)."""
     n = s.size
@@ -303,15 +615,20 @@ def _run_extrema(
     order = np.lexsort((tie, idx))
     idx, kind = idx[order].astype(np.int64), kind[order].astype(np.int64)
 
-    if min_dist > 0 and idx.size > 2:
+    if (min_dist > 0 or prominence > 0) and idx.size > 2:
         cum = np.concatenate(([0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(t))))
-        alive = _merge(idx, kind, s, cum, min_dist)
+        alive = _merge(idx, kind, s, cum, min_dist, prominence)
         idx, kind = idx[alive], kind[alive]
     return idx, kind
 
 
 def _merge(
-    idx: np.ndarray, kind: np.ndarray, s: np.ndarray, cum: np.ndarray, min_dist: float
+    idx: np.ndarray,
+    kind: np.ndarray,
+    s: np.ndarray,
+    cum: np.ndarray,
+    min_dist: float,
+    prominence: float = 0.0,
 ) -> np.ndarray:
     """Rules 4 and 5 on one run's candidates; return the mask of survivors."""
     n = idx.size
@@ -337,8 +654,15 @@ def _merge(
         _, k = heapq.heappop(heap)
         a, b = prev[k], nxt[k]
         flanks = [f for f in (a, b) if f >= 0 and kind[f] == _MAX]
-        if not flanks or min(abs(pos[k] - pos[f]) for f in flanks) >= min_dist:
-            continue  # never violates later: flanking peaks only move away
+        if not flanks:
+            continue
+        near = min(abs(pos[k] - pos[f]) for f in flanks) < min_dist
+        if not near and prominence > 0:
+            sides = [val[f] for f in (a, b) if f >= 0 and kind[f] in (_MAX, _EDGE)]
+            lower = min(sides)
+            near = len(sides) == 2 and lower - val[k] < prominence * lower
+        if not near:
+            continue  # never violates later: flanking peaks only move away and grow
         if len(flanks) == 2:
             unlink(k)
             unlink(a if val[a] < val[b] else b)

@@ -749,3 +749,155 @@ def keep_all(
         {"kept": np.ones(len(bells), dtype=bool), "dependent_on": np.full(len(bells), "", object)},
         index=bells.index,
     )
+
+
+# ------------------------------------------------------------------------------- lineage
+def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[str, str]]:
+    """(ancestor, descendant) pairs of ``joints`` along the skeleton's parent links."""
+    if skeleton is None:
+        raise KinelabError(
+            "the 'lineage' rule needs the skeleton (prune(..., skeleton=...)); "
+            "segment() passes the one of the joint model"
+        )
+    parent = {c: p for p, c in skeleton.edges}
+    present = set(joints)
+    pairs = []
+    for j in joints:
+        seen = set()
+        a = parent.get(j)
+        while a is not None and a not in seen:
+            seen.add(a)
+            if a in present:
+                pairs.append((a, j))
+            a = parent.get(a)
+    return sorted(pairs)
+
+
+@register_rule("lineage")
+def lineage_rule(
+    bells: pd.DataFrame,
+    speed: xr.DataArray,
+    /,
+    *,
+    skeleton: Skeleton | None = None,
+    min_overlap: float = DEFAULT_MIN_OVERLAP,
+) -> pd.DataFrame:
+    """A bell is dependent on a movement of its own limb that travels farther.
+
+    Parameters
+    ----------
+    bells : pandas.DataFrame
+        Bells table (columns joint, start, middle, end in s, ...).
+    speed : xarray.DataArray
+        Speed in m/s on dims ``("time", "marker")``.
+    skeleton : Skeleton
+        Parent → child links (required).
+    min_overlap : float, default 0.5
+        Fraction (0-1) of the bell's own duration that the other bell must cover.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``kept``, ``dependent_on``, indexed like ``bells``.
+
+    Notes
+    -----
+    Only joints on one line of descent are compared: a joint and its ancestors and
+    descendants in the skeleton (RElbow with RShoulder, Neck, Thorax, Pelvis, RWrist,
+    RHand), never siblings or cousins (Head and RHand share the ancestor Neck but neither
+    descends from the other). For each such pair and each bell *b* of one joint, the bell
+    of the other joint whose span holds *b*'s peak time is its rival; when the rival
+    covers at least ``min_overlap`` of *b*'s duration and the rival's joint travels
+    farther over their overlap (∫ speed dt), *b* is dependent on it. Every bell is judged
+    against its rivals on the original table and the losers are removed at once.
+
+    Unlike the mutual-nearest-start pairing of ``"paper"``, a bell need not start near
+    its rival: two elbow bells inside one hand reach are both judged (and removed), and a
+    head nod during a reach is not compared with the hand at all (kept) -- the two
+    failures of the paper's rule that the synthetic families of
+    :mod:`kinelab.synthetic_families` measure (``benchmarks/bench_accuracy.py``).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, xarray as xr
+    >>> from kinelab.skeleton import Skeleton
+    >>> t = np.arange(200) / 100.0
+    >>> hand = np.sin(np.pi * np.clip(t - 0.5, 0, 1)) * 0.6
+    >>> elbow = 0.3 * np.sin(np.pi * np.clip(t - 0.52, 0, 1))
+    >>> head = 0.2 * np.sin(np.pi * np.clip(t - 0.6, 0, 0.5) / 0.5)
+    >>> speed = xr.DataArray(np.c_[hand, elbow, head], dims=("time", "marker"),
+    ...                      coords={"time": t, "marker": ["RHand", "RElbow", "Head"]})
+    >>> bells = pd.DataFrame({"joint": ["RElbow", "RHand", "Head"],
+    ...                       "start": [0.52, 0.5, 0.6], "middle": [1.02, 1.0, 0.85],
+    ...                       "end": [1.52, 1.5, 1.1], "peak_speed": [0.3, 0.6, 0.2],
+    ...                       "distance": [0.19, 0.38, 0.06]})
+    >>> sk = Skeleton([("Neck", "Head"), ("Neck", "RElbow"), ("RElbow", "RHand")])
+    >>> lineage_rule(bells, speed, skeleton=sk)["kept"].tolist()
+    [False, True, True]
+    """
+    min_overlap = _check_fraction(min_overlap, "min_overlap")
+    n = len(bells)
+    kept = np.ones(n, dtype=bool)
+    dependent_on = np.full(n, "", dtype=object)
+    pairs = _lineage_pairs(_joints(bells), skeleton)
+    if n == 0 or not pairs:
+        return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)
+    joint_col = bells["joint"].astype(str).to_numpy()
+    starts = bells["start"].to_numpy(dtype=float)
+    ends = bells["end"].to_numpy(dtype=float)
+    middles = bells["middle"].to_numpy(dtype=float)
+    involved = sorted({j for p in pairs for j in p})
+    time = np.asarray(speed["time"].values, dtype=float)
+    values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
+    if time.size > 1:
+        cumulative = cumulative_trapezoid(values, x=time, axis=0, initial=0.0)
+    else:
+        cumulative = np.zeros_like(values)
+    column = {j: i for i, j in enumerate(involved)}
+    rows = {j: np.flatnonzero(joint_col == j) for j in involved}
+    for j in rows:
+        rows[j] = rows[j][np.argsort(starts[rows[j]], kind="mergesort")]
+
+    def travelled(joint: str, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
+        c = cumulative[:, column[joint]]
+        return np.interp(t1, time, c) - np.interp(t0, time, c)
+
+    losers, winners, strength = [], [], []
+    for a, b in pairs:
+        for me, other in ((a, b), (b, a)):
+            mine, theirs = rows[me], rows[other]
+            if mine.size == 0 or theirs.size == 0:
+                continue
+            k = np.searchsorted(starts[theirs], middles[mine], side="right") - 1
+            ok = k >= 0
+            k = np.clip(k, 0, None)
+            rival = theirs[k]
+            ok &= ends[rival] >= middles[mine]
+            t0 = np.maximum(starts[mine], starts[rival])
+            t1 = np.minimum(ends[mine], ends[rival])
+            own = ends[mine] - starts[mine]
+            ok &= (t1 > t0) & (t1 - t0 >= min_overlap * own)
+            if not ok.any():
+                continue
+            m, r, t0, t1 = mine[ok], rival[ok], t0[ok], t1[ok]
+            d_me, d_other = travelled(me, t0, t1), travelled(other, t0, t1)
+            lose = d_me < d_other
+            losers.append(m[lose])
+            winners.append(np.full(int(lose.sum()), other, dtype=object))
+            strength.append(d_other[lose])
+    if losers:
+        table = pd.DataFrame(
+            {
+                "loser": np.concatenate(losers),
+                "winner": np.concatenate(winners),
+                "strength": np.concatenate(strength),
+            }
+        )
+        if len(table):
+            best = table.sort_values(
+                ["loser", "strength", "winner"], ascending=[True, False, True], kind="mergesort"
+            ).drop_duplicates("loser", keep="first")
+            pos = best["loser"].to_numpy(dtype=int)
+            kept[pos] = False
+            dependent_on[pos] = best["winner"].to_numpy(dtype=object)
+    return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)

@@ -414,6 +414,7 @@ def _plan_right_reaches(
     pause: tuple[float, float],
     p_chain: float,
     p_overlap: float,
+    reach_distance: tuple[float, float] = (120.0, 450.0),
 ) -> _Plan:
     """Reach schedule of the right hand, in shoulder-relative body coordinates (mm)."""
     lo, hi, radius = np.array([-300.0, 250.0, -420.0]), np.array([200.0, 480.0, 250.0]), 560.0
@@ -425,7 +426,7 @@ def _plan_right_reaches(
         for _ in range(10_000):
             target = _sample_in_region(rng, lo, hi, radius)
             dist = float(np.linalg.norm(target - pos))
-            if 120.0 <= dist <= 450.0:
+            if reach_distance[0] <= dist <= reach_distance[1]:
                 break
         v_peak = rng.uniform(400.0, 1600.0)  # mm/s
         dur = float(np.clip(1.875 * dist / v_peak, *reach_duration))
@@ -773,6 +774,7 @@ def synthetic_dancer(
     pause: tuple[float, float] = (0.0, 1.5),
     p_chain: float = 0.2,
     p_overlap: float = 0.2,
+    reach_distance: tuple[float, float] = (120.0, 450.0),
 ) -> SyntheticRecording:
     """Simulate a standing Plug-in Gait subject reaching with the right hand.
 
@@ -808,6 +810,9 @@ def synthetic_dancer(
         Probability that a reach starts exactly when the previous one ends.
     p_overlap : float, default 0.2
         Probability that a reach starts at 70-90 % of the previous one (superposition).
+    reach_distance : (float, float), default (120.0, 450.0)
+        Shortest and longest right-hand reach, in mm (straight-line distance; targets lie
+        in a 50 x 23 x 67 cm region in front of the shoulder).
 
     Returns
     -------
@@ -864,6 +869,9 @@ def synthetic_dancer(
     if reach_duration[0] <= 0:
         raise KinelabError(f"reach_duration must be > 0 s, got {reach_duration!r}")
     pause = _as_range(pause, "pause")
+    reach_distance = _as_range(reach_distance, "reach_distance")
+    if not (0 < reach_distance[0] and reach_distance[1] <= 800.0):
+        raise KinelabError(f"reach_distance must lie in (0, 800] mm, got {reach_distance!r}")
     p_chain = _number(p_chain, "p_chain", positive=False)
     p_overlap = _number(p_overlap, "p_overlap", positive=False)
     if p_chain + p_overlap > 1:
@@ -891,7 +899,9 @@ def synthetic_dancer(
         swivel = geom.swivel[0] + geom.swivel[1] * (hand[:, 2] - s0_r[2]) / 1000.0 + drift
         return _arm("R", geom, shoulder, hand, swivel)
 
-    plan_r = _plan_right_reaches(rng_reach, duration, reach_duration, pause, p_chain, p_overlap)
+    plan_r = _plan_right_reaches(
+        rng_reach, duration, reach_duration, pause, p_chain, p_overlap, reach_distance
+    )
     plan_r = _separate_reaches(
         plan_r, lambda p: sway_tf.apply(s0_r + p.evaluate(t)), t, rate, duration
     )
@@ -970,6 +980,7 @@ def synthetic_dancer(
         "pause": list(pause),
         "p_chain": p_chain,
         "p_overlap": p_overlap,
+        "reach_distance": list(reach_distance),
     }
     attrs = {
         "synthetic_seed": int(seed),

@@ -213,6 +213,7 @@ def segment(
     rest_speed: float | None = None,
     min_distance: float | None = None,
     edges: bool = True,
+    extrema: str | dict[str, Any] = "auto",
     **rule_params: Any,
 ) -> Segmentation:
     """Segment a recording into attention points: bells of joint speed, pruned.
@@ -230,14 +231,21 @@ def segment(
         Low-pass cut-off of the speed filter in Hz.
     max_gap : float, default 0.1
         Longest gap bridged before differentiation, in s.
-    rest_speed : float, optional
-        Speed below which a joint is at rest, in m/s; default: the stage default of
-        :func:`kinelab.extrema.find_extrema`.
-    min_distance : float, optional
-        Distance below which a sub-movement is merged away, in m; default: the stage
-        default of :func:`kinelab.extrema.find_extrema`.
+    rest_speed : float or "auto", optional
+        Speed below which a joint is at rest, in m/s; default: that of ``extrema``
+        (``"auto"``: calibrated per joint, :func:`kinelab.extrema.calibrate_rest`).
+    min_distance : float or "auto", optional
+        Distance below which a sub-movement is merged away, in m; default: that of
+        ``extrema``.
     edges : bool, default True
         Let the first/last valid samples bound bells (movements cut by the recording).
+    extrema : "auto", "paper" or dict, default "auto"
+        Settings of :func:`kinelab.extrema.find_extrema`: ``"auto"`` its defaults
+        (self-calibrated thresholds, boundaries at the speed floor, prominence merging);
+        ``"paper"`` the published method (:data:`kinelab.extrema.PAPER`: 0.05 m/s,
+        0.02 m, boundaries at the threshold crossing, Osaki's spatial criterion); a dict
+        of its keywords (``placement``, ``merge``, ``min_prominence``, ...). An explicit
+        ``rest_speed`` or ``min_distance`` overrides either.
     **rule_params
         Parameters of the pruning rule, e.g. ``min_overlap`` (fraction) or ``max_links``.
 
@@ -246,7 +254,9 @@ def segment(
     Segmentation
         With ``params`` = {``kinelab_version``, ``source``, ``rate`` (Hz), ``units``,
         ``model`` (as given), ``joint_model`` (as resolved), ``cutoff`` (Hz), ``max_gap``
-        (s), ``rest_speed`` (m/s), ``min_distance`` (m), ``edges``, ``rule`` (name),
+        (s), ``rest_speed`` (m/s or ``"auto"``), ``min_distance`` (m or ``"auto"``),
+        ``rest_speed_by_joint``, ``min_distance_by_joint`` (values used), ``extrema``
+        (the other extrema settings), ``edges``, ``rule`` (name),
         ``rule_params`` (all, defaults included)}, JSON-serialisable.
 
     Raises
@@ -303,7 +313,7 @@ def segment(
 
     validate_positions(ds)  # for dask data, ±inf is checked as the chunks are computed
     request = _Request.check(
-        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
+        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params, extrema=extrema
     )
     if _is_dask(ds["position"]):
         from kinelab.batch import _segment_chunked
@@ -331,6 +341,7 @@ class _Request:
     rule_params: dict[str, Any]
     rule_name: str
     used_rule_params: dict[str, Any]
+    extrema_kw: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def check(
@@ -344,15 +355,34 @@ class _Request:
         edges: bool,
         rule_params: dict[str, Any],
         /,
+        *,
+        extrema: str | dict[str, Any] = "auto",
     ) -> _Request:
         """Check the rule and its parameters (before any computation: fail fast).
 
         The arguments are :func:`segment`'s settings, in its order.
         """
+        from kinelab.extrema import PAPER
+
         rule_func, rule_name = _resolve(rule)
         used = _bind(rule_func, rule_name, rule_params)
+        if isinstance(extrema, str) and extrema == "auto":
+            extrema_kw: dict[str, Any] = {}
+        elif isinstance(extrema, str) and extrema == "paper":
+            extrema_kw = dict(PAPER)
+        elif isinstance(extrema, dict):
+            allowed = {"rest_speed", "min_distance", "placement", "merge", "min_prominence"}
+            unknown = sorted(set(map(str, extrema)) - allowed)
+            if unknown:
+                raise KinelabError(
+                    f"extrema has unknown setting(s) {', '.join(unknown)}; "
+                    f"known: {', '.join(sorted(allowed))}"
+                )
+            extrema_kw = dict(extrema)
+        else:
+            raise KinelabError(f'extrema must be "auto", "paper" or a dict, got {extrema!r}')
         settings = (model, rule, cutoff, max_gap, rest_speed, min_distance, edges)
-        return cls(*settings, dict(rule_params), rule_name, used)
+        return cls(*settings, dict(rule_params), rule_name, used, extrema_kw)
 
     def finish(self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray) -> Segmentation:
         """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record."""
@@ -362,7 +392,7 @@ class _Request:
         from kinelab.waveforms import find_bells
 
         sk = skeleton(joints)
-        extrema_kw: dict[str, Any] = {"edges": bool(self.edges)}
+        extrema_kw: dict[str, Any] = dict(self.extrema_kw, edges=bool(self.edges))
         if self.rest_speed is not None:
             extrema_kw["rest_speed"] = self.rest_speed
         if self.min_distance is not None:
@@ -382,6 +412,12 @@ class _Request:
             "max_gap": _jsonable(v.attrs.get("max_gap", self.max_gap)),
             "rest_speed": _jsonable(extrema.attrs.get("rest_speed", self.rest_speed)),
             "min_distance": _jsonable(extrema.attrs.get("min_distance", self.min_distance)),
+            "rest_speed_by_joint": _jsonable(extrema.attrs.get("rest_speed_by_joint", {})),
+            "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
+            "extrema": {
+                k: _jsonable(extrema.attrs.get(k))
+                for k in ("placement", "merge", "min_prominence")
+            },
             "edges": bool(self.edges),
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
