@@ -2,8 +2,21 @@
 
 Usage::
 
-    python benchmarks/bench_accuracy.py [--seeds 5] [--duration 60] [--no-sweep]
-                                        [--data ../shared/data]
+    python benchmarks/bench_accuracy.py [--duration 60] [--data ../shared/data]
+                                        [--legacy [--seeds 5] [--no-sweep]]
+
+The protocol (default): every decision measured out of sample.
+
+- Real labelled reaches (every ``vMCI_segmentation/subject*_run*.tsv`` with labels):
+  **leave-one-subject-out** -- the candidate method with the best pooled F1 at +-200 ms
+  on the other subject(s) is scored on the held-out one, every candidate and the speed
+  minima baseline shown beside it -- and **leave-one-run-out** (the choice made on the
+  other runs, per run). F1 at +-50/100/200 ms, IoU coverage, timing bias.
+- Synthetic: :mod:`kinelab.synthetic_families`; the candidate with the best worst-case
+  F1 at +-100 ms on the TRAIN families/seeds is reported, with every other, on the
+  HELD_OUT families and seeds (distribution and worst case).
+
+``--legacy`` adds the former parts (in-sample on subject 1):
 
 Part 1 -- the synthetic dancer (:func:`kinelab.synthetic_dancer`: Plug-in Gait markers,
 100 Hz, 0.5 mm noise, 10 occlusion gaps per recording, head nods; a second set adds
@@ -495,11 +508,267 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+# ------------------------------------------------------------------------------ protocol
+#: Candidate methods the protocol chooses among (segment() keywords).
+CANDIDATES: dict[str, dict[str, Any]] = {
+    "paper": {"extrema": "paper", "rule": "paper"},
+    "crossing": {"extrema": {"placement": "crossing"}},
+    "floor": {"extrema": {"placement": "floor"}},
+    "onset, pause 0.1": {"extrema": {"min_pause": 0.1}},
+    "onset": {},  # the defaults (min_pause 0.2 s)
+    "onset, pause 0.3": {"extrema": {"min_pause": 0.3}},
+}
+#: Synthetic families and seeds the defaults may be chosen on ...
+TRAIN = (("still", "dense"), range(0, 4))
+#: ... and those they are scored on (never used to choose; seeds disjoint from TRAIN's).
+HELD_OUT = (("still", "dense", "creep", "small", "large", "noisy"), range(100, 104))
+PROTOCOL_TOLS = (0.05, 0.1, 0.2)
+
+
+def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
+    """(subject, run, positions, labels) of every labelled vMCI run present."""
+    from kinelab import KinelabWarning, load
+    from kinelab.scoring import read_labelled_segments
+
+    folder = data / VMCI_DIR
+    if not folder.is_dir():
+        return None
+    out = []
+    for path in sorted(folder.glob("subject*_run*.tsv")):
+        subject, run = path.stem.split("_run")
+        labels = folder / f"{path.stem}_manually_segmented.json"
+        if not labels.exists():
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", KinelabWarning)
+            ds = load(path)
+        out.append((subject, int(run), ds, read_labelled_segments(labels)))
+    return out or None
+
+
+def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict[str, float]:
+    """Pooled F1 at each tolerance, IoU coverage, timing bias (finest labels, kept RHand)."""
+    from kinelab.scoring import (
+        interval_iou,
+        labelled_boundaries,
+        pooled_scores,
+        signed_errors,
+    )
+    from kinelab.testing import score_boundaries
+
+    per: dict[float, list[dict[str, float]]] = {t: [] for t in PROTOCOL_TOLS}
+    ious, errors = [], []
+    for (_, _, ds, labels), (times, intervals) in zip(runs, found, strict=True):
+        ff, rate = int(ds.attrs["first_frame"]), float(ds.attrs["rate"])
+        ref = labelled_boundaries(labels, first_frame=ff, rate=rate, level="finest")
+        for t in PROTOCOL_TOLS:
+            per[t].append(score_boundaries(times, ref, t))
+        errors.append(signed_errors(times, ref, 0.2))
+        moving = labels[labels["label"].astype(str) != "idle"]
+        truth = np.column_stack(
+            [(moving["start_frame"] - ff) / rate, (moving["end_frame"] - ff) / rate]
+        )
+        if intervals is not None:
+            ious.append(interval_iou(intervals, truth))
+    out = {f"f1@{round(1000 * t)}": pooled_scores(per[t])["f1"] for t in PROTOCOL_TOLS}
+    err = np.concatenate(errors) if errors else np.zeros(0)
+    out["iou"] = float(np.mean(ious)) if ious else float("nan")
+    out["bias_ms"] = 1000 * float(np.median(err)) if err.size else float("nan")
+    return out
+
+
+def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) -> list[Any]:
+    from kinelab import segment
+    from kinelab.scoring import segment_boundaries
+
+    out = []
+    for _, _, ds, _ in runs:
+        seg = segment(ds, **kw)
+        kept = seg.segments
+        hand = kept[kept["joint"] == "RHand"]
+        out.append(
+            (
+                segment_boundaries(seg.bells, joints=["RHand"]),
+                hand[["start", "end"]].to_numpy(float),
+            )
+        )
+    return out
+
+
+def minima_all(runs: list[tuple[str, int, Any, Any]]) -> list[Any]:
+    from kinelab import joint_centres, speed
+    from kinelab.scoring import speed_minima
+
+    out = []
+    for _, _, ds, _ in runs:
+        v = speed(joint_centres(ds, model="vmci-arm")).sel(marker="RHand")
+        times = speed_minima(v)
+        t = v["time"].values
+        edges = np.r_[t[0], times, t[-1]]
+        out.append((edges, np.column_stack([edges[:-1], edges[1:]])))
+    return out
+
+
+def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
+    """Leave-one-subject-out and leave-one-run-out on the labelled reaches."""
+    subjects = sorted({s for s, *_ in runs})
+    found = {name: real_found_all(runs, kw) for name, kw in CANDIDATES.items()}
+    found["speed minima"] = minima_all(runs)
+
+    def pick(idx: list[int], name: str) -> Any:
+        return [runs[i] for i in idx], [found[name][i] for i in idx]
+
+    print(f"\n== Real labelled reaches: {len(runs)} runs, subjects {', '.join(subjects)}")
+    rows, report = [], {"loso": {}, "per_subject": {}}
+    for held in subjects:
+        train = [i for i, r in enumerate(runs) if r[0] != held]
+        test = [i for i, r in enumerate(runs) if r[0] == held]
+        train_scores = {n: real_scores(*pick(train, n)) for n in CANDIDATES}
+        chosen = max(CANDIDATES, key=lambda n: (train_scores[n]["f1@200"], n == "onset"))
+        test_scores = {n: real_scores(*pick(test, n)) for n in (*CANDIDATES, "speed minima")}
+        report["loso"][held] = {"chosen": chosen, "scores": test_scores[chosen]}
+        report["per_subject"][held] = test_scores
+        for n in (*CANDIDATES, "speed minima"):
+            sc = test_scores[n]
+            tag = "chosen on the others -> " if n == chosen else ""
+            rows.append(
+                [
+                    held,
+                    tag + n + (" (default)" if n == "onset" else ""),
+                    f(sc["f1@50"]),
+                    f(sc["f1@100"]),
+                    f(sc["f1@200"]),
+                    f(sc["iou"]),
+                    f"{sc['bias_ms']:+.0f}",
+                ]
+            )
+    print(table(rows, ["held-out subject", "method", "F1@50", "F1@100", "F1@200", "IoU", "bias ms"]))
+    # leave one run out: choose on the other runs, score the run
+    chosen_found, counts = [], {}
+    for i in range(len(runs)):
+        others = [k for k in range(len(runs)) if k != i]
+        best = max(CANDIDATES, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset"))
+        counts[best] = counts.get(best, 0) + 1
+        chosen_found.append(found[best][i])
+    loro = real_scores(runs, chosen_found)
+    report["loro"] = {"scores": loro, "chosen": counts}
+    print(
+        f"leave-one-run-out (choice per run on the other {len(runs) - 1}; chosen: "
+        f"{json.dumps(counts)}): F1@50 {f(loro['f1@50'])} F1@100 {f(loro['f1@100'])} "
+        f"F1@200 {f(loro['f1@200'])} IoU {f(loro['iou'])} bias {loro['bias_ms']:+.0f} ms"
+    )
+    print(
+        "Scores: kept RHand bell boundaries vs the finest labels (parts replace their "
+        "parents), TP/FP/FN pooled\n  over runs; IoU: kept RHand bells vs labelled "
+        "non-idle segments (mean over runs); bias: median\n  found - label of matches at "
+        "+-200 ms. Speed minima: every local minimum of the 6 Hz hand speed\n  plus the "
+        "recording ends, consecutive minima as segments."
+    )
+    return report
+
+
+def family_scores(families: tuple[str, ...], seeds: Any, kw: dict[str, Any], duration: float):
+    from kinelab import segment
+    from kinelab.scoring import evaluate_family
+    from kinelab.synthetic_families import random_recording
+
+    out = []
+    for fam in families:
+        for seed in seeds:
+            rec = random_recording(fam, seed, duration=duration)
+            e = evaluate_family(rec, segment(rec.positions, **kw))
+            e.update(family=fam, seed=seed, rate=rec.params["rate"], noise=rec.params["noise"])
+            out.append(e)
+    return out
+
+
+def synthetic_protocol(duration: float) -> dict[str, Any]:
+    """Choose on TRAIN families/seeds; report on HELD_OUT."""
+    fams, seeds = TRAIN
+    print(
+        f"\n== Synthetic families: choose on {'+'.join(fams)} seeds "
+        f"{seeds.start}-{seeds.stop - 1}; report on {'+'.join(HELD_OUT[0])} seeds "
+        f"{HELD_OUT[1].start}-{HELD_OUT[1].stop - 1} ({duration:g} s each)"
+    )
+    train = {n: family_scores(fams, seeds, kw, duration) for n, kw in CANDIDATES.items()}
+
+    def worst(evs: list[dict[str, Any]], key: str) -> float:
+        return float(np.nanmin([e[key] for e in evs]))
+
+    def bias_frames(evs: list[dict[str, Any]]) -> float:
+        b = [e[k] * e["rate"] for e in evs for k in ("bias_start", "bias_end")]
+        return float(np.nanmax(np.abs([np.nanmedian(b[0::2]), np.nanmedian(b[1::2])])))
+
+    # The rule, fixed before looking at held-out data: among the candidates whose median
+    # start and end errors on the training recordings are within one frame (issue 10),
+    # the one with the best worst-case F1 at +-100 ms.
+    eligible = [n for n in CANDIDATES if bias_frames(train[n]) <= 1.0] or list(CANDIDATES)
+    chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == "onset"))
+    print(
+        "training (worst F1@100, |median bias| in frames): "
+        + ", ".join(
+            f"{n} {f(worst(train[n], 'f1@100'))}, {bias_frames(train[n]):.1f}"
+            for n in CANDIDATES
+        )
+        + f" -> chosen: {chosen}"
+    )
+    report: dict[str, Any] = {"chosen": chosen, "held_out": {}}
+    rows = []
+    for n, kw in CANDIDATES.items():
+        evs = family_scores(*HELD_OUT, kw, duration)
+        report["held_out"][n] = evs
+        for fam in (*HELD_OUT[0], "all"):
+            sub = [e for e in evs if fam in ("all", e["family"])]
+
+            def col(key: str, sub: list[dict[str, Any]] = sub) -> np.ndarray:
+                return np.array([e[key] for e in sub], dtype=float)
+
+            bs, be = col("bias_start"), col("bias_end")
+            rows.append(
+                [
+                    n + (" (default)" if n == "onset" else ""),
+                    fam,
+                    f"{f(np.median(col('f1@50')))} / {f(col('f1@50').min())}",
+                    f"{f(np.median(col('f1@100')))} / {f(col('f1@100').min())}",
+                    f"{1000 * np.nanmedian(bs):+.0f} / {1000 * np.nanmedian(be):+.0f}",
+                    f"{np.median(col('false_per_min')):.1f} / {col('false_per_min').max():.1f}",
+                    f"{f(np.nanmedian(col('distractors_kept')), 2)} / "
+                    f"{f(np.nanmin(col('distractors_kept')), 2)}",
+                ]
+            )
+    print(
+        table(
+            rows,
+            [
+                "method",
+                "family",
+                "F1@50 med/worst",
+                "F1@100 med/worst",
+                "bias start/end ms",
+                "false/min med/worst",
+                "distractors kept med/worst",
+            ],
+        )
+    )
+    print(
+        "Held-out recordings: rate 50-240 Hz, mm or m, noise 0-1 mm (noisy: 1-2 mm), 0-20 "
+        "gaps/min, head nods\n  and left-hand reaches, half with a subject prefix "
+        "(kinelab.synthetic_families). F1: kept RHand/RWrist\n  bell starts vs true "
+        "starts + ends vs true ends; bias: median signed error of starts after / ends\n  "
+        "before a still pause; false/min: kept bells on joints that never move on their "
+        "own, per minute."
+    )
+    return report
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="dancer recordings (default 5)")
-    parser.add_argument("--duration", type=float, default=60.0, help="dancer length, s")
+    parser.add_argument("--duration", type=float, default=40.0, help="synthetic length, s")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sensitivity part")
+    parser.add_argument(
+        "--legacy", action="store_true", help="also run the old in-sample parts 1-3"
+    )
     parser.add_argument(
         "--data",
         type=Path,
@@ -509,6 +778,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
     report: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()}}
+    runs_all = load_all_runs(args.data)
+    if runs_all is None:
+        print(f"\n== Real labelled reaches: SKIPPED -- {args.data / VMCI_DIR} not found")
+    else:
+        report["real"] = real_protocol(runs_all)
+    report["synthetic"] = synthetic_protocol(args.duration)
+    if not args.legacy:
+        elapsed = time.perf_counter() - start
+        print(f"\n(done in {elapsed:.0f} s)")
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / "bench_accuracy.json").write_text(json.dumps(_jsonable(report), indent=1))
+        return 0
 
     report["dancer"] = part1(args.seeds, args.duration, ("head_nod",))
     report["dancer_left_reach"] = part1(args.seeds, args.duration, ("head_nod", "left_reach"))

@@ -760,7 +760,7 @@ def segment_chunked(
     /,
     *,
     model: Any = "auto",
-    rule: Any = "paper",
+    rule: Any = "lineage",
     cutoff: float = 6.0,
     max_gap: float = 0.1,
     rest_speed: float | None = None,

@@ -47,13 +47,19 @@ MERGES = ("prominence", "osaki")
 DEFAULT_MIN_PROMINENCE = 0.15
 #: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
 ONSET_LEVELS = (0.2, 0.5)
-#: ``placement="onset"``: a stop shorter than this (s) gives one boundary, at its minimum.
-ONSET_PAUSE = 0.2
+#: Default ``min_pause`` (s): a shorter stop gives one boundary, at its minimum.
+DEFAULT_MIN_PAUSE = 0.2
 #: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
 MIN_DISTANCE_TIME = 0.4
 #: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
 #: ``find_extrema(speed, **PAPER)``.
-PAPER = {"rest_speed": 0.05, "min_distance": 0.02, "placement": "crossing", "merge": "osaki"}
+PAPER = {
+    "rest_speed": 0.05,
+    "min_distance": 0.02,
+    "placement": "crossing",
+    "merge": "osaki",
+    "min_pause": 0.0,
+}
 
 # calibrate_rest: noise factor, movement fraction, lowest rest speed (m/s), window (samples).
 _NOISE_FACTOR = 3.0
@@ -81,6 +87,7 @@ def find_extrema(
     placement: str = "onset",
     merge: str = "prominence",
     min_prominence: float = DEFAULT_MIN_PROMINENCE,
+    min_pause: float = DEFAULT_MIN_PAUSE,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -115,6 +122,11 @@ def find_extrema(
         neighbouring peaks is less than ``min_prominence`` times that peak.
     min_prominence : float, default 0.15
         Relative depth (0-1) a dip needs to stay a boundary with ``merge="prominence"``.
+    min_pause : float, default 0.2
+        Shortest stop, in s, that keeps two boundaries (an arrival and a departure); a
+        shorter one -- a brief stop between two movements -- gives one boundary at its
+        lowest speed, as a dip does. Measured between the placed boundaries; 0 keeps
+        every pause (the paper; ``placement="crossing"`` with 0 applies no such rule).
 
     Returns
     -------
@@ -126,7 +138,7 @@ def find_extrema(
         ``.attrs`` holds ``rest_speed``, ``min_distance`` (the settings as given:
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
-        ``min_prominence``, ``rate``, ``source``.
+        ``min_prominence``, ``min_pause``, ``rate``, ``source``.
 
     Raises
     ------
@@ -194,7 +206,7 @@ def find_extrema(
     **Why a crossing is late.** A movement that starts from rest accelerates smoothly:
     a minimum-jerk reach of duration *T* and peak speed *V* has speed
     ``16 V (t/T)^2 (1 - t/T)^2``, so it takes ``T * sqrt(rest_speed / 16 V)`` to climb
-    to the threshold -- about 55 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
+    to the threshold -- about 60 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
     for slow or small movements. The threshold crossing is where the movement is
     *detected*, not where it began. ``placement="floor"`` keeps the detection and moves
     the boundary to where speed stops falling, which for a still pause is within a frame
@@ -242,7 +254,9 @@ def find_extrema(
     >>> bell = np.clip(np.sin(np.pi * (t - 1.0)), 0, None) * (t < 2.0)  # one 1 s bell
     >>> v = xr.DataArray(bell[:, None], dims=("time", "marker"),
     ...                  coords={"time": t, "marker": ["RHand"]})
-    >>> find_extrema(v)[["index", "kind"]].to_records(index=False).tolist()
+    >>> find_extrema(v)[["index", "kind"]].to_records(index=False).tolist()  # true onset/end
+    [(0, 'edge'), (100, 'rest-end'), (150, 'max'), (200, 'rest-start'), (299, 'edge')]
+    >>> find_extrema(v, **PAPER)[["index", "kind"]].to_records(index=False).tolist()
     [(0, 'edge'), (101, 'rest-end'), (150, 'max'), (199, 'rest-start'), (299, 'edge')]
     """
     values, times, joints = _check_speed(speed)
@@ -253,6 +267,7 @@ def find_extrema(
     _choice(placement, "placement", PLACEMENTS)
     _choice(merge, "merge", MERGES)
     prominence = _non_negative(min_prominence, "min_prominence", "(a fraction)")
+    pause = _non_negative(min_pause, "min_pause", "s")
     if prominence > 1:
         raise KinelabError(
             f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
@@ -269,7 +284,7 @@ def find_extrema(
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if dist_auto else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
         where = {"onset": "onset", "floor": True, "crossing": False}[placement]
-        idx, kind = _joint_extrema(column, times, r, d, prominence, where)
+        idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause)
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
@@ -295,6 +310,7 @@ def find_extrema(
         "placement": str(placement),
         "merge": str(merge),
         "min_prominence": float(min_prominence),
+        "min_pause": float(pause),
         "rate": float(speed.attrs.get("rate", np.nan)),
         "source": str(speed.attrs.get("source", "")),
     }
@@ -326,10 +342,12 @@ def calibrate_rest(
     Returns
     -------
     float
-        ``max(noise_factor * floor, move_fraction * scale, 0.001)`` in m/s, where
-        *floor* is the noise floor and *scale* the movement scale (see Notes); 0.001 m/s
-        (1 mm/s) is the lowest rest speed (no optical system resolves a slower drift
-        over the time of one movement). NaN-only input gives 0.001.
+        ``max(noise_factor * floor, move_fraction * scale, 0.02)`` in m/s, where
+        *floor* is the noise floor and *scale* the movement scale (see Notes); 0.02 m/s
+        is the lowest rest speed: postural sway (a few mm/s) is not an attention point,
+        and since boundaries are placed from the flank (``placement="onset"``), a
+        threshold above the noise only detects the rest, it does not delay the
+        boundary. NaN-only input gives 0.02.
 
     Notes
     -----
@@ -356,11 +374,10 @@ def calibrate_rest(
     >>> import numpy as np
     >>> rng = np.random.default_rng(0)
     >>> still = np.abs(rng.normal(0, 0.003, 3000))               # 3 mm/s noise
-    >>> move = np.r_[still, np.full(300, 0.8), still]            # one fast stretch
-    >>> round(calibrate_rest(move), 3)                            # 5 % of 0.8 m/s
-    0.04
-    >>> 0.005 < calibrate_rest(still) < 0.01                      # 3 x the noise floor
-    True
+    >>> round(calibrate_rest(np.r_[still, np.full(600, 1.6)]), 3)  # 5 % of 1.6 m/s
+    0.08
+    >>> calibrate_rest(still)                                     # never below 0.02 m/s
+    0.02
     """
     v = np.asarray(speed, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
@@ -468,12 +485,19 @@ def _onset_indices(
         duration = (t2 - t1) / (tau2 - tau1)
         onset = max(t1 - tau1 * duration, 0.0)  # samples from the floor along the flank
         out[k] = floor[k] + sign * int(np.floor(onset + 0.5))
-    # a stop shorter than min_pause samples (or an arrival placed after the following
-    # departure): one boundary, at the lowest speed of the stop
+    return _collapse_brief(s, idx, out, kind, min_pause)
+
+
+def _collapse_brief(
+    s: np.ndarray, crossing: np.ndarray, placed: np.ndarray, kind: np.ndarray, min_pause: float
+) -> np.ndarray:
+    """A stop whose placed arrival and departure are less than ``min_pause`` samples apart
+    (or crossed) becomes one boundary, at the lowest speed between the two crossings."""
+    out = placed.copy()
     pairs = np.flatnonzero((kind[:-1] == _REST_START) & (kind[1:] == _REST_END))
     for k in pairs:
         if out[k + 1] - out[k] < min_pause:
-            lo, hi = int(idx[k]), int(idx[k + 1])
+            lo, hi = int(crossing[k]), int(crossing[k + 1])
             out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
     return out
 
@@ -555,6 +579,7 @@ def _joint_extrema(
     min_dist: float,
     prominence: float = 0.0,
     floor: bool | str = False,
+    min_pause: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order."""
     starts, stops = valid_runs(np.isfinite(s))
@@ -562,11 +587,16 @@ def _joint_extrema(
     out_kind: list[np.ndarray] = []
     for a, b in zip(starts, stops, strict=True):
         idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist, prominence)
+        dt = float(t[a + 1] - t[a]) if b - a > 1 else 1.0
         if floor == "onset":
-            dt = float(t[1] - t[0]) if t.size > 1 else 1.0
-            idx = _onset_indices(s[a:b], idx, kind, min_pause=ONSET_PAUSE / dt)
+            placed = _onset_indices(s[a:b], idx, kind)
         elif floor:
-            idx = _floor_indices(s[a:b], idx, kind)
+            placed = _floor_indices(s[a:b], idx, kind)
+        else:
+            placed = idx
+        if min_pause > 0 or floor:
+            placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt)
+        idx = placed
         out_idx.append(idx + a)
         out_kind.append(kind)
     if not out_idx:

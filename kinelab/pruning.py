@@ -752,6 +752,22 @@ def keep_all(
 
 
 # ------------------------------------------------------------------------------- lineage
+def _covered(
+    starts: np.ndarray, ends: np.ndarray, t0: np.ndarray, t1: np.ndarray
+) -> np.ndarray:
+    """Time (s) within each ``[t0, t1]`` covered by the union of intervals ``[starts, ends]``."""
+    order = np.argsort(starts, kind="mergesort")
+    s, e = starts[order], np.maximum.accumulate(ends[order])
+    new = np.r_[True, s[1:] > e[:-1]]
+    first = np.flatnonzero(new)
+    last = np.r_[first[1:] - 1, s.size - 1]
+    s, e = s[first], e[last]
+    knots = np.column_stack([s, e]).ravel()
+    cum = np.column_stack([np.zeros_like(s), e - s]).ravel()
+    cum = np.cumsum(cum)
+    return np.interp(t1, knots, cum) - np.interp(t0, knots, cum)
+
+
 def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[str, str]]:
     """(ancestor, descendant) pairs of ``joints`` along the skeleton's parent links."""
     if skeleton is None:
@@ -805,14 +821,15 @@ def lineage_rule(
     Only joints on one line of descent are compared: a joint and its ancestors and
     descendants in the skeleton (RElbow with RShoulder, Neck, Thorax, Pelvis, RWrist,
     RHand), never siblings or cousins (Head and RHand share the ancestor Neck but neither
-    descends from the other). For each such pair and each bell *b* of one joint, the bell
-    of the other joint whose span holds *b*'s peak time is its rival; when the rival
-    covers at least ``min_overlap`` of *b*'s duration and the rival's joint travels
-    farther over their overlap (∫ speed dt), *b* is dependent on it. Every bell is judged
+    descends from the other). For each such pair and each bell *b* of one joint: when the
+    other joint's bells cover at least ``min_overlap`` of *b*'s span (the other joint is
+    moving too) and the other joint travels farther over *b*'s span (∫ speed dt), *b* is
+    dependent on it. Every bell is judged
     against its rivals on the original table and the losers are removed at once.
 
     Unlike the mutual-nearest-start pairing of ``"paper"``, a bell need not start near
-    its rival: two elbow bells inside one hand reach are both judged (and removed), and a
+    its rival, nor match it one to one: two elbow bells inside one hand reach are both
+    judged (and removed), and an elbow bell spanning two hand bells too; and a
     head nod during a reach is not compared with the hand at all (kept) -- the two
     failures of the paper's rule that the synthetic families of
     :mod:`kinelab.synthetic_families` measure (``benchmarks/bench_accuracy.py``).
@@ -845,7 +862,6 @@ def lineage_rule(
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
     ends = bells["end"].to_numpy(dtype=float)
-    middles = bells["middle"].to_numpy(dtype=float)
     involved = sorted({j for p in pairs for j in p})
     time = np.asarray(speed["time"].values, dtype=float)
     values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
@@ -868,18 +884,12 @@ def lineage_rule(
             mine, theirs = rows[me], rows[other]
             if mine.size == 0 or theirs.size == 0:
                 continue
-            k = np.searchsorted(starts[theirs], middles[mine], side="right") - 1
-            ok = k >= 0
-            k = np.clip(k, 0, None)
-            rival = theirs[k]
-            ok &= ends[rival] >= middles[mine]
-            t0 = np.maximum(starts[mine], starts[rival])
-            t1 = np.minimum(ends[mine], ends[rival])
-            own = ends[mine] - starts[mine]
-            ok &= (t1 > t0) & (t1 - t0 >= min_overlap * own)
+            t0, t1 = starts[mine], ends[mine]
+            covered = _covered(starts[theirs], ends[theirs], t0, t1)
+            ok = (t1 > t0) & (covered >= min_overlap * (t1 - t0))
             if not ok.any():
                 continue
-            m, r, t0, t1 = mine[ok], rival[ok], t0[ok], t1[ok]
+            m, t0, t1 = mine[ok], t0[ok], t1[ok]
             d_me, d_other = travelled(me, t0, t1), travelled(other, t0, t1)
             lose = d_me < d_other
             losers.append(m[lose])

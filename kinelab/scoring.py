@@ -40,6 +40,9 @@ __all__ = [
     "LEVELS",
     "coverage",
     "evaluate_dancer",
+    "evaluate_family",
+    "interval_iou",
+    "signed_errors",
     "evaluate_labelled",
     "independent_joints",
     "labelled_boundaries",
@@ -695,4 +698,141 @@ def evaluate_labelled(
     for level in levels:
         ref = labelled_boundaries(segments, first_frame=first_frame, rate=rate, level=level)
         out[level] = {tol: score_boundaries(found, ref, tol) for tol in tolerances}
+    return out
+
+
+# ------------------------------------------------------------------------------ protocol helpers
+def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: float) -> np.ndarray:
+    """Signed errors ``found - truth`` (s) of the one-to-one matches within ±tolerance.
+
+    Parameters
+    ----------
+    found, truth : sequence of float
+        Boundary times, s.
+    tolerance : float
+        Largest ``|found - truth|`` for a match, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        One signed error per match (the matching of
+        :func:`kinelab.testing.score_boundaries`), in the order of the true times;
+        positive = found late.
+
+    Examples
+    --------
+    >>> signed_errors([0.98, 2.0, 3.5], [1.0, 2.05, 3.0, 4.0], 0.1).round(2).tolist()
+    [-0.02, -0.05]
+    """
+    f = np.sort(np.asarray(found, dtype=np.float64).ravel())
+    g = np.sort(np.asarray(truth, dtype=np.float64).ravel())
+    f, g = f[np.isfinite(f)], g[np.isfinite(g)]
+    tol = float(tolerance)
+    i = j = 0
+    out: list[float] = []
+    while i < f.size and j < g.size:
+        if f[i] < g[j] - tol:
+            i += 1
+        elif g[j] < f[i] - tol:
+            j += 1
+        else:
+            out.append(f[i] - g[j])
+            i += 1
+            j += 1
+    return np.asarray(out, dtype=np.float64)
+
+
+def interval_iou(
+    found: Sequence[tuple[float, float]], truth: Sequence[tuple[float, float]], /
+) -> float:
+    """Intersection over union of two sets of time intervals (each merged into a union).
+
+    Parameters
+    ----------
+    found, truth : sequence of (start, end)
+        Intervals in s, e.g. kept hand bells and labelled movement segments.
+
+    Returns
+    -------
+    float
+        ``|found ∩ truth| / |found ∪ truth|`` of the merged intervals; 1.0 when both are
+        empty.
+
+    Examples
+    --------
+    >>> interval_iou([(0.0, 1.0), (2.0, 3.0)], [(0.5, 3.0)])
+    0.5
+    """
+    a = np.asarray(found, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(truth, dtype=np.float64).reshape(-1, 2)
+    ua, ub = _merge_intervals(a[:, 0], a[:, 1]), _merge_intervals(b[:, 0], b[:, 1])
+    inter = _intersection_length(ua, ub)
+    total = float(np.sum(ua[:, 1] - ua[:, 0]) + np.sum(ub[:, 1] - ub[:, 0])) - inter
+    return inter / total if total > 0 else 1.0
+
+
+def evaluate_family(
+    recording: Any,
+    segmentation: Any,
+    /,
+    *,
+    tolerances: Sequence[float] = (0.05, 0.1),
+    hand: Sequence[str] = ("RHand", "RWrist"),
+) -> dict[str, Any]:
+    """Flat scores of one synthetic recording: boundaries, timing bias, pruning.
+
+    Parameters
+    ----------
+    recording : kinelab.SyntheticRecording
+        From :func:`kinelab.synthetic_dancer` or
+        :func:`kinelab.synthetic_families.random_recording`.
+    segmentation : kinelab.Segmentation
+        Its segmentation.
+    tolerances : sequence of float, default (0.05, 0.1)
+        Matching tolerances in s.
+    hand : sequence of str, default ("RHand", "RWrist")
+        Joints whose kept bells stand for the right-hand reaches.
+
+    Returns
+    -------
+    dict
+        ``f1@<ms>`` for each tolerance (:func:`evaluate_dancer`'s typed scores);
+        ``bias_start``, ``bias_end`` (s): median signed error of the kept hand bells'
+        starts against the true starts of reaches that leave a still hand (not chained
+        to, nor overlapping, the previous reach), and of ends against true ends followed
+        by a pause, matched within the largest tolerance; ``false_per_min``: kept bells
+        per recorded minute on joints that never move on their own; ``distractors_kept``:
+        fraction of head-nod and left-hand movements whose peak lies in a kept bell of
+        their own joint (NaN without distractors); ``n_reaches``; ``minutes``.
+    """
+    e = evaluate_dancer(recording, segmentation, tolerances=tolerances, hand=hand)
+    bounds = movement_bounds(recording.truth, joint="RHand", joint_centres=recording.joint_centres)
+    st, en = bounds["start"].to_numpy(float), bounds["end"].to_numpy(float)
+    free_start = np.r_[True, st[1:] > en[:-1] + 1e-9] if st.size else np.zeros(0, bool)
+    free_end = np.r_[st[1:] > en[:-1] + 1e-9, True] if st.size else np.zeros(0, bool)
+    bells = segmentation.bells
+    mask = bells["kept"].to_numpy(dtype=bool) & bells["joint"].isin(list(hand)).to_numpy()
+    hb = bells.loc[mask]
+    tol = max(tolerances)
+    err_s = signed_errors(np.unique(hb["start"].to_numpy(float)), st[free_start], tol)
+    err_e = signed_errors(np.unique(hb["end"].to_numpy(float)), en[free_end], tol)
+    truth = recording.truth
+    n_dis = {j: int((truth["joint"] == j).sum()) for j in e["distractor_peaks"]}
+    total = sum(n_dis.values())
+    kept = (
+        sum(e["distractor_peaks"][j] * n for j, n in n_dis.items()) / total
+        if total
+        else float("nan")
+    )
+    t = recording.positions["time"].values
+    minutes = (float(t[-1] - t[0]) + 1.0 / float(recording.positions.attrs["rate"])) / 60.0
+    out: dict[str, Any] = {f"f1@{round(1000 * tl)}": e["scores"][tl]["f1"] for tl in tolerances}
+    out.update(
+        bias_start=float(np.median(err_s)) if err_s.size else float("nan"),
+        bias_end=float(np.median(err_e)) if err_e.size else float("nan"),
+        false_per_min=e["spurious"] / minutes,
+        distractors_kept=kept,
+        n_reaches=e["n_reaches"],
+        minutes=minutes,
+    )
     return out

@@ -207,7 +207,7 @@ def segment(
     /,
     *,
     model: Any = "auto",
-    rule: Any = "paper",
+    rule: Any = "lineage",
     cutoff: float = 6.0,
     max_gap: float = 0.1,
     rest_speed: float | None = None,
@@ -225,8 +225,10 @@ def segment(
         Not modified.
     model : str, path or dict, default "auto"
         Joint model for :func:`kinelab.joint_centres.joint_centres`.
-    rule : str or callable, default "paper"
-        Pruning rule (see :func:`kinelab.pruning.rules`) or a rule function.
+    rule : str or callable, default "lineage"
+        Pruning rule (see :func:`kinelab.pruning.rules`) or a rule function. ``"lineage"``
+        was chosen by ``benchmarks/bench_accuracy.py``: it keeps head nods and the other
+        hand, which the paper's rule (``"paper"``, selectable) removes.
     cutoff : float, default 6.0
         Low-pass cut-off of the speed filter in Hz.
     max_gap : float, default 0.1
@@ -371,7 +373,14 @@ class _Request:
         elif isinstance(extrema, str) and extrema == "paper":
             extrema_kw = dict(PAPER)
         elif isinstance(extrema, dict):
-            allowed = {"rest_speed", "min_distance", "placement", "merge", "min_prominence"}
+            allowed = {
+                "rest_speed",
+                "min_distance",
+                "placement",
+                "merge",
+                "min_prominence",
+                "min_pause",
+            }
             unknown = sorted(set(map(str, extrema)) - allowed)
             if unknown:
                 raise KinelabError(
@@ -416,7 +425,7 @@ class _Request:
             "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
             "extrema": {
                 k: _jsonable(extrema.attrs.get(k))
-                for k in ("placement", "merge", "min_prominence")
+                for k in ("placement", "merge", "min_prominence", "min_pause")
             },
             "edges": bool(self.edges),
             "rule": self.rule_name,

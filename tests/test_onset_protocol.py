@@ -1,0 +1,182 @@
+"""Issue 10: boundaries at the true onset, self-calibrating thresholds, prominence merging,
+the 'lineage' pruning rule, the randomised synthetic families and the evaluation helpers.
+
+Every number checked here is measured on known synthetic truth (minimum-jerk reaches) or
+on held-out family seeds that ``benchmarks/bench_accuracy.py`` never chooses on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kinelab
+from kinelab.errors import KinelabError
+from kinelab.extrema import PAPER, calibrate_rest, find_extrema, place_at_floor
+from kinelab.scoring import evaluate_family, interval_iou, signed_errors
+from kinelab.synthetic_families import FAMILIES, random_recording
+from kinelab.testing import Reach, reach_positions
+
+
+def _reaches(rate: float, noise_mm: float, seed: int = 0):
+    """Eight reaches of 2-60 cm, 0.4-1.2 s, separated by still pauses; their truth."""
+    rng = np.random.default_rng(seed)
+    t, reaches = 0.5, []
+    for _ in range(8):
+        dur = float(rng.uniform(0.4, 1.2))
+        dist = float(rng.choice([0.02, 0.05, 0.2, 0.6]))
+        d = rng.normal(size=3)
+        reaches.append(Reach(t, dur, tuple(dist * d / np.linalg.norm(d))))
+        t += dur + float(rng.uniform(0.6, 1.5))
+    ds = reach_positions(
+        reaches, rate=rate, duration=t + 0.5, units="m", noise=noise_mm / 1000.0, seed=seed
+    )
+    return ds, reaches
+
+
+def _timing(ds, reaches, **kw):
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(find_extrema(v, **kw), v)
+    starts = signed_errors(bells["start"], [r.t0 for r in reaches], 0.15)
+    ends = signed_errors(bells["end"], [r.end for r in reaches], 0.15)
+    return starts, ends, len(bells)
+
+
+@pytest.mark.parametrize("rate", [50.0, 100.0, 240.0])
+@pytest.mark.parametrize("noise_mm", [0.0, 0.5])
+def test_onset_placement_is_within_a_frame_of_the_true_onset(rate, noise_mm):
+    # measured (ms, median start / end error, seeds 0+1): noiseless within 3 ms at 50,
+    # 100 and 240 Hz; 0.5 mm noise +6 / -3 ms at 100 Hz, within a frame elsewhere
+    ds, reaches = _reaches(rate, noise_mm)
+    starts, ends, n = _timing(ds, reaches)
+    assert n == len(reaches)  # one bell per reach, 2 cm to 60 cm, one default
+    assert starts.size == ends.size == len(reaches)
+    ds, more = _reaches(rate, noise_mm, seed=1)
+    s1, e1, _ = _timing(ds, more)
+    starts, ends = np.r_[starts, s1], np.r_[ends, e1]
+    frame = 1.0 / rate
+    assert abs(np.median(starts)) <= max(frame, 0.010)
+    assert abs(np.median(ends)) <= max(frame, 0.010)
+
+
+def test_threshold_crossing_is_late_and_early():
+    ds, reaches = _reaches(100.0, 0.0)
+    starts, ends, _ = _timing(ds, reaches, **PAPER)
+    assert np.median(starts) > 0.02  # the crossing of 0.05 m/s: tens of ms late ...
+    assert np.median(ends) < -0.02  # ... and early at the end
+    fixed = dict(PAPER, placement="onset")
+    starts, ends, _ = _timing(ds, reaches, **fixed)
+    assert abs(np.median(starts)) <= 0.01 and abs(np.median(ends)) <= 0.01
+
+
+def test_same_boundaries_in_mm_and_m():
+    ds, _ = _reaches(120.0, 0.5)
+    a = find_extrema(kinelab.speed(ds))
+    b = find_extrema(kinelab.speed(kinelab.to_units(ds, "mm")))
+    assert a["index"].tolist() == b["index"].tolist()
+
+
+def test_calibrate_rest_follows_noise_and_movement_scale():
+    rng = np.random.default_rng(1)
+    quiet = np.abs(rng.normal(0, 0.002, 5000))
+    assert calibrate_rest(quiet) == 0.02  # the floor
+    loud = np.abs(rng.normal(0, 0.03, 5000))  # 2 mm noise at 50 Hz is about this
+    assert 1.5 * np.median(loud) < calibrate_rest(loud) <= 3 * np.median(loud)
+    fast = np.r_[quiet, np.full(1000, 2.0)]
+    assert calibrate_rest(fast) == pytest.approx(0.1)  # 5 % of 2 m/s
+    assert calibrate_rest(np.full(10, np.nan)) == 0.02
+
+
+def test_auto_settings_are_recorded_and_overridable():
+    ds, _ = _reaches(100.0, 0.0)
+    v = kinelab.speed(ds)
+    ext = find_extrema(v)
+    assert ext.attrs["rest_speed"] == "auto" and ext.attrs["min_distance"] == "auto"
+    assert ext.attrs["rest_speed_by_joint"]["RHand"] >= 0.02
+    fixed = find_extrema(v, rest_speed=0.07, min_distance=0.03)
+    assert fixed.attrs["rest_speed_by_joint"] == {"RHand": 0.07}
+    assert fixed.attrs["min_distance_by_joint"] == {"RHand": 0.03}
+    seg = kinelab.segment(ds, model="markers")
+    assert seg.params["rest_speed"] == "auto" and "RHand" in seg.params["rest_speed_by_joint"]
+    assert seg.params["extrema"]["placement"] == "onset"
+    assert kinelab.segment(ds, model="markers", extrema="paper").params["rest_speed"] == 0.05
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"placement": "late"}, {"merge": "x"}, {"min_prominence": 1.5}, {"min_pause": -1}],
+)
+def test_bad_extrema_settings_raise(kw):
+    ds, _ = _reaches(100.0, 0.0)
+    with pytest.raises(KinelabError):
+        find_extrema(kinelab.speed(ds), **kw)
+    with pytest.raises(KinelabError):
+        kinelab.segment(ds, model="markers", extrema={"late": 1})
+
+
+def test_a_wobble_stays_one_bell_with_prominence():
+    # one 0.8 m/s reach whose speed dips by 10 % in the middle: one movement
+    t = np.arange(300) / 100.0
+    bell = np.clip(np.sin(np.pi * (t - 0.5) / 1.6), 0, None) * (t < 2.1) * 0.8
+    wobble = bell * (1 - 0.1 * np.exp(-(((t - 1.3) / 0.06) ** 2)))
+    import xarray as xr
+
+    v = xr.DataArray(
+        wobble[:, None], dims=("time", "marker"), coords={"time": t, "marker": ["RHand"]}
+    )
+    assert (find_extrema(v)["kind"] == "max").sum() == 1
+    osaki = find_extrema(v, merge="osaki", min_distance=0.02)
+    assert (osaki["kind"] == "max").sum() == 2  # the paper's spatial criterion splits it
+
+
+def test_place_at_floor_moves_rest_boundaries_only():
+    v = np.array([0.5, 0.2, 0.04, 0.01, 0.005, 0.006, 0.003, 0.002, 0.03, 0.3])
+    out = place_at_floor(v, np.array([0, 2, 7, 9]), np.array(["max", "rest-start", "rest-end", "max"]))
+    assert out.tolist() == [0, 4, 7, 9]
+
+
+def test_lineage_keeps_a_nod_and_removes_the_dragged_elbow():
+    reaches = [
+        Reach(0.5, 1.0, (0.3, 0.0, 0.0), ("RHand",)),
+        Reach(0.5, 1.0, (0.1, 0.0, 0.0), ("RElbow",)),
+        Reach(0.8, 0.5, (0.0, 0.0, 0.05), ("Head",)),
+    ]
+    ds = reach_positions(reaches, joints=["RHand", "RElbow", "Head"], duration=2.5)
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(find_extrema(v), v)
+    sk = kinelab.Skeleton([("Neck", "Head"), ("Neck", "RElbow"), ("RElbow", "RHand")])
+    out = kinelab.prune(bells, v, rule="lineage", skeleton=sk)
+    verdict = dict(zip(out["joint"], out["kept"], strict=True))
+    assert verdict == {"RHand": True, "RElbow": False, "Head": True}
+    paper = kinelab.prune(bells, v, rule="paper", skeleton=sk)
+    assert not dict(zip(paper["joint"], paper["kept"], strict=True))["Head"]
+
+
+def test_families_are_randomised_and_reproducible():
+    a = random_recording("small", 7, duration=5.0)
+    b = random_recording("small", 7, duration=5.0)
+    assert a.positions.equals(b.positions) and a.params == b.params
+    rates = {random_recording(f, s, duration=3.0).params["rate"] for f in FAMILIES for s in (0, 1)}
+    assert len(rates) >= 3 and min(rates) >= 50 and max(rates) <= 240
+    pre = random_recording("still", 1, duration=3.0, prefix=True)
+    assert all(str(m).startswith("Subj:") for m in pre.positions["marker"].values)
+    with pytest.raises(KinelabError):
+        random_recording("nope", 1)
+
+
+# Held-out family seeds (benchmarks/bench_accuracy.py chooses on still/dense seeds 0-3):
+# measured with the defaults, 30 s each: see the floors below.
+@pytest.mark.parametrize("family", ["creep", "small", "large", "noisy"])
+def test_held_out_family_accuracy_floor(family):
+    rec = random_recording(family, 200, duration=30.0)
+    e = evaluate_family(rec, kinelab.segment(rec.positions))
+    assert e["f1@100"] >= 0.85
+    assert abs(e["bias_start"]) <= 0.02 and abs(e["bias_end"]) <= 0.02
+    broken = evaluate_family(rec, kinelab.segment(rec.positions, cutoff=None, rule="none"))
+    assert broken["f1@100"] < e["f1@100"]
+
+
+def test_interval_iou_and_signed_errors():
+    assert interval_iou([], []) == 1.0
+    assert interval_iou([(0.0, 1.0)], [(2.0, 3.0)]) == 0.0
+    assert signed_errors([1.02], [1.0], 0.05).tolist() == pytest.approx([0.02])
