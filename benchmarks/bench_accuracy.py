@@ -514,8 +514,8 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     "paper": {"extrema": "paper", "rule": "paper"},
     "crossing": {"extrema": {"placement": "crossing"}},
     "floor": {"extrema": {"placement": "floor"}},
-    "onset, pause 0.1": {"extrema": {"min_pause": 0.1}},
-    "onset": {},  # the defaults (min_pause 0.2 s)
+    "onset": {},  # the defaults (min_pause 0.1 s)
+    "onset, pause 0.2": {"extrema": {"min_pause": 0.2}},
     "onset, pause 0.3": {"extrema": {"min_pause": 0.3}},
 }
 #: Synthetic families and seeds the defaults may be chosen on ...

@@ -48,7 +48,7 @@ DEFAULT_MIN_PROMINENCE = 0.15
 #: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
 ONSET_LEVELS = (0.2, 0.5)
 #: Default ``min_pause`` (s): a shorter stop gives one boundary, at its minimum.
-DEFAULT_MIN_PAUSE = 0.2
+DEFAULT_MIN_PAUSE = 0.1
 #: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
 MIN_DISTANCE_TIME = 0.4
 #: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
@@ -65,7 +65,7 @@ PAPER = {
 _NOISE_FACTOR = 3.0
 _MOVE_FRACTION = 0.05
 _REST_FLOOR = 0.02
-_SAMPLE_CAP = 20_000
+_SAMPLE_CAP = 6_000
 # min_distance="auto": the smallest movement that can be an attention point, m.
 _DISTANCE_FLOOR = 0.01
 
@@ -122,7 +122,7 @@ def find_extrema(
         neighbouring peaks is less than ``min_prominence`` times that peak.
     min_prominence : float, default 0.15
         Relative depth (0-1) a dip needs to stay a boundary with ``merge="prominence"``.
-    min_pause : float, default 0.2
+    min_pause : float, default 0.1
         Shortest stop, in s, that keeps two boundaries (an arrival and a departure); a
         shorter one -- a brief stop between two movements -- gives one boundary at its
         lowest speed, as a dip does. Measured between the placed boundaries; 0 keeps
@@ -351,8 +351,8 @@ def calibrate_rest(
 
     Notes
     -----
-    **Noise floor.** The finite samples are cut into about 2,000 consecutive blocks (of
-    at least 8 samples); the floor is the 5th percentile of the block medians. A still marker's filtered speed is a chi-3 variable whose median is
+    **Noise floor.** The finite samples are cut into blocks of 8 consecutive samples; the
+    floor is the 5th percentile of the block medians. A still marker's filtered speed is a chi-3 variable whose median is
     1.54 times its scale, and whose 99.9th percentile is 2.6 times its median, so
     ``3 x`` the median of a still stretch bounds all but one in a thousand noise
     samples. The 5th percentile of block medians is the median speed of the stillest
@@ -366,7 +366,7 @@ def calibrate_rest(
     reaching studies), so a 60 cm reach and a 2 cm finger movement each get a threshold
     in proportion, and the two never mix across joints.
 
-    Both are computed on at most 20,000 evenly spaced samples, so the cost per joint is
+    Both are computed on at most 6,000 evenly spaced samples, so the cost per joint is
     bounded on long recordings.
 
     Examples
@@ -385,7 +385,7 @@ def calibrate_rest(
         return _REST_FLOOR
     if v.size > _SAMPLE_CAP:
         v = v[:: int(np.ceil(v.size / _SAMPLE_CAP))]
-    width = max(8, v.size // 2000)
+    width = 8
     blocks = v[: (v.size // width) * width].reshape(-1, width) if v.size >= width else v[None]
     medians = np.median(blocks, axis=1)
     floor = float(np.percentile(medians, 5))
@@ -433,19 +433,21 @@ def _floor_indices(s: np.ndarray, idx: np.ndarray, kind: np.ndarray) -> np.ndarr
     if n < 2 or idx.size == 0:
         return idx
     out = idx.copy()
-    pos = np.arange(n)
-    # first k >= i with s[k+1] >= s[k] (speed stops falling going forward)
-    stop_fwd = np.r_[s[1:] >= s[:-1], True]
-    nxt_floor = np.minimum.accumulate(np.where(stop_fwd, pos, n)[::-1])[::-1]
-    # last k <= i with s[k-1] >= s[k] (speed stops falling going back)
-    stop_back = np.r_[True, s[:-1] >= s[1:]]
-    prev_floor = np.maximum.accumulate(np.where(stop_back, pos, -1))
-    lo = np.r_[0, idx[:-1]]
-    hi = np.r_[idx[1:], n - 1]
     arrive = kind == _REST_START
     depart = kind == _REST_END
-    out[arrive] = np.minimum(nxt_floor[idx[arrive]], hi[arrive])
-    out[depart] = np.maximum(prev_floor[idx[depart]], lo[depart])
+    if not (arrive.any() or depart.any()):
+        return out
+    d = np.diff(s)
+    # first k >= i with s[k+1] >= s[k] (speed stops falling going forward; n-1 at the end)
+    stop_fwd = np.r_[np.flatnonzero(d >= 0), n - 1]
+    # last k <= i with s[k-1] >= s[k] (speed stops falling going back; 0 at the start)
+    stop_back = np.r_[0, np.flatnonzero(d <= 0) + 1]
+    lo = np.r_[0, idx[:-1]]
+    hi = np.r_[idx[1:], n - 1]
+    fwd = stop_fwd[np.searchsorted(stop_fwd, idx[arrive], side="left")]
+    back = stop_back[np.searchsorted(stop_back, idx[depart], side="right") - 1]
+    out[arrive] = np.minimum(fwd, hi[arrive])
+    out[depart] = np.maximum(back, lo[depart])
     return out
 
 
@@ -464,27 +466,42 @@ def _onset_indices(
     if n < 3 or idx.size == 0:
         return out
     floor = _floor_indices(s, idx, kind)
-    for k in np.flatnonzero((kind == _REST_START) | (kind == _REST_END)):
-        c = int(idx[k])
-        base = float(s[floor[k]])
-        if kind[k] == _REST_END:  # departure: the flank rises from the floor to the next peak
-            far = int(idx[k + 1]) if k + 1 < idx.size else n - 1
-            flank = s[floor[k] : far + 1]
-            sign = 1
-        else:  # arrival: the flank falls from the previous peak to the floor
-            far = int(idx[k - 1]) if k > 0 else 0
-            flank = s[far : floor[k] + 1][::-1]
-            sign = -1
-        if flank.size < 3:
-            continue
-        rise = float(flank.max()) - base
-        if not rise > 0:
-            continue
-        t1 = _crossing(flank, base + f1 * rise)
-        t2 = _crossing(flank, base + f2 * rise)
-        duration = (t2 - t1) / (tau2 - tau1)
-        onset = max(t1 - tau1 * duration, 0.0)  # samples from the floor along the flank
-        out[k] = floor[k] + sign * int(np.floor(onset + 0.5))
+    ks = np.flatnonzero((kind == _REST_START) | (kind == _REST_END))
+    if ks.size == 0:
+        return out
+    depart = kind[ks] == _REST_END
+    nxt = np.r_[idx[1:], n - 1][ks]
+    prv = np.r_[0, idx[:-1]][ks]
+    fl = floor[ks]
+    far = np.where(depart, nxt, prv)
+    step = np.where(depart, 1, -1)
+    length = np.abs(far - fl) + 1
+    # every flank's samples, from its floor towards its peak, one after the other
+    first = np.r_[0, np.cumsum(length)[:-1]]
+    seg = np.repeat(np.arange(ks.size), length)
+    local = np.arange(int(length.sum())) - first[seg]
+    vals = s[fl[seg] + step[seg] * local]
+    base = vals[first]
+    rise = np.maximum.reduceat(vals, first) - base
+    ok = (length >= 3) & (rise > 0)
+    # per-flank running maximum, made globally non-decreasing by an offset per flank,
+    # so one searchsorted finds every flank's first sample at or above its level
+    big = 2.0 * (float(np.max(vals)) + 1.0)
+    envelope = np.maximum.accumulate(vals + seg * big)
+
+    def crossing(fraction: float) -> np.ndarray:
+        level = base + fraction * rise
+        i = np.searchsorted(envelope, level + np.arange(ks.size) * big, side="left")
+        i = np.clip(i, first + 1, first + length - 1)
+        lo, hi = vals[i - 1], vals[i]
+        frac = np.where(hi > lo, (level - lo) / np.where(hi > lo, hi - lo, 1.0), 1.0)
+        return (i - first) - 1 + np.clip(frac, 0.0, 1.0)
+
+    t1, t2 = crossing(f1), crossing(f2)
+    duration = (t2 - t1) / (tau2 - tau1)
+    onset = np.maximum(t1 - tau1 * duration, 0.0)  # samples from the floor along the flank
+    placed = fl + step * np.floor(onset + 0.5).astype(np.int64)
+    out[ks[ok]] = placed[ok]
     return _collapse_brief(s, idx, out, kind, min_pause)
 
 
@@ -494,9 +511,11 @@ def _collapse_brief(
     """A stop whose placed arrival and departure are less than ``min_pause`` samples apart
     (or crossed) becomes one boundary, at the lowest speed between the two crossings."""
     out = placed.copy()
-    pairs = np.flatnonzero((kind[:-1] == _REST_START) & (kind[1:] == _REST_END))
+    pairs = np.flatnonzero(
+        (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)
+    )
     for k in pairs:
-        if out[k + 1] - out[k] < min_pause:
+        if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
             lo, hi = int(crossing[k]), int(crossing[k + 1])
             out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
     return out
