@@ -642,12 +642,15 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
                     f"{sc['bias_ms']:+.0f}",
                 ]
             )
-    print(table(rows, ["held-out subject", "method", "F1@50", "F1@100", "F1@200", "IoU", "bias ms"]))
+    header = ["held-out subject", "method", "F1@50", "F1@100", "F1@200", "IoU", "bias ms"]
+    print(table(rows, header))
     # leave one run out: choose on the other runs, score the run
     chosen_found, counts = [], {}
     for i in range(len(runs)):
         others = [k for k in range(len(runs)) if k != i]
-        best = max(CANDIDATES, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset"))
+        best = max(
+            CANDIDATES, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset")
+        )
         counts[best] = counts.get(best, 0) + 1
         chosen_found.append(found[best][i])
     loro = real_scores(runs, chosen_found)
@@ -707,8 +710,7 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
     print(
         "training (worst F1@100, |median bias| in frames): "
         + ", ".join(
-            f"{n} {f(worst(train[n], 'f1@100'))}, {bias_frames(train[n]):.1f}"
-            for n in CANDIDATES
+            f"{n} {f(worst(train[n], 'f1@100'))}, {bias_frames(train[n]):.1f}" for n in CANDIDATES
         )
         + f" -> chosen: {chosen}"
     )

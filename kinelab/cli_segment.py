@@ -51,7 +51,9 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         metavar="MODEL_OR_MAPPING",
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
-    p.add_argument("--rule", default="lineage", help="pruning rule (lineage, paper, chain, peak_speed, none)")
+    p.add_argument(
+        "--rule", default="lineage", help="pruning rule (lineage, paper, chain, peak_speed, none)"
+    )
     p.add_argument(
         "--rule-param",
         action="append",

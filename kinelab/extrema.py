@@ -186,12 +186,13 @@ def find_extrema(
        (a noise bump during a pause); when both neighbours are rests, the rest-end and
        rest-start around it go too, so the pause stays one pause.
 
-    6. **Placement** (``placement="floor"``). Each surviving rest boundary is moved from
-       the threshold crossing to the local speed floor: a departure back, an arrival
-       forward, along the monotonic flank, to the nearest local minimum of speed (never
-       past the other end of its rest). A pause whose speed falls and rises again
-       without a flat bottom (a brief stop) thus gives one boundary at its minimum, as a
-       dip would; a flat pause keeps two, where the movement reaches and leaves it.
+    6. **Placement.** Each surviving rest boundary is moved from the threshold crossing
+       to the estimated onset (``"onset"``, see below) or to the local speed floor
+       (``"floor"``: a departure back, an arrival forward, along the monotonic flank, to
+       the nearest local minimum of speed, never past the other end of its rest). Then a
+       stop whose arrival and departure end up less than ``min_pause`` apart (a brief
+       stop between two movements) gives one boundary at its lowest speed, as a dip
+       would; a longer pause keeps two, where the movement reaches and leaves it.
 
     Rest and edge boundaries are never removed except by rule 5.
 
@@ -208,12 +209,18 @@ def find_extrema(
     ``16 V (t/T)^2 (1 - t/T)^2``, so it takes ``T * sqrt(rest_speed / 16 V)`` to climb
     to the threshold -- about 60 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
     for slow or small movements. The threshold crossing is where the movement is
-    *detected*, not where it began. ``placement="floor"`` keeps the detection and moves
-    the boundary to where speed stops falling, which for a still pause is within a frame
-    or so of the true onset (``benchmarks/bench_accuracy.py`` reports the bias).
+    *detected*, not where it began. ``placement="onset"`` (the default) keeps the
+    detection and estimates the onset from the flank: it reads the times where the flank
+    crosses 20 % and 50 % of its rise above the local speed floor and extrapolates the
+    minimum-jerk profile through them back to zero speed -- exact for a minimum-jerk
+    movement (Flash & Hogan 1985) and read where the flank stands well above the noise;
+    never past the local floor. ``placement="floor"`` moves the boundary to the floor
+    itself (about 10 ms early: the zero-phase filter's spread). The median timing error
+    on held-out synthetic families is within a frame (``benchmarks/bench_accuracy.py``).
 
     **The paper's fixed defaults** (``rest_speed=0.05, min_distance=0.02,
-    placement="crossing", merge="osaki"``; kept selectable as :data:`PAPER`), measured on the nine hand-labelled pick-and-place runs of
+    placement="crossing", merge="osaki"``; kept selectable as :data:`PAPER`), measured
+    on the nine hand-labelled pick-and-place runs of
     ``vMCI_segmentation/subject1_run*.tsv`` (Qualisys, 60 Hz; speed of the centroid of the
     three hand markers, 6 Hz filter; 96 labelled boundaries of top-level segments, 33
     pauses between consecutive movements; scored with
@@ -352,8 +359,9 @@ def calibrate_rest(
     Notes
     -----
     **Noise floor.** The finite samples are cut into blocks of 8 consecutive samples; the
-    floor is the 5th percentile of the block medians. A still marker's filtered speed is a chi-3 variable whose median is
-    1.54 times its scale, and whose 99.9th percentile is 2.6 times its median, so
+    floor is the 5th percentile of the block medians. A still marker's filtered speed is
+    a chi-3 variable whose median is 1.54 times its scale, and whose 99.9th percentile
+    is 2.6 times its median, so
     ``3 x`` the median of a still stretch bounds all but one in a thousand noise
     samples. The 5th percentile of block medians is the median speed of the stillest
     twentieth of the recording: a joint still at least 5 % of the time gives its noise
@@ -508,8 +516,11 @@ def _onset_indices(
 def _collapse_brief(
     s: np.ndarray, crossing: np.ndarray, placed: np.ndarray, kind: np.ndarray, min_pause: float
 ) -> np.ndarray:
-    """A stop whose placed arrival and departure are less than ``min_pause`` samples apart
-    (or crossed) becomes one boundary, at the lowest speed between the two crossings."""
+    """Collapse brief stops into one boundary at their lowest speed.
+
+    A stop whose placed arrival and departure are less than ``min_pause`` samples apart
+    (or crossed) becomes one boundary, at the lowest speed between the two crossings.
+    """
     out = placed.copy()
     pairs = np.flatnonzero(
         (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)

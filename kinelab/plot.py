@@ -731,7 +731,7 @@ def describe(result: Any) -> str:
     >>> from kinelab.sample_data import synthetic_dancer
     >>> from kinelab.segmentation import segment
     >>> describe(segment(synthetic_dancer(duration=2).positions))
-    'synthetic_dancer(seed=0) · rule paper'
+    'synthetic_dancer(seed=0) · rule lineage'
     """
     params = getattr(result, "params", None) or {}
     source = params.get("source") if isinstance(params, dict) else None

@@ -752,9 +752,7 @@ def keep_all(
 
 
 # ------------------------------------------------------------------------------- lineage
-def _covered(
-    starts: np.ndarray, ends: np.ndarray, t0: np.ndarray, t1: np.ndarray
-) -> np.ndarray:
+def _covered(starts: np.ndarray, ends: np.ndarray, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
     """Time (s) within each ``[t0, t1]`` covered by the union of intervals ``[starts, ends]``."""
     order = np.argsort(starts, kind="mergesort")
     s, e = starts[order], np.maximum.accumulate(ends[order])
@@ -777,15 +775,18 @@ def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[s
         )
     parent = {c: p for p, c in skeleton.edges}
     present = set(joints)
-    pairs = []
+    linked = set(skeleton.joints)
+    pairs = set()
     for j in joints:
         seen = set()
         a = parent.get(j)
         while a is not None and a not in seen:
             seen.add(a)
             if a in present:
-                pairs.append((a, j))
+                pairs.add((a, j))
             a = parent.get(a)
+        if j not in linked:  # no lineage known: compared with every joint, as in "paper"
+            pairs |= {(min(j, k), max(j, k)) for k in joints if k != j}
     return sorted(pairs)
 
 
@@ -821,7 +822,9 @@ def lineage_rule(
     Only joints on one line of descent are compared: a joint and its ancestors and
     descendants in the skeleton (RElbow with RShoulder, Neck, Thorax, Pelvis, RWrist,
     RHand), never siblings or cousins (Head and RHand share the ancestor Neck but neither
-    descends from the other). For each such pair and each bell *b* of one joint: when the
+    descends from the other). A joint the skeleton does not name (no lineage known, e.g.
+    ``model="markers"``) is compared with every other joint, as by ``"paper"``. For each
+    such pair and each bell *b* of one joint: when the
     other joint's bells cover at least ``min_overlap`` of *b*'s span (the other joint is
     moving too) and the other joint travels farther over *b*'s span (∫ speed dt), *b* is
     dependent on it. Every bell is judged

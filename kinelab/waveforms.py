@@ -83,8 +83,8 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
     >>> bells = find_bells(find_extrema(v), v)
     >>> bells[["start_kind", "middle", "end_kind"]].to_records(index=False).tolist()
     [('rest-end', 1.5, 'rest-start')]
-    >>> round(float(bells.distance.iloc[0]), 3)  # ≈ 2/π m: a 1 s half-sine of 1 m/s, minus the rest
-    0.636
+    >>> round(float(bells.distance.iloc[0]), 3)  # ≈ 2/π m: a 1 s half-sine of 1 m/s
+    0.637
     """
     values, times, joints = _check_speed(speed)
     if not isinstance(extrema, pd.DataFrame):

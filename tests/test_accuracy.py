@@ -88,7 +88,9 @@ def test_kept_hand_bells_find_the_reaches_of_the_synthetic_dancer(dancers):
 
 
 @pytest.mark.parametrize(
-    "broken", [{"rule": "none"}, {"cutoff": None}], ids=["no pruning", "no filter"]
+    "broken",
+    [{"rule": "none"}, {"cutoff": None, "extrema": "paper"}],
+    ids=["no pruning", "no filter (fixed thresholds)"],
 )
 def test_thresholds_fail_when_the_pipeline_is_broken(dancers, broken):
     m = dancer_metrics(dancers, **broken)
@@ -294,7 +296,9 @@ def test_kinelab_beats_the_published_segmenters_on_the_labelled_reaches(vmci_run
 
 def test_vmci_threshold_fails_without_the_filter(vmci_runs):
     found = [
-        segment_boundaries(kinelab.segment(ds, cutoff=None).bells, joints=["RHand"])
+        segment_boundaries(
+            kinelab.segment(ds, cutoff=None, extrema="paper").bells, joints=["RHand"]
+        )
         for ds, _ in vmci_runs
     ]
     assert vmci_pooled(vmci_runs, found)[0.2]["f1"] < MIN_VMCI_F1_200

@@ -45,7 +45,7 @@ def test_segment_writes_table_and_params(demo_run):
     params = json.loads((out / "params.json").read_text())
     for key in ("rule", "cutoff", "max_gap", "rest_speed", "min_distance", "input"):
         assert key in params, key
-    assert params["rule"] == "paper" and params["cutoff"] == 6.0
+    assert params["rule"] == "lineage" and params["cutoff"] == 6.0
     assert "bells:" in result.stdout and "segments.csv" in result.stdout
     # the sample's independent movements are right-hand reaches and head nods: the kept bells
     # are mostly on the right hand / wrist, never on the legs

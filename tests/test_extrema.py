@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
 
 from kinelab.errors import KinelabError, ValidationError
-from kinelab.extrema import EXTREMA_COLUMNS, find_extrema
+from kinelab.extrema import EXTREMA_COLUMNS, PAPER
+from kinelab.extrema import find_extrema as _find_extrema
 from kinelab.kinematics import speed
 from kinelab.testing import Reach, reach_positions, reach_speed
+
+# These tests pin the rules of the paper's method (Osaki et al. 2000 with fixed thresholds,
+# boundaries at the threshold crossing): kinelab.extrema.PAPER. The self-calibrating
+# defaults are tested in tests/test_onset_protocol.py.
+find_extrema = functools.partial(_find_extrema, **PAPER)
 
 RATE = 100.0
 

@@ -131,7 +131,8 @@ def test_a_wobble_stays_one_bell_with_prominence():
 
 def test_place_at_floor_moves_rest_boundaries_only():
     v = np.array([0.5, 0.2, 0.04, 0.01, 0.005, 0.006, 0.003, 0.002, 0.03, 0.3])
-    out = place_at_floor(v, np.array([0, 2, 7, 9]), np.array(["max", "rest-start", "rest-end", "max"]))
+    kinds = np.array(["max", "rest-start", "rest-end", "max"])
+    out = place_at_floor(v, np.array([0, 2, 7, 9]), kinds)
     assert out.tolist() == [0, 4, 7, 9]
 
 

@@ -147,10 +147,10 @@ def test_speed_bells_draws_on_a_given_axes_and_returns_its_figure(dancer):
 
 @pytest.fixture(scope="module")
 def sample():
-    """The bundled 30 s recording: 84 bells, 53 removed (the crowded case)."""
+    """The bundled 30 s recording, the paper's method: 84 bells, 53 removed (crowded)."""
     import kinelab
 
-    return segment(kinelab.load(SAMPLE))
+    return segment(kinelab.load(SAMPLE), extrema="paper", rule="paper")
 
 
 def _overlap(a, b) -> bool:

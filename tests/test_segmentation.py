@@ -170,7 +170,7 @@ def test_attention_mask_is_vectorised_and_agrees_with_attention_at(seg):
     for row in seg.segments.itertuples():
         expected[:, ARM.index(row.joint)] |= (t >= row.start) & (t <= row.end)
     np.testing.assert_array_equal(mask.values, expected)
-    assert 0.35 < mask.sel(marker="RHand").mean() < 0.4  # ~1.9 s of 5 s
+    assert 0.35 < mask.sel(marker="RHand").mean() < 0.45  # ~2 s of 5 s, from the true onsets
     some = np.array([0.5, 1.5, 2.5, 3.5])
     sub = seg.attention_mask(some)
     assert [list(np.array(ARM)[row]) for row in sub.values] == [seg.attention_at(x) for x in some]
@@ -262,8 +262,16 @@ def test_params_are_complete_and_json_serialisable(seg):
         "max_gap": 0.1,
         "rest_speed": stage_default["rest_speed"],
         "min_distance": stage_default["min_distance"],
+        "rest_speed_by_joint": seg.extrema.attrs["rest_speed_by_joint"],
+        "min_distance_by_joint": seg.extrema.attrs["min_distance_by_joint"],
+        "extrema": {
+            "placement": "onset",
+            "merge": "prominence",
+            "min_prominence": 0.15,
+            "min_pause": 0.1,
+        },
         "edges": True,
-        "rule": "paper",
+        "rule": "lineage",
         "rule_params": {"min_overlap": 0.5},
     }
 
@@ -307,7 +315,7 @@ def test_vicon_box_handling_keeps_the_hand_and_drops_the_wrist():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", KinelabWarning)
         ds = kinelab.load(shared_file("ezc3d-testFiles/Vicon.c3d"))
-        out = segment(ds)
+        out = segment(ds, rule="paper")
     bells = out.bells
     hand, wrist = bells[bells["joint"] == "RHand"], bells[bells["joint"] == "RWrist"]
     assert len(hand) == 5 and hand["kept"].all()  # measured: 5 of 5
@@ -327,7 +335,7 @@ def test_vmci_reaches_attention_on_the_hand_and_chain_keeps_a_superset():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", KinelabWarning)
             ds = kinelab.load(path)
-        paper, chain = segment(ds), segment(ds, rule="chain")
+        paper, chain = segment(ds, rule="paper"), segment(ds, rule="chain")
         assert paper.params["joint_model"] == "vmci-arm"
         # fewer comparisons can only remove fewer bells
         assert (chain.bells["kept"] | ~paper.bells["kept"]).all()
@@ -358,8 +366,15 @@ def test_segment_head_nod_during_a_reach_paper_versus_chain():
     ds = reach_positions(plan, joints=names, duration=3.0, noise=0.0002)
     edges = Skeleton(PIG_EDGES).restrict(names).to_attr()
     ds = ds.assign_attrs(skeleton_edges=edges)
-    paper, chain = segment(ds), segment(ds, rule="chain")
+    paper, chain = segment(ds, rule="paper"), segment(ds, rule="chain")
     assert chain.skeleton.link_distance("Head", "RHand") == 5
+    lineage = segment(ds)  # the default keeps the nod and drops the dragged joints
+    assert {r.joint: r.kept for r in lineage.bells.itertuples()} == {
+        "RHand": True,
+        "RWrist": False,
+        "RElbow": False,
+        "Head": True,
+    }
 
     def verdicts(out):
         return {r.joint: (r.kept, r.dependent_on) for r in out.bells.itertuples()}

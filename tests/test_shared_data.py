@@ -31,6 +31,7 @@ class Expect:
 
 
 VMCI_FRAMES = {1: 738, 2: 722, 3: 683, 4: 972, 5: 1057, 6: 835, 7: 864, 8: 984, 9: 865}
+VMCI2_FRAMES = {1: 474, 2: 473, 3: 457, 4: 629, 5: 644, 6: 622}  # subject 2
 ARM = ("Shoulder", "Elbow", "Hand top", "Thumb", "Box left")
 SAMPLE01 = ("RFT1", "LSK4", "PV3", "pv4")
 SAMPLE02 = ("RFT1", "RTA1", "LFA3")
@@ -43,6 +44,12 @@ CASES: dict[str, Expect] = {
             60, n, 13, "mm", ARM, warns="NO_OF_FRAMES|frames"
         )
         for i, n in VMCI_FRAMES.items()
+    },
+    **{
+        f"vMCI_segmentation/subject2_run{i}.tsv": Expect(
+            60, n, 13, "mm", ARM, warns="NO_OF_FRAMES|frames"
+        )
+        for i, n in VMCI2_FRAMES.items()
     },
     "UE_ADLdatabase/ADL001FR1.csv": Expect(100, 339, 49, "mm", ADL, warns="no data"),
     "UE_ADLdatabase/ADL001FR2.csv": Expect(100, 391, 49, "mm", ADL, warns="no data"),

@@ -6,6 +6,7 @@ answers, degenerate inputs, gaps, noise, and the hand-labelled vMCI reaches.
 
 from __future__ import annotations
 
+import functools
 import json
 
 import numpy as np
@@ -15,7 +16,8 @@ import xarray as xr
 
 from kinelab.dataset import make_positions
 from kinelab.errors import KinelabWarning, MissingMarkersError, ValidationError
-from kinelab.extrema import find_extrema
+from kinelab.extrema import PAPER
+from kinelab.extrema import find_extrema as _find_extrema
 from kinelab.kinematics import speed
 from kinelab.testing import (
     Reach,
@@ -29,6 +31,11 @@ from kinelab.testing import (
 )
 from kinelab.waveforms import BELL_COLUMNS, find_bells
 from tests.conftest import shared_file
+
+# These tests pin the rules of the paper's method (Osaki et al. 2000 with fixed thresholds,
+# boundaries at the threshold crossing): kinelab.extrema.PAPER. The self-calibrating
+# defaults are tested in tests/test_onset_protocol.py.
+find_extrema = functools.partial(_find_extrema, **PAPER)
 
 RATE = 100.0
 CONTRACT = [

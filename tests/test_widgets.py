@@ -121,7 +121,7 @@ def test_view_controls_turn_the_stick_figure(player, result):
 
 def test_rule_dropdown_resegments_and_updates_the_timeline_in_place(player, result):
     assert set(player.rule.options) == set(kinelab.rules())
-    assert player.rule.value == "paper"
+    assert player.rule.value == "lineage"
     assert_timeline_matches(player)
     figure, axes, bars = player.figure, player.timeline_ax, dict(player.bars)
     player.frame_slider.value = 6  # t = 1.2 s, during the first reach
@@ -226,7 +226,7 @@ def test_a_failed_resegmentation_keeps_the_result_and_reports(result):
     player = AttentionPlayer(result, fps=FPS)
     player.rule.value = "test-widgets-broken"
     assert player.result is result
-    assert player.rule.value == "paper"  # the control shows the rule still in use
+    assert player.rule.value == "lineage"  # the control shows the rule still in use
     assert "this rule is broken" in player.status.value
     returned = player.recompute(cutoff=1000.0)  # above the Nyquist frequency
     assert returned is result
