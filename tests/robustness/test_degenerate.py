@@ -139,7 +139,10 @@ def test_slicing_off_leading_frames_shifts_bells_exactly(ds, data):
     cut = kinelab.make_positions(
         values[k:], markers, rate, units=ds.attrs["units"], attrs={"kind": "joints"}
     )
-    a, b = _table(_segment(ds)), _table(_segment(cut))
+    # Fixed thresholds: "auto" calibrates them on the whole recording, so cutting frames may
+    # change them (by design); placement and merging must still only shift.
+    fixed = {"rest_speed": 0.05, "min_distance": 0.02}
+    a, b = _table(_segment(ds, **fixed)), _table(_segment(cut, **fixed))
     shift = k / rate
     margin = 1.5  # s after the cut: filter start-up and edge bells differ, nothing else
     far_a = a[a["start"] >= shift + margin].reset_index(drop=True)
