@@ -12,7 +12,7 @@ The protocol (default): every decision measured out of sample.
   on the other subject(s) is scored on the held-out one, every candidate and the speed
   minima baseline shown beside it -- and **leave-one-run-out** (the choice made on the
   other runs, per run). F1 at +-50/100/200 ms, IoU coverage, timing bias.
-- Synthetic: :mod:`kinelab.synthetic_families`; the candidate with the best worst-case
+- Synthetic: :mod:`kinelab.synthetic.families`; the candidate with the best worst-case
   F1 at +-100 ms on the TRAIN families/seeds is reported, with every other, on the
   HELD_OUT families and seeds (distribution and worst case).
 
@@ -22,7 +22,7 @@ Part 1 -- the synthetic dancer (:func:`kinelab.synthetic_dancer`: Plug-in Gait m
 100 Hz, 0.5 mm noise, 10 occlusion gaps per recording, head nods; a second set adds
 left-hand reaches). For each pruning rule: precision / recall / F1 of the kept right-hand
 (RHand, RWrist) bells' starts and ends against the true reaches' at +-50 and +-100 ms
-(:func:`kinelab.scoring.evaluate_dancer`: starts against starts, ends against ends, the
+(:func:`kinelab.evaluation.evaluate_dancer`: starts against starts, ends against ends, the
 boundary between two overlapping reaches at their true speed minimum), the same scored as
 one set of unique times, and against the literal truth (overlaps not merged); kept bells
 on joints that never move on their own; the fraction of true reach time covered by kept
@@ -111,7 +111,7 @@ def dancers(seeds: int, duration: float, distractors: tuple[str, ...]) -> list[A
 
 def dancer_scores(recs: list[Any], **kw: Any) -> list[dict[str, Any]]:
     from kinelab import segment
-    from kinelab.scoring import evaluate_dancer
+    from kinelab.evaluation import evaluate_dancer
 
     out = []
     for r in recs:
@@ -123,7 +123,7 @@ def dancer_scores(recs: list[Any], **kw: Any) -> list[dict[str, Any]]:
 
 
 def dancer_summary(evs: list[dict[str, Any]]) -> dict[str, Any]:
-    from kinelab.scoring import pooled_scores
+    from kinelab.evaluation import pooled_scores
 
     out: dict[str, Any] = {}
     for key in ("scores", "unique", "literal"):
@@ -242,7 +242,7 @@ def part1(seeds: int, duration: float, distractors: tuple[str, ...]) -> dict[str
 # ------------------------------------------------------------------------------ part 2
 def load_runs(data: Path) -> list[tuple[int, Any, Any]] | None:
     from kinelab import KinelabWarning, load
-    from kinelab.scoring import read_labelled_segments
+    from kinelab.evaluation import read_labelled_segments
 
     folder = data / VMCI_DIR
     paths = [folder / f"subject1_run{r}.tsv" for r in RUNS]
@@ -261,7 +261,7 @@ def load_runs(data: Path) -> list[tuple[int, Any, Any]] | None:
 def real_found(runs: list[tuple[int, Any, Any]], **kw: Any) -> list[tuple[np.ndarray, str]]:
     """Kept hand-bell boundaries of each run, and the joint model used."""
     from kinelab import segment
-    from kinelab.scoring import segment_boundaries
+    from kinelab.evaluation import segment_boundaries
 
     out = []
     for _, ds, _ in runs:
@@ -273,7 +273,7 @@ def real_found(runs: list[tuple[int, Any, Any]], **kw: Any) -> list[tuple[np.nda
 def minima_found(runs: list[tuple[int, Any, Any]], *, ends: bool = False) -> list[np.ndarray]:
     """Baseline: every local minimum of the 6 Hz filtered hand speed (+ recording ends)."""
     from kinelab import joint_centres, speed
-    from kinelab.scoring import speed_minima
+    from kinelab.evaluation import speed_minima
 
     out = []
     for _, ds, _ in runs:
@@ -303,7 +303,7 @@ def raw_minima_found(runs: list[tuple[int, Any, Any]]) -> list[np.ndarray]:
 def score_runs(
     runs: list[tuple[int, Any, Any]], found: list[np.ndarray]
 ) -> dict[str, dict[float, list[dict[str, float]]]]:
-    from kinelab.scoring import evaluate_labelled
+    from kinelab.evaluation import evaluate_labelled
 
     per: dict[str, dict[float, list[dict[str, float]]]] = {
         lv: {t: [] for t in REAL_TOLS} for lv in LEVELS
@@ -324,13 +324,13 @@ def score_runs(
 
 
 def pooled(per: dict[str, dict[float, list[dict[str, float]]]]) -> dict[str, dict[float, Any]]:
-    from kinelab.scoring import pooled_scores
+    from kinelab.evaluation import pooled_scores
 
     return {lv: {t: pooled_scores(per[lv][t]) for t in REAL_TOLS} for lv in LEVELS}
 
 
 def part2(runs: list[tuple[int, Any, Any]]) -> dict[str, Any]:
-    from kinelab.scoring import labelled_boundaries
+    from kinelab.evaluation import labelled_boundaries
 
     print("\n== Hand-labelled pick-and-place, vMCI subject 1, runs 1-9 (Qualisys, 60 Hz)")
     methods: dict[str, list[np.ndarray]] = {}
@@ -528,7 +528,7 @@ PROTOCOL_TOLS = (0.05, 0.1, 0.2)
 def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
     """(subject, run, positions, labels) of every labelled vMCI run present."""
     from kinelab import KinelabWarning, load
-    from kinelab.scoring import read_labelled_segments
+    from kinelab.evaluation import read_labelled_segments
 
     folder = data / VMCI_DIR
     if not folder.is_dir():
@@ -548,13 +548,14 @@ def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
 
 def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict[str, float]:
     """Pooled F1 at each tolerance, IoU coverage, timing bias (finest labels, kept RHand)."""
-    from kinelab.scoring import (
+    from kinelab.testing import score_boundaries
+
+    from kinelab.evaluation import (
         interval_iou,
         labelled_boundaries,
         pooled_scores,
         signed_errors,
     )
-    from kinelab.testing import score_boundaries
 
     per: dict[float, list[dict[str, float]]] = {t: [] for t in PROTOCOL_TOLS}
     ious, errors = [], []
@@ -579,7 +580,7 @@ def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict
 
 def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) -> list[Any]:
     from kinelab import segment
-    from kinelab.scoring import segment_boundaries
+    from kinelab.evaluation import segment_boundaries
 
     out = []
     for _, _, ds, _ in runs:
@@ -597,7 +598,7 @@ def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) ->
 
 def minima_all(runs: list[tuple[str, int, Any, Any]]) -> list[Any]:
     from kinelab import joint_centres, speed
-    from kinelab.scoring import speed_minima
+    from kinelab.evaluation import speed_minima
 
     out = []
     for _, _, ds, _ in runs:
@@ -672,8 +673,8 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
 
 def family_scores(families: tuple[str, ...], seeds: Any, kw: dict[str, Any], duration: float):
     from kinelab import segment
-    from kinelab.scoring import evaluate_family
-    from kinelab.synthetic_families import random_recording
+    from kinelab.evaluation import evaluate_family
+    from kinelab.synthetic.families import random_recording
 
     out = []
     for fam in families:
@@ -755,7 +756,7 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
     print(
         "Held-out recordings: rate 50-240 Hz, mm or m, noise 0-1 mm (noisy: 1-2 mm), 0-20 "
         "gaps/min, head nods\n  and left-hand reaches, half with a subject prefix "
-        "(kinelab.synthetic_families). F1: kept RHand/RWrist\n  bell starts vs true "
+        "(kinelab.synthetic.families). F1: kept RHand/RWrist\n  bell starts vs true "
         "starts + ends vs true ends; bias: median signed error of starts after / ends\n  "
         "before a still pause; false/min: kept bells on joints that never move on their "
         "own, per minute."

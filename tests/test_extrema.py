@@ -12,8 +12,8 @@ import xarray as xr
 from kinelab.errors import KinelabError, ValidationError
 from kinelab.extrema import EXTREMA_COLUMNS, PAPER
 from kinelab.extrema import find_extrema as _find_extrema
-from kinelab.kinematics import speed
-from kinelab.testing import Reach, reach_positions, reach_speed
+from kinelab.speed import speed
+from kinelab.synthetic.reaches import Reach, reach_positions, reach_speed
 
 # These tests pin the rules of the paper's method (Osaki et al. 2000 with fixed thresholds,
 # boundaries at the threshold crossing): kinelab.extrema.PAPER. The self-calibrating

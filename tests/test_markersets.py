@@ -12,7 +12,7 @@ import pytest
 
 import kinelab
 from kinelab.cli import main
-from kinelab.markersets import aliases, describe_recognition, recognise
+from kinelab.joint_centres.markersets import aliases, describe_recognition, recognise
 from tests import markerset_files as mf
 from tests.conftest import shared_file
 

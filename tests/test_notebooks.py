@@ -27,6 +27,8 @@ EXPECTED = [
     "06_pruning_rules.ipynb",
     "07_why_bells.ipynb",
     "08_real_recordings.ipynb",
+    "09_submovements.ipynb",
+    "10_predicting.ipynb",
 ]
 PATHS = [NOTEBOOKS / name for name in EXPECTED]
 IDS = [p.stem for p in PATHS]
@@ -39,7 +41,9 @@ KNOWN_PARAMETERS = {
     "KINELAB_NB_RUNS",
 }
 #: Code that reads data (a recording, the synthetic dancer or the real-data folder).
-LOADS_DATA = re.compile(r"kinelab\.load\(|synthetic_dancer\(|SHARED\b|read_labelled_segments\(")
+LOADS_DATA = re.compile(
+    r"kinelab\.load\(|synthetic_dancer\(|overlapping_reaches\(|SHARED\b|read_labelled_segments\("
+)
 #: Absolute paths: POSIX roots, home folders, Windows drives, file URLs.
 ABSOLUTE = re.compile(
     r"""(?:["'`(\s]|^)(?:/(?:tmp|work|home|Users|usr|var|etc|opt|mnt|root|data|shared)\b"""
@@ -145,7 +149,7 @@ def test_notebook_code_is_python_and_calls_the_library(path):
 def test_the_widget_notebook_drives_the_player_and_exports_html():
     sources = "\n".join(c.source for c in code_cells(read(NOTEBOOKS / "05_animation.ipynb")))
     assert "AttentionPlayer(" in sources
-    assert "frame_slider.value" in sources and "rule.value" in sources
+    assert "viewer.time" in sources and "rule.value" in sources
     assert "export_animation(" in sources and "TemporaryDirectory" in sources
 
 

@@ -31,7 +31,8 @@ class Expect:
 
 
 VMCI_FRAMES = {1: 738, 2: 722, 3: 683, 4: 972, 5: 1057, 6: 835, 7: 864, 8: 984, 9: 865}
-VMCI2_FRAMES = {1: 474, 2: 473, 3: 457, 4: 629, 5: 644, 6: 622}  # subject 2
+# subject 2: data rows of each TSV (the headers say NO_OF_FRAMES 2252 or 2923: a warning)
+VMCI2_FRAMES = {1: 474, 2: 473, 3: 457, 4: 629, 5: 644, 6: 622}
 ARM = ("Shoulder", "Elbow", "Hand top", "Thumb", "Box left")
 SAMPLE01 = ("RFT1", "LSK4", "PV3", "pv4")
 SAMPLE02 = ("RFT1", "RTA1", "LFA3")

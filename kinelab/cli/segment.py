@@ -1,0 +1,186 @@
+"""``kinelab segment``: the paper's method on one recording, written to an output folder."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from kinelab._atomic import atomic_path
+from kinelab.errors import KinelabError
+from kinelab.outputs import OUTPUT_FILES, check_output_folder
+
+__all__ = [
+    "register",
+    "add_segment_options",
+    "parse_rule_params",
+    "segment_options",
+    "write_figures",
+]
+
+FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``segment`` sub-command to the parser."""
+    p = sub.add_parser(
+        "segment",
+        help="find attention points (kept bells) in a recording; writes segments.csv, params.json",
+        description=(
+            "Joint centres -> speed -> velocity-based extrema -> bells -> dependency pruning. "
+            "Writes OUT/segments.csv (one row per bell, kept and removed) and OUT/params.json."
+        ),
+    )
+    p.add_argument("input", help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc)")
+    p.add_argument("--out", required=True, help="output folder (created if missing)")
+    p.add_argument(
+        "--figures",
+        action="store_true",
+        help="also write speed_bells.png, timeline.png and animation.html (plays in any browser)",
+    )
+    p.add_argument(
+        "--submovements",
+        action="store_true",
+        help=(
+            "decompose each joint's velocity into minimum-jerk submovements and prune those "
+            "instead of bells; also writes submovements.csv"
+        ),
+    )
+    add_segment_options(p)
+    p.set_defaults(func=_cmd_segment)
+
+
+def add_segment_options(p: argparse.ArgumentParser) -> None:
+    """The method's options, shared by ``segment`` and ``batch``."""
+    p.add_argument(
+        "--joints",
+        default="auto",
+        metavar="MODEL_OR_MAPPING",
+        help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
+    )
+    p.add_argument(
+        "--rule", default="lineage", help="pruning rule (lineage, paper, chain, peak_speed, none)"
+    )
+    p.add_argument(
+        "--rule-param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a parameter of the rule, e.g. --rule-param min_overlap=0.3 (repeatable)",
+    )
+    p.add_argument("--cutoff", type=float, default=6.0, metavar="HZ", help="low-pass cut-off, Hz")
+    p.add_argument(
+        "--max-gap", type=float, default=0.1, metavar="S", help="longest gap interpolated, s"
+    )
+    p.add_argument("--rest-speed", type=float, metavar="M_S", help="speed counted as rest, m/s")
+    p.add_argument(
+        "--min-distance", type=float, metavar="M", help="smallest movement kept by extrema, m"
+    )
+    p.add_argument(
+        "--no-edges",
+        action="store_true",
+        help="do not treat the first/last valid samples as bell boundaries",
+    )
+    p.add_argument("--format", help="force a reader (see `kinelab formats`)")
+
+
+def parse_rule_params(items: list[str]) -> dict[str, Any]:
+    """Parse ``NAME=VALUE`` strings; values are read as JSON when they can be (numbers, true)."""
+    params: dict[str, Any] = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        if not sep or not name.strip():
+            raise KinelabError(f"--rule-param expects NAME=VALUE, got {item!r}")
+        try:
+            params[name.strip()] = json.loads(raw)
+        except json.JSONDecodeError:
+            params[name.strip()] = raw
+    return params
+
+
+def segment_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments for :func:`kinelab.segment` from parsed command-line options."""
+    options: dict[str, Any] = {
+        "model": args.joints,
+        "rule": args.rule,
+        "cutoff": args.cutoff,
+        "max_gap": args.max_gap,
+        "edges": not args.no_edges,
+    }
+    if args.rest_speed is not None:
+        options["rest_speed"] = args.rest_speed
+    if args.min_distance is not None:
+        options["min_distance"] = args.min_distance
+    options.update(parse_rule_params(args.rule_param))
+    if getattr(args, "submovements", False):
+        options["level"] = "submovement"
+    return options
+
+
+def write_figures(
+    result, out: Path, *, animation: bool = True, progress: bool = True
+) -> list[Path]:
+    """Write the paper's figures (and the HTML animation) of a segmentation into ``out``.
+
+    Parameters
+    ----------
+    result : kinelab.Segmentation
+        The segmentation to show.
+    out : pathlib.Path
+        An existing folder.
+    animation : bool, default True
+        Also write ``animation.html`` (self-contained; plays in any browser, offline).
+    progress : bool, default True
+        Show a progress bar while the animation renders.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (each atomically): ``speed_bells.png``, ``timeline.png`` and
+        ``animation.html``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line never opens windows
+    import matplotlib.pyplot as plt
+
+    from kinelab.viz.export import export_animation
+    from kinelab.viz.figures import plot_speed_bells, plot_timeline
+
+    written = []
+    overlay = True if getattr(result, "submovements", None) is not None else None
+    kept = result.segments
+    joints = list(dict.fromkeys(kept["joint"])) or None
+    for name, draw in (
+        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
+        ("timeline.png", lambda: plot_timeline(result)),
+    ):
+        artists = draw()
+        try:
+            with atomic_path(out / name) as tmp:
+                artists.figure.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+        finally:
+            plt.close(artists.figure)
+        written.append(out / name)
+    if animation:
+        written.append(export_animation(result, out / "animation.html", progress=progress))
+    return written
+
+
+def _cmd_segment(args: argparse.Namespace) -> int:
+    path, out = Path(args.input), Path(args.out)
+    check_output_folder(out, [path])
+    options = segment_options(args)
+    from kinelab.pipeline import segment_file
+
+    result = segment_file(path, out, options, args.format)
+    written = [out / name for name in OUTPUT_FILES]
+    if result.submovements is not None:
+        written.append(out / "submovements.csv")
+    if args.figures:
+        written += write_figures(result, out)
+    print(result.summary())
+    print()
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0

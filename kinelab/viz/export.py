@@ -1,0 +1,220 @@
+"""Export the attention-point animation to HTML, GIF or MP4.
+
+:func:`export_animation` renders an :class:`kinelab.animation.AttentionAnimator` frame by
+frame (with a tqdm progress bar) and writes, atomically:
+
+- ``.html``/``.htm`` — the WebGL viewer (:mod:`kinelab.viz.webgl`): one self-contained
+  page holding the three.js bundle and the data (quantised, compressed positions, speeds,
+  bells); rotate, zoom, play in the browser, with no server and no network. About 0.4 MB
+  per recorded minute of 39 markers at 100 Hz, plus the 0.55 MB bundle.
+- ``.gif`` — an animated GIF written with Pillow.
+- ``.mp4`` — H.264 video through ffmpeg (which must be installed).
+
+GIF and MP4 frames are drawn by matplotlib (:class:`kinelab.animation.AttentionAnimator`).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from kinelab._atomic import atomic_path
+from kinelab.errors import KinelabError, OutputError
+
+__all__ = ["export_animation", "FORMATS", "DEFAULTS"]
+
+#: File suffixes handled by :func:`export_animation` and the format they select.
+FORMATS = {".html": "html", ".htm": "html", ".gif": "gif", ".mp4": "mp4"}
+
+#: Default frames per second and resolution (dpi) of the GIF and MP4 formats.
+DEFAULTS = {
+    "html": {},
+    "gif": {"fps": 10.0, "dpi": 60.0},
+    "mp4": {"fps": 25.0, "dpi": 100.0},
+}
+
+FFMPEG_MISSING = "ffmpeg not found; install it or use .html/.gif"
+
+
+def export_animation(
+    result: Any,
+    path: str | Path,
+    *,
+    format: str | None = None,
+    fps: float | None = None,
+    dpi: float | None = None,
+    progress: bool = True,
+    autoplay: bool = True,
+    **kwargs: Any,
+) -> Path:
+    """Write the attention-point animation of ``result`` as an HTML viewer, a GIF or an MP4.
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation to animate.
+    path : str or pathlib.Path
+        Output file, written atomically (a complete file or nothing).
+    format : {"html", "gif", "mp4"}, optional
+        Default: from the suffix (``.html``/``.htm``, ``.gif``, ``.mp4``).
+    fps : float, optional
+        GIF/MP4 only: frames per second; default 10 for GIF, 25 for MP4 (the HTML viewer
+        plays the recording's own frames at any speed).
+    dpi : float, optional
+        GIF/MP4 only: resolution of the (6.4 × 7.2 in) figure; default 60 for GIF
+        (384 × 432 px), 100 for MP4.
+    progress : bool, default True
+        GIF/MP4: show a tqdm progress bar (on stderr) while frames render.
+    autoplay : bool, default True
+        HTML only: start playing when the page opens.
+    **kwargs
+        HTML: passed to :func:`kinelab.viz.webgl.viewer_payload` (``view``, ``trail``,
+        ``start``, ``stop``, ``follow``, ``props``). GIF/MP4: passed to
+        :class:`kinelab.animation.AttentionAnimator` (``view``, ``trail``, ``start``,
+        ``stop``, ``joints``, ``truth``, ``timeline``, ``style``, ``labels``, ``key``,
+        ``figsize``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        For an unsupported format, bad settings, an unbuilt viewer bundle (HTML; run
+        ``make``), and for MP4 when ffmpeg is not installed (checked before rendering).
+    kinelab.OutputError
+        If the output folder does not exist.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> from kinelab.pipeline import segment
+    >>> result = segment(synthetic_dancer(duration=1).positions)
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "dancer.gif"
+    >>> export_animation(result, out, fps=5, dpi=30, progress=False).stat().st_size > 0
+    True
+    """
+    path = Path(path)
+    if format is None:
+        kind = FORMATS.get(path.suffix.lower())
+        if kind is None:
+            raise KinelabError(
+                f"{str(path)!r}: cannot export to {path.suffix or 'a file without suffix'!r}; "
+                f"use one of {', '.join(sorted(FORMATS))}"
+            )
+    elif format in DEFAULTS:
+        kind = format
+    else:
+        raise KinelabError(f"format must be 'html', 'gif' or 'mp4', got {format!r}")
+    if not path.parent.is_dir():
+        raise OutputError(f"{str(path)!r}: folder {str(path.parent)!r} does not exist")
+    if kind == "html":
+        if fps is not None or dpi is not None:
+            raise KinelabError(
+                "fps and dpi apply to .gif/.mp4; the HTML viewer plays the recording's frames"
+            )
+        from kinelab.viz.webgl import write_viewer_html
+
+        return write_viewer_html(result, path, autoplay=autoplay, **kwargs)
+    if kind == "mp4" and not _ffmpeg_available():
+        raise KinelabError(f"{str(path)!r}: {FFMPEG_MISSING}")
+    fps = float(DEFAULTS[kind]["fps"] if fps is None else fps)
+    dpi = float(DEFAULTS[kind]["dpi"] if dpi is None else dpi)
+    if not dpi > 0:
+        raise KinelabError(f"dpi must be positive, got {dpi}")
+
+    from kinelab.viz.animation import AttentionAnimator
+
+    animator = AttentionAnimator(result, fps=fps, dpi=dpi, **kwargs)
+    with atomic_path(path) as tmp:
+        if kind == "gif":
+            _write_gif(animator, tmp, path, progress)
+        else:
+            _write_mp4(animator, tmp, path, dpi, progress)
+    return path
+
+
+# ----------------------------------------------------------------------------- helpers
+def _ffmpeg_available() -> bool:
+    from matplotlib import animation
+
+    return shutil.which("ffmpeg") is not None and animation.writers.is_available("ffmpeg")
+
+
+@contextmanager
+def _progress_bar(total: int, desc: str, enabled: bool) -> Iterator[Any]:
+    """A tqdm bar, or a silent stand-in when disabled or tqdm is not installed."""
+    bar = None
+    if enabled:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            tqdm = None
+        if tqdm is not None:
+            bar = tqdm(total=total, desc=desc, unit="frame", leave=False)
+
+    class _Silent:
+        def update(self, n: int = 1) -> None:
+            pass
+
+    try:
+        yield bar if bar is not None else _Silent()
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _frames(animator: Any, path: Path, progress: bool) -> Iterator[Any]:
+    """Render every frame; yield it as an RGB :class:`PIL.Image.Image`."""
+    import numpy as np
+    from PIL import Image
+
+    canvas = animator.figure.canvas
+    with _progress_bar(animator.n_frames, f"rendering {path.name}", progress) as bar:
+        for i in range(animator.n_frames):
+            animator.update(i)
+            canvas.draw()
+            rgba = np.asarray(canvas.buffer_rgba())
+            yield Image.fromarray(rgba[..., :3].copy())
+            bar.update(1)
+
+
+def _write_gif(animator: Any, tmp: Path, path: Path, progress: bool) -> None:
+    from PIL import Image
+
+    frames = [
+        im.quantize(colors=128, dither=Image.Dither.NONE)
+        for im in _frames(animator, path, progress)
+    ]
+    duration = max(10, int(round(1000.0 / animator.fps)))
+    frames[0].save(
+        tmp,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=duration,
+        loop=0,
+        disposal=1,
+    )
+
+
+def _write_mp4(animator: Any, tmp: Path, path: Path, dpi: float, progress: bool) -> None:
+    from matplotlib.animation import FFMpegWriter
+
+    writer = FFMpegWriter(fps=animator.fps, codec="h264", extra_args=["-f", "mp4"])
+    try:
+        with writer.saving(animator.figure, str(tmp), dpi):
+            with _progress_bar(animator.n_frames, f"rendering {path.name}", progress) as bar:
+                for i in range(animator.n_frames):
+                    animator.update(i)
+                    writer.grab_frame()
+                    bar.update(1)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        raise KinelabError(f"{str(path)!r}: ffmpeg failed: {exc}") from exc

@@ -1,0 +1,391 @@
+"""The interactive attention-point player for Jupyter notebooks (anywidget + ipywidgets).
+
+:class:`AttentionPlayer` shows the WebGL viewer (:mod:`kinelab.viz.webgl`, the same
+JavaScript module as the exported HTML page) as an `anywidget <https://anywidget.dev>`_,
+with research controls around it:
+
+- **the viewer** (in the browser): drag to rotate, wheel to zoom, front/side/top views,
+  a camera that follows the body, Play/pause (Space), ←/→ steps, a time slider in seconds,
+  playback speed 0.1–4×, loop, the timeline of kept bells (click one to jump) and a speed
+  panel. Playback runs in the browser: no kernel call per frame.
+- **research** (ipywidgets): a pruning-rule dropdown fed by :func:`kinelab.pruning.rules`
+  and sliders for the speed filter's cut-off, the rest speed and the minimum distance.
+  Changing one re-runs :func:`kinelab.segmentation.segment` on the result's joints and
+  sends only what changed to the browser: the new bells (the ``bells`` trait), plus the
+  new speeds when the cut-off changed; the positions (``payload``) are sent once.
+
+Headless (e.g. under ``nbval``) the widgets display as text and can be driven from code.
+ipywidgets and anywidget are imported here only: ``import kinelab`` does not import them.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from kinelab.errors import KinelabError
+
+__all__ = ["AttentionPlayer", "viewer_widget_class"]
+
+
+@functools.cache
+def viewer_widget_class() -> type:
+    """The anywidget class of the WebGL viewer (made on first use).
+
+    Returns
+    -------
+    type
+        A subclass of :class:`anywidget.AnyWidget` whose ``_esm`` is the viewer bundle,
+        with synchronised traits ``payload`` (positions, skeleton, colours, views: sent
+        once), ``bells`` (:func:`kinelab.viz.webgl.bells_payload`), ``speed``
+        (:func:`kinelab.viz.webgl.speed_payload`), ``view`` (a named view), ``time`` (s:
+        set from Python to seek; set by the browser when playback pauses or the user
+        seeks, never per frame) and ``playing``.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        When the viewer bundle is not built (run ``make``).
+    """
+    import anywidget
+    import traitlets
+
+    from kinelab.viz.webgl import read_bundle
+
+    class AttentionViewer(anywidget.AnyWidget):
+        _esm = read_bundle()
+        payload = traitlets.Dict().tag(sync=True)
+        bells = traitlets.Dict().tag(sync=True)
+        speed = traitlets.Dict().tag(sync=True)
+        view = traitlets.Unicode("front").tag(sync=True)
+        time = traitlets.Float(0.0).tag(sync=True)
+        playing = traitlets.Bool(False).tag(sync=True)
+
+    return AttentionViewer
+
+
+class AttentionPlayer:
+    """Play a segmentation's attention points in 3-D, and re-segment it with other settings.
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation to show (not modified). Re-segmentation starts from its joint
+        centres (``result.joints``), so the joint model is kept.
+    view : str or (float, float), default "front"
+        Initial view: "front", "side", "top", "back", "left" or ``(azimuth, elevation)``
+        in degrees.
+    trail : float, default 0.3
+        Length in s of the path drawn behind each active joint (0 for none).
+    start, stop : float, optional
+        First and last time shown, in s; default: the whole recording.
+    follow : bool, optional
+        Camera follows the body; default: when the body travels more than 1 m.
+
+    Attributes
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation shown now (replaced when a research control changes).
+    viewer : anywidget.AnyWidget
+        The WebGL viewer (:func:`viewer_widget_class`), kept for the player's lifetime.
+    rule, cutoff, rest_speed, min_distance : ipywidgets widgets
+        Research controls (rule name; Hz; m/s; m).
+    status : ipywidgets.HTML
+        Bells found/kept, or the one-line error of a failed re-segmentation.
+    widget : ipywidgets.VBox
+        Everything, laid out; displaying the player displays it.
+    sent : dict
+        How many times each synchronised trait was replaced after the first display
+        (``{"payload": 0, "bells": n, "speed": m}``): a rule change sends bells only.
+
+    Notes
+    -----
+    Re-segmentation calls ``segment(result.joints, rule=..., cutoff=..., max_gap=...,
+    rest_speed=..., min_distance=..., edges=..., **rule_params)`` with the result's own
+    ``max_gap`` and ``edges``; the rule parameters kept are those of the previous rule
+    that the new rule accepts (e.g. ``min_overlap``), the others take the new rule's
+    defaults. A failed re-segmentation (e.g. a user rule raising) leaves the current result
+    in place and reports the error in :attr:`status`.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> from kinelab.viz.widgets import AttentionPlayer
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=3.0).positions)
+    >>> player = AttentionPlayer(seg)
+    >>> player.viewer.time = 1.6                 # seek (the browser follows)
+    >>> player.highlighted == seg.attention_at(1.6)
+    True
+    >>> player.rule.value = "none"               # keep every bell: re-segments
+    >>> player.result.params["rule"], player.sent
+    ('none', {'payload': 0, 'bells': 1, 'speed': 0})
+    """
+
+    def __init__(
+        self,
+        result: Any,
+        /,
+        *,
+        view: str | Sequence[float] = "front",
+        trail: float = 0.3,
+        start: float | None = None,
+        stop: float | None = None,
+        follow: bool | None = None,
+    ) -> None:
+        import ipywidgets as widgets
+
+        from kinelab.pruning import rules
+        from kinelab.viz.webgl import viewer_payload
+
+        for needed in ("joints", "bells", "speed", "skeleton", "params"):
+            if not hasattr(result, needed):
+                raise KinelabError(
+                    f"AttentionPlayer needs a kinelab Segmentation (from kinelab.segment), "
+                    f"got {type(result).__name__}"
+                )
+        self.result = result
+        self._busy = False  # True while controls are set programmatically
+        payload = viewer_payload(
+            result, view=view, trail=trail, start=start, stop=stop, follow=follow
+        )
+        bells, speed = payload.pop("bells"), payload.pop("speed")
+        self._names = list(payload["joints"])
+        times = np.asarray(result.joints["time"].values, dtype=float)
+        first = int(np.searchsorted(times, payload["t0"] - 1e-9))
+        self._frames = slice(first, first + int(payload["n"]))
+        self._window = (float(payload["t0"]), float(times[self._frames.stop - 1]))
+        self.viewer = viewer_widget_class()(
+            payload=payload,
+            bells=bells,
+            speed=speed,
+            view=payload["view"],
+            time=float(payload["t0"]),
+        )
+        self.viewer.layout.width = "100%"
+        self.sent = {"payload": 0, "bells": 0, "speed": 0}
+        for trait in self.sent:
+            self.viewer.observe(self._count, names=trait)
+
+        style = {"description_width": "initial"}
+        params = result.params
+        rate = float(params.get("rate") or result.joints.attrs.get("rate", 100.0))
+        names = sorted(rules())
+        current_rule = str(params.get("rule", "paper"))
+        if current_rule not in names:
+            names.insert(0, current_rule)
+        self.rule = widgets.Dropdown(
+            options=names, value=current_rule, description="pruning rule", style=style,
+            layout=widgets.Layout(width="260px"),
+        )  # fmt: skip
+        self._settings: dict[str, Any] = {
+            "rule": current_rule,
+            "cutoff": _number(params.get("cutoff")),
+            "rest_speed": _number(params.get("rest_speed")),
+            "min_distance": _number(params.get("min_distance")),
+        }
+        top_cutoff = max(1.0, math.floor(0.45 * rate * 2) / 2)
+        self.cutoff = _slider(
+            widgets, "cutoff (Hz)", self._settings["cutoff"], 6.0, 1.0, min(20.0, top_cutoff),
+            0.5, ".1f", style,
+        )  # fmt: skip
+        self.rest_speed = _slider(
+            widgets, "rest speed (m/s)", self._settings["rest_speed"], 0.05, 0.0, 0.2, 0.005,
+            ".3f", style,
+        )  # fmt: skip
+        self.min_distance = _slider(
+            widgets, "min distance (m)", self._settings["min_distance"], 0.02, 0.0, 0.1, 0.005,
+            ".3f", style,
+        )  # fmt: skip
+        self.status = widgets.HTML()
+        for control in (self.rule, self.cutoff, self.rest_speed, self.min_distance):
+            control.observe(self._on_setting, names="value")
+        research = widgets.HBox(
+            [self.rule, self.cutoff, self.rest_speed, self.min_distance],
+            layout=widgets.Layout(flex_flow="row wrap"),
+        )
+        self.widget = widgets.VBox([self.viewer, research, self.status])
+        self._report()
+
+    # ------------------------------------------------------------------ display
+    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
+        return self.widget._repr_mimebundle_(**kwargs)
+
+    def __repr__(self) -> str:
+        return (
+            f"<AttentionPlayer: {len(self._names)} joints, {self._window[0]:g}-"
+            f"{self._window[1]:g} s, t = {self.time:g} s, rule={self.result.params.get('rule')!r}>"
+        )
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def time(self) -> float:
+        """Time in s shown by the viewer (as last reported by the browser or set here)."""
+        return float(self.viewer.time)
+
+    @property
+    def highlighted(self) -> list[str]:
+        """Joints holding attention at :attr:`time` (dataset order)."""
+        return self.result.attention_at(self.time)
+
+    def timeline_bars(self) -> dict[str, list[tuple[float, float]]]:
+        """Kept bells as sent to the timeline: ``{joint: [(start, end), ...]}`` in s, sorted."""
+        bells = self.viewer.bells
+        out: dict[str, list[tuple[float, float]]] = {}
+        for j, s, e, kept in zip(
+            bells["joint"], bells["start"], bells["end"], bells["kept"], strict=True
+        ):
+            if kept:
+                out.setdefault(self._names[j], []).append((float(s), float(e)))
+        return {k: sorted(v) for k, v in out.items()}
+
+    # ------------------------------------------------------------------ actions
+    def show_time(self, t: float, /) -> None:
+        """Seek the viewer to time ``t`` (s), clamped to the window shown."""
+        self.viewer.time = float(min(max(float(t), self._window[0]), self._window[1]))
+
+    def recompute(
+        self,
+        *,
+        rule: str | None = None,
+        cutoff: float | None = None,
+        rest_speed: float | None = None,
+        min_distance: float | None = None,
+    ) -> Any:
+        """Re-segment with new settings (None keeps the current one); return the result.
+
+        Parameters
+        ----------
+        rule : str, optional
+            A registered pruning rule (:func:`kinelab.pruning.rules`).
+        cutoff : float, optional
+            Cut-off of the speed filter, Hz.
+        rest_speed : float, optional
+            Rest speed, m/s.
+        min_distance : float, optional
+            Minimum distance of a sub-movement, m.
+
+        Returns
+        -------
+        kinelab.segmentation.Segmentation
+            The new :attr:`result` (the old one when the segmentation failed; the error is
+            then shown in :attr:`status`).
+        """
+        changes = {
+            "rule": rule,
+            "cutoff": cutoff,
+            "rest_speed": rest_speed,
+            "min_distance": min_distance,
+        }
+        settings = dict(self._settings)
+        settings.update({k: v for k, v in changes.items() if v is not None})
+        self._sync_controls(settings)
+        return self._resegment(settings)
+
+    # ------------------------------------------------------------------ internals
+    def _count(self, change: dict[str, Any]) -> None:
+        self.sent[change["name"]] += 1
+
+    def _report(self, error: str | None = None) -> None:
+        bells = self.result.bells
+        kept = int(bells["kept"].sum()) if len(bells) else 0
+        params = self.result.params
+        text = (
+            f"rule <b>{_escape(str(params.get('rule')))}</b>: {len(bells)} bells found, "
+            f"{kept} kept (cutoff {params.get('cutoff')} Hz, rest speed "
+            f"{params.get('rest_speed')} m/s, min distance {params.get('min_distance')} m)"
+        )
+        if error:
+            text = f"<span style='color:#b00'>not re-segmented: {_escape(error)}</span><br>{text}"
+        self.status.value = text
+
+    def _sync_controls(self, settings: dict[str, Any]) -> None:
+        """Show ``settings`` on the controls without triggering a re-segmentation."""
+        self._busy = True
+        try:
+            if settings["rule"] in self.rule.options:
+                self.rule.value = settings["rule"]
+            for key in ("cutoff", "rest_speed", "min_distance"):
+                control = getattr(self, key)
+                value = settings[key]
+                if value is not None:
+                    control.max = max(control.max, value)
+                    control.min = min(control.min, value)
+                    control.value = value
+        finally:
+            self._busy = False
+
+    def _resegment(self, settings: dict[str, Any]) -> Any:
+        from kinelab.pipeline import segment
+        from kinelab.pruning import rule_parameters
+        from kinelab.viz.webgl import bells_payload, speed_payload
+
+        old = self.result
+        params = old.params
+        previous = dict(params.get("rule_params") or {})
+        try:
+            accepted = rule_parameters(settings["rule"])
+            rule_params = {k: v for k, v in previous.items() if k in accepted}
+            new = segment(
+                old.joints, rule=settings["rule"], cutoff=settings["cutoff"],
+                max_gap=params.get("max_gap", 0.1), rest_speed=settings["rest_speed"],
+                min_distance=settings["min_distance"], edges=bool(params.get("edges", True)),
+                **rule_params,
+            )  # fmt: skip
+        except Exception as error:  # noqa: BLE001 - a user's rule may raise anything
+            self._sync_controls(self._settings)
+            self._report(f"{type(error).__name__}: {error}")
+            return old
+        speed_changed = settings["cutoff"] != self._settings["cutoff"]
+        self._settings = settings
+        self.result = new
+        if speed_changed:
+            self.viewer.speed = speed_payload(new, self._names, self._frames)
+        self.viewer.bells = bells_payload(new, self._names, *self._window)
+        self._report()
+        return new
+
+    def _on_setting(self, change: dict[str, Any]) -> None:
+        if self._busy:
+            return
+        settings = dict(self._settings)
+        owner = change["owner"]
+        for key in ("rule", "cutoff", "rest_speed", "min_distance"):
+            if owner is getattr(self, key):
+                settings[key] = change["new"]
+        self._resegment(settings)
+
+
+def _number(value: Any) -> float | None:
+    """A finite float, or None (e.g. ``cutoff="none"`` for an unfiltered speed)."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _slider(
+    widgets: Any,
+    description: str,
+    value: float | None,
+    default: float,
+    low: float,
+    high: float,
+    step: float,
+    fmt: str,
+    style: dict[str, str],
+) -> Any:
+    shown = default if value is None else value
+    return widgets.FloatSlider(
+        value=shown, min=min(low, shown), max=max(high, shown), step=step,
+        description=description, continuous_update=False, readout_format=fmt,
+        style=style,
+    )  # fmt: skip
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
