@@ -548,14 +548,13 @@ def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
 
 def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict[str, float]:
     """Pooled F1 at each tolerance, IoU coverage, timing bias (finest labels, kept RHand)."""
-    from kinelab.testing import score_boundaries
-
     from kinelab.evaluation import (
         interval_iou,
         labelled_boundaries,
         pooled_scores,
         signed_errors,
     )
+    from kinelab.synthetic.reaches import score_boundaries
 
     per: dict[float, list[dict[str, float]]] = {t: [] for t in PROTOCOL_TOLS}
     ious, errors = [], []

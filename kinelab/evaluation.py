@@ -716,7 +716,7 @@ def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: flo
     -------
     numpy.ndarray
         One signed error per match (the matching of
-        :func:`kinelab.testing.score_boundaries`), in the order of the true times;
+        :func:`kinelab.synthetic.reaches.score_boundaries`), in the order of the true times;
         positive = found late.
 
     Examples

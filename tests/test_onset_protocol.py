@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from kinelab.testing import Reach, reach_positions
 
 import kinelab
 from kinelab.errors import KinelabError
 from kinelab.evaluation import evaluate_family, interval_iou, signed_errors
 from kinelab.extrema import PAPER, calibrate_rest, find_extrema, place_at_floor
 from kinelab.synthetic.families import FAMILIES, random_recording
+from kinelab.synthetic.reaches import Reach, reach_positions
 
 
 def _reaches(rate: float, noise_mm: float, seed: int = 0):
