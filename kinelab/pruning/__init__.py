@@ -898,7 +898,7 @@ def lineage_rule(
     Examples
     --------
     >>> import numpy as np, pandas as pd, xarray as xr
-    >>> from kinelab.skeleton import Skeleton
+    >>> from kinelab.model.skeleton import Skeleton
     >>> t = np.arange(200) / 100.0
     >>> hand = np.sin(np.pi * np.clip(t - 0.5, 0, 1)) * 0.6
     >>> elbow = 0.3 * np.sin(np.pi * np.clip(t - 0.52, 0, 1))
