@@ -29,5 +29,9 @@ dependencies:
   - playwright>=1.40
   - pylsl>=1.16
   - psutil>=5.9
+  - sphinx>=7.2
+  - myst-nb>=1.1
+  - pydata-sphinx-theme>=0.15
+  - numpydoc>=1.6
   - pip:
       - -e .
