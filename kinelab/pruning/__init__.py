@@ -929,7 +929,9 @@ def lineage_rule(
     time = np.asarray(speed["time"].values, dtype=float)
     values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
     if time.size > 1:
-        cumulative = cumulative_trapezoid(values, x=time, axis=0, initial=0.0)
+        # the trapezoid rule, as in _mutual_overlap (no scipy.integrate import)
+        steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
+        cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
     else:
         cumulative = np.zeros_like(values)
     column = {j: i for i, j in enumerate(involved)}
