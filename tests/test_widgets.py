@@ -144,7 +144,7 @@ def test_a_failed_resegmentation_keeps_the_result_and_reports(result):
     player = AttentionPlayer(result)
     player.rule.value = "test-widgets-broken"
     assert player.result is result
-    assert player.rule.value == "paper"  # the control shows the rule still in use
+    assert player.rule.value == "lineage"  # the control shows the rule still in use
     assert "this rule is broken &lt;b&gt;" in player.status.value
     returned = player.recompute(cutoff=1000.0)  # above the Nyquist frequency
     assert returned is result
