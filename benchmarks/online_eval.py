@@ -103,6 +103,9 @@ def offline_agreement(
     Every bell on both sides (the online events are emitted for every bell; pruning only
     decides attention); boundaries at the recording's edges are left out.
     """
+    # The online segmenter uses the paper's fixed thresholds (a live stream cannot calibrate
+    # on the whole recording), so the offline reference runs with the same settings.
+    settings = {"extrema": "paper", "rule": "paper", **settings}
     seg = segment(ds, **settings)
     kept = seg.bells
     found, ref = [], []

@@ -73,17 +73,24 @@ def online_defaults() -> dict[str, Any]:
     >>> sorted(online_defaults())
     ['cutoff', 'max_gap', 'min_distance', 'min_overlap', 'rest_speed']
     """
-    from kinelab.extrema import find_extrema
+    from kinelab.extrema import PAPER, find_extrema
     from kinelab.pipeline import segment
     from kinelab.pruning import rule_parameters
 
     seg = inspect.signature(segment).parameters
     ext = inspect.signature(find_extrema).parameters
+
+    def fixed(name: str) -> float:
+        # The offline thresholds calibrate themselves from the whole recording ("auto"),
+        # which a live stream does not have yet: online, the paper's fixed numbers stand in.
+        value = ext[name].default
+        return float(PAPER[name] if isinstance(value, str) else value)
+
     return {
         "cutoff": float(seg["cutoff"].default),
         "max_gap": float(seg["max_gap"].default),
-        "rest_speed": float(ext["rest_speed"].default),
-        "min_distance": float(ext["min_distance"].default),
+        "rest_speed": fixed("rest_speed"),
+        "min_distance": fixed("min_distance"),
         "min_overlap": float(rule_parameters("paper").get("min_overlap", 0.5)),
     }
 
