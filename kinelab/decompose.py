@@ -18,7 +18,7 @@ import xarray as xr
 
 from kinelab.bells import find_bells
 from kinelab.errors import KinelabError
-from kinelab.extrema import find_extrema
+from kinelab.extrema import PAPER, find_extrema
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 from kinelab.speed import speed as joint_speed
 from kinelab.speed import valid_runs
@@ -450,7 +450,16 @@ def decompose(
         raise KinelabError(f"fit_rate must be a number of Hz > 0, got {fit_rate!r}")
     step = max(1.0, rate / float(fit_rate))
     speed = joint_speed(joints, cutoff=cutoff, order=order, max_gap=max_gap)
-    extrema = find_extrema(speed, rest_speed=rest_speed, min_distance=min_distance)
+    # The fitter was designed and tuned on the paper's bells (boundaries at the crossing,
+    # Osaki's merge): its initialisation keeps them whatever find_extrema's defaults are.
+    extrema = find_extrema(
+        speed,
+        rest_speed=rest_speed,
+        min_distance=min_distance,
+        placement=PAPER["placement"],
+        merge=PAPER["merge"],
+        min_pause=PAPER["min_pause"],
+    )
     bells = find_bells(extrema, speed)
     settings = _Settings(
         rate=rate,
