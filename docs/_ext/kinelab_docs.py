@@ -389,6 +389,9 @@ def notebook_links(app, docname, source):
 
 def setup(app):
     """Register the generator with Sphinx."""
+    # Sphinx checks ``html_extra_path`` at ``config-inited``, before ``builder-inited`` runs the
+    # generator: on a fresh clone the folder must exist by the time the extension is loaded.
+    (GENERATED / "extra").mkdir(parents=True, exist_ok=True)
     app.connect("builder-inited", generate)
     app.connect("source-read", notebook_links)
     app.connect("missing-reference", resolve_module_paths)
