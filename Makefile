@@ -77,6 +77,7 @@ bench: $(STAMP) $(VIEWER)
 	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/bench_frame_update.py
 	$(BIN)/python benchmarks/bench_viewer_payload.py --minutes $(BENCH_MINUTES)
+	$(BIN)/python benchmarks/bench_viewer_fps.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_accuracy.py
 	$(BIN)/python benchmarks/bench_decompose.py $(BENCH_DECOMPOSE)

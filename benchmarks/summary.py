@@ -5,9 +5,10 @@ Usage::
     python benchmarks/summary.py
 
 Reads what the benchmarks wrote to benchmarks/_results/ (bench_import.json,
-bench_segment.json, bench_figures.json; a missing one is said, not guessed) and prints each
-ratio with its goal and the 1-minute load average when it was measured: ratios are
-same-run medians, but a loaded machine still shifts them, so the load is part of the number.
+bench_segment.json, bench_figures.json, bench_viewer_fps.json; a missing one is said, not
+guessed) and prints each ratio with its goal and the 1-minute load average when it was
+measured: ratios are same-run medians, but a loaded machine still shifts them, so the load
+is part of the number.
 """
 
 from __future__ import annotations
@@ -76,6 +77,14 @@ def rows() -> tuple[list[list[str]], list[str]]:
         )
     else:
         missing.append("bench_figures.json (python benchmarks/bench_figures.py)")
+    fps = _read("bench_viewer_fps.json")
+    if fps:
+        out.append(
+            ["viewer frames/s playing vs empty page (2 min, 39 markers)", "2"]
+            + [f"{fps['ratio']:.2f}", f">= {fps['goal_fps'] / 60:.2f}", _load(fps)]
+        )
+    else:
+        missing.append("bench_viewer_fps.json (python benchmarks/bench_viewer_fps.py)")
     return out, missing
 
 

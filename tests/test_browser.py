@@ -178,9 +178,10 @@ def test_viewer_draws_plays_rotates_and_jumps_offline(browser, two_minutes):
     assert p.requests == [path.as_uri()], p.requests
 
 
-def test_playing_draws_frames_continuously(browser, two_minutes):
-    # The 50 frames/s goal is a speed goal: it belongs in benchmarks/, not in a timed unit
-    # test (CI machines differ). Here: playback runs in the browser and keeps drawing.
+def test_playing_draws_frames_continuously(browser, two_minutes, record_property):
+    # The 50 frames/s goal is a speed goal: benchmarks/bench_viewer_fps.py measures it
+    # against the browser's own frame clock. Here: playback runs in the browser and keeps
+    # drawing (a loose bound a loaded 2-core CI machine meets), and the rate is reported.
     _, path = two_minutes
     p = Page(browser, path.as_uri())
     try:
@@ -191,9 +192,13 @@ def test_playing_draws_frames_continuously(browser, two_minutes):
         b = p.snapshot()
     finally:
         p.close()
-    frames = b["playingFrames"] - a["playingFrames"]
+    frames = b["playingFrames"] - a["playingFrames"]  # requestAnimationFrame callbacks
+    fps = frames / ((b["playingMs"] - a["playingMs"]) / 1000.0)
+    record_property("frames_per_second", round(fps, 1))
+    print(f"viewer playing 2 min x 39 markers: {fps:.1f} frames/s")
     assert b["time"] > a["time"] and p.errors == []
-    assert frames >= 10, f"{frames} frames drawn in 2 s of playback"
+    assert b["renders"] - a["renders"] >= frames - 1  # every frame while playing is drawn
+    assert frames >= 5, f"{frames} frames drawn in 2 s of playback ({fps:.1f} frames/s)"
 
 
 def test_hostile_labels_stay_text(browser, tmp_path):

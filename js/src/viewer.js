@@ -104,7 +104,7 @@ export class Viewer {
     this.showRemoved = false;
     this.hovered = -1;
     this.dirty = true;
-    this.stats = { rafFrames: 0, renders: 0, playingFrames: 0, playingMs: 0 };
+    this.stats = { rafFrames: 0, renders: 0, playingFrames: 0, playingMs: 0, drawMs: 0 };
     this.positions = data.positionsDecoded;
     this.speed = data.speedDecoded;
     this.bells = data.bells;
@@ -746,7 +746,11 @@ export class Viewer {
       this._lastNow = now;
       this.dirty = true;
     }
-    if (this.dirty) this.draw();
+    if (this.dirty) {
+      const start = performance.now();
+      this.draw();
+      this.stats.drawMs += performance.now() - start;
+    }
     this._raf = requestAnimationFrame((t) => this._tick(t));
   }
 
