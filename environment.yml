@@ -33,5 +33,6 @@ dependencies:
   - myst-nb>=1.1
   - pydata-sphinx-theme>=0.15
   - numpydoc>=1.6
+  - tabulate>=0.9
   - pip:
       - -e .
