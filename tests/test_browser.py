@@ -201,6 +201,58 @@ def test_playing_draws_frames_continuously(browser, two_minutes, record_property
     assert frames >= 5, f"{frames} frames drawn in 2 s of playback ({fps:.1f} frames/s)"
 
 
+def test_removed_bells_are_drawn_in_the_scene_on_demand(browser, two_minutes):
+    _, path = two_minutes
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        # the WebGL picture alone: the joint labels (DOM over the canvas) hidden
+        page.evaluate("window.kinelabViewer.labelLayer.style.visibility = 'hidden'")
+        # the middle of a removed bell whose joint is in no kept bell then
+        moment = page.evaluate(
+            """() => {
+              const b = window.kinelabViewer.bells;
+              for (let k = 0; k < b.start.length; k++) {
+                if (b.kept[k] || b.end[k] - b.start[k] < 0.3) continue;
+                const t = b.middle[k];
+                const busy = b.start.some((s, i) => b.kept[i] && b.joint[i] === b.joint[k]
+                                                    && s <= t && t <= b.end[i]);
+                if (!busy) return {t, joint: window.kinelabViewer.data.joints[b.joint[k]]};
+              }
+              return null;
+            }"""
+        )
+        page.evaluate(f"window.kinelabViewer.seek({moment['t']})")
+        page.wait_for_timeout(150)
+        hidden = p.snapshot()
+        off = p.canvas()
+        box = page.locator(".klv-side input[type=checkbox] >> nth=1")
+        box.check()
+        page.wait_for_timeout(150)
+        shown = p.snapshot()
+        on = p.canvas()
+        grey_labels = page.evaluate(
+            "[...document.querySelectorAll('.klv-label.klv-removed')]"
+            ".filter(e => e.style.display !== 'none').map(e => e.textContent)"
+        )
+        box.uncheck()
+        page.wait_for_timeout(150)
+        again = p.snapshot()
+        off_again = p.canvas()
+    finally:
+        p.close()
+    assert moment is not None
+    assert hidden["removed"] == [] and not hidden["showRemoved"]
+    assert moment["joint"] in shown["removed"] and shown["showRemoved"]
+    assert moment["joint"] not in shown["active"]  # drawn as removed, not as attention
+    assert moment["joint"] in grey_labels
+    assert shown["time"] == hidden["time"] and shown["camera"] == hidden["camera"]
+    # the removed bells' joints appear in the picture, and go when unchecked
+    assert (np.abs(on - off) > 30).sum() > 20
+    assert again["removed"] == [] and np.abs(off_again - off).max() < 1
+    assert p.errors == []
+
+
 def test_hostile_labels_stay_text(browser, tmp_path):
     rec = kinelab.synthetic_dancer(duration=3.0, seed=5)
     ds = rec.positions

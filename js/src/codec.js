@@ -56,17 +56,19 @@ export function frameAt(t, t0, rate, n) {
 }
 
 /**
- * Where each joint is in its kept bells at time t: {weight, progress} arrays (length
+ * Where each joint is in its kept bells at time t: {weight, progress, bell} arrays (length
  * `joints`); weight 0 at a bell's start and end, 1 at its middle, -1 when no kept bell spans t;
- * progress (t - start) / (end - start). Where kept bells of a joint overlap, the larger weight
- * wins (as kinelab.plot.bell_state).
+ * progress (t - start) / (end - start); bell the index of the bell chosen (-1 for none).
+ * Where kept bells of a joint overlap, the larger weight wins (as kinelab.plot.bell_state).
+ * With `removed` true, the same for the removed (dependent) bells instead of the kept ones.
  */
-export function bellState(bells, t, joints) {
+export function bellState(bells, t, joints, removed = false) {
   const weight = new Float32Array(joints).fill(-1);
   const progress = new Float32Array(joints).fill(NaN);
+  const bell = new Int32Array(joints).fill(-1);
   const n = bells.start.length;
   for (let b = 0; b < n; b++) {
-    if (!bells.kept[b]) continue;
+    if (!bells.kept[b] !== removed) continue;
     const start = bells.start[b], middle = bells.middle[b], end = bells.end[b];
     if (t < start || t > end) continue;
     const rise = middle > start ? (t - start) / (middle - start) : 1;
@@ -76,9 +78,10 @@ export function bellState(bells, t, joints) {
     if (w > weight[j]) {
       weight[j] = w;
       progress[j] = end > start ? Math.min(1, Math.max(0, (t - start) / (end - start))) : 0.5;
+      bell[j] = b;
     }
   }
-  return { weight, progress };
+  return { weight, progress, bell };
 }
 
 /** The colour of a bell progress p in [0, 1] from a lookup table of hex colours. */

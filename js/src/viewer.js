@@ -47,6 +47,7 @@ const CSS = `
 .klv-info .klv-now{font-variant-numeric:tabular-nums;font-size:13px}
 .klv-label{position:absolute;left:0;top:0;pointer-events:none;font-size:11px;font-weight:600;white-space:nowrap;
   text-shadow:0 0 3px #fff,0 0 3px #fff;will-change:transform}
+.klv-label.klv-removed{color:#777!important;font-weight:400;font-style:italic}
 .klv-tip{position:absolute;pointer-events:none;background:rgba(255,255,255,.92);border:1px solid #bbb;
   padding:2px 5px;border-radius:3px;white-space:nowrap;display:none}
 .klv-side{width:150px;display:flex;flex-direction:column;gap:4px}
@@ -68,6 +69,7 @@ const BACKGROUND = 0xffffff;
 const LABEL_COLUMN = 72; // px of joint names left of the timeline and speed panel
 const SPEED_WINDOW = 10; // s shown by the speed panel
 const CHROME_HZ = 30; // updates per second of the texts, slider and cursors while playing
+const REMOVED_COLOUR = 0x8a8a8a; // removed (dependent) bells drawn in the scene on demand
 
 function setText(node, text) {
   if (node.textContent !== text) node.textContent = text;
@@ -141,6 +143,7 @@ export class Viewer {
     this.labelLayer = el("div", "", this.stage);
     this.tip = el("div", "klv-tip", this.stage);
     this.labels = [];
+    this.removedLabels = [];
 
     const side = el("div", "klv-side", main);
     const views = el("div", "klv-group", side);
@@ -163,6 +166,7 @@ export class Viewer {
     this.removedBox = el("input", "", removed);
     this.removedBox.type = "checkbox";
     removed.append(" removed bells");
+    removed.title = "show the bells removed as dependent: dashed on the timeline, grey in the scene";
     const key = el("div", "klv-key", show);
     el("span", "", key).textContent = "start";
     const ramp = el("span", "klv-ramp", key);
@@ -257,6 +261,15 @@ export class Viewer {
     );
     this.jointMesh.frustumCulled = false;
     scene.add(this.jointMesh);
+    // joints in a removed (dependent) bell, when asked: translucent grey, sized by the bell
+    this.removedMesh = new InstancedMesh(
+      this.jointMesh.geometry,
+      new MeshLambertMaterial({ color: REMOVED_COLOUR, transparent: true, opacity: 0.45, depthWrite: false }),
+      this.J,
+    );
+    this.removedMesh.frustumCulled = false;
+    this.removedMesh.count = 0;
+    scene.add(this.removedMesh);
     this.E = d.edges.length;
     this.boneMesh = new InstancedMesh(
       new CylinderGeometry(1, 1, 1, 8, 1, true),
@@ -804,6 +817,26 @@ export class Viewer {
     this.jointMesh.instanceMatrix.needsUpdate = true;
     if (this.jointMesh.instanceColor) this.jointMesh.instanceColor.needsUpdate = true;
 
+    // removed (dependent) bells, on demand: joints in one and in no kept bell
+    const removed = [];
+    if (this.showRemoved) {
+      const gone = bellState(this.bells, this.t0 + i / this.rate, J, true);
+      for (let j = 0; j < J; j++) {
+        if (gone.weight[j] < 0 || state.weight[j] >= 0) continue;
+        const x = P[3 * j * n + i];
+        const y = P[(3 * j + 1) * n + i];
+        const z = P[(3 * j + 2) * n + i];
+        if (!(Number.isFinite(x) && Number.isFinite(y) && Number.isFinite(z))) continue;
+        const r = this.radius * (2.2 + 2.6 * gone.weight[j]);
+        m.makeScale(r, r, r);
+        m.setPosition(x, y, z);
+        this.removedMesh.setMatrixAt(removed.length, m);
+        removed.push(j);
+      }
+      this.removedMesh.instanceMatrix.needsUpdate = true;
+    }
+    this.removedMesh.count = removed.length;
+
     // bones: cylinders from joint a to joint b
     const a3 = this._v;
     const b3 = this._w;
@@ -883,6 +916,21 @@ export class Viewer {
     for (let k = active.length; k < this.labels.length; k++) {
       if (this.labels[k].style.display !== "none") this.labels[k].style.display = "none";
     }
+    removed.forEach((j, k) => {
+      let label = this.removedLabels[k];
+      if (!label) {
+        label = el("div", "klv-label klv-removed", this.labelLayer);
+        this.removedLabels.push(label);
+      }
+      const p = this._v.set(P[3 * j * n + i], P[(3 * j + 1) * n + i], P[(3 * j + 2) * n + i]).project(this.camera);
+      if (label.style.display) label.style.display = "";
+      label.style.transform = `translate(${(((p.x + 1) / 2) * width + 8).toFixed(1)}px,${(((1 - p.y) / 2) * height - 7).toFixed(1)}px)`;
+      setText(label, d.joints[j]);
+    });
+    for (let k = removed.length; k < this.removedLabels.length; k++) {
+      if (this.removedLabels[k].style.display !== "none") this.removedLabels[k].style.display = "none";
+    }
+    this.removedJoints = removed;
     if (this.hovered >= 0) {
       const s = this.speed[this.hovered * n + i];
       this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
@@ -914,6 +962,8 @@ export class Viewer {
       camera: this.camera.position.toArray(),
       target: this.controls.target.toArray(),
       active: (this.activeJoints || []).map((j) => this.data.joints[j]),
+      removed: (this.removedJoints || []).map((j) => this.data.joints[j]),
+      showRemoved: this.showRemoved,
       bells: this.bells.start.length,
       ...this.stats,
     };

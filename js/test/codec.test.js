@@ -77,6 +77,18 @@ test("bellState: weight rises to 1 at the middle, progress runs 0 to 1, removed 
   assert.equal(s.weight[2], -1);
 });
 
+test("bellState of the removed bells: only those, with the bell chosen", () => {
+  let s = bellState(bells, 0.5, 3, true); // the removed bell of joint 1 at its middle
+  assert.equal(s.weight[1], 1);
+  assert.equal(s.progress[1], 0.5);
+  assert.equal(s.bell[1], 3);
+  assert.equal(s.weight[0], -1);
+  assert.equal(s.bell[0], -1);
+  s = bellState(bells, 1.25, 3, true); // kept bells span 1.25 s, no removed one does
+  assert.deepEqual(Array.from(s.weight), [-1, -1, -1]);
+  assert.equal(bellState(bells, 1.25, 3).bell[0], 0);
+});
+
 test("timelineRows and bellAt see removed bells only when asked", () => {
   assert.deepEqual(timelineRows(bells, 3, false), [0, 1]);
   const one = { ...bells, kept: [true, true, false, false] };
