@@ -48,6 +48,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time __getattr__ im
     from kinelab.extrema import find_extrema
     from kinelab.io import load, readers, register_reader, save
     from kinelab.joint_centres.markersets import Recognition, recognise
+    from kinelab.joint_centres.subjects import select_subject, subject_names
     from kinelab.model.contracts import validate_positions
     from kinelab.model.positions import make_positions, to_units
     from kinelab.model.skeleton import Skeleton
@@ -73,6 +74,8 @@ _LAZY: dict[str, tuple[str, str]] = {
     "save": ("kinelab.io", "save"),
     "Recognition": ("kinelab.joint_centres.markersets", "Recognition"),
     "recognise": ("kinelab.joint_centres.markersets", "recognise"),
+    "select_subject": ("kinelab.joint_centres.subjects", "select_subject"),
+    "subject_names": ("kinelab.joint_centres.subjects", "subject_names"),
     "validate_positions": ("kinelab.model.contracts", "validate_positions"),
     "make_positions": ("kinelab.model.positions", "make_positions"),
     "to_units": ("kinelab.model.positions", "to_units"),
@@ -156,7 +159,9 @@ __all__ = [
     "save",
     "segment",
     "segment_chunked",
+    "select_subject",
     "speed",
+    "subject_names",
     "synthetic_dancer",
     "to_units",
     "validate_positions",

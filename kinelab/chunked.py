@@ -118,6 +118,9 @@ def joints_and_speed(
 
     labels = [str(m) for m in ds["marker"].values]
     probe = joint_centres(ds.isel(time=slice(0, 1)).compute(), model=model)
+    if probe.attrs.get("joint_subjects") is not None:  # several people: .subjects, in memory
+        whole = joint_centres(ds.compute(), model=model)
+        return whole, speed_unchecked(whole, cutoff=cutoff, max_gap=max_gap)
     resolved = model
     if isinstance(model, str) and model == "auto":
         with warnings.catch_warnings():

@@ -68,7 +68,7 @@ def check_output_folder(out: Path, inputs: list[Path]) -> None:
         raise OutputError(f"{str(out)!r}: --out exists and is not a folder")
 
 
-def write_result(result: Any, out: Path, /, *, input: str | Path) -> None:
+def write_result(result: Any, out: Path, /, *, input: str | Path, **extra: Any) -> None:
     """Write ``segments.csv`` and ``params.json`` of a segmentation into ``out`` (atomically).
 
     A result of ``segment(..., level="submovement")`` also gets ``submovements.csv``
@@ -85,6 +85,9 @@ def write_result(result: Any, out: Path, /, *, input: str | Path) -> None:
         Output folder (created if missing).
     input : str or pathlib.Path
         The recording it was computed from (recorded in ``params.json``).
+    **extra
+        More JSON-serialisable entries of ``params.json`` (the command line's per-file
+        choices such as ``subject``).
 
     Raises
     ------
@@ -115,6 +118,6 @@ def write_result(result: Any, out: Path, /, *, input: str | Path) -> None:
             subs.loc[:, list(SUBMOVEMENT_CSV_COLUMNS)].to_csv(
                 tmp, index=False, float_format="%.9g", lineterminator="\n"
             )
-    params = dict(result.params, input=str(input))
+    params = dict(result.params, input=str(input), **extra)
     with atomic_path(out / "params.json") as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True) + "\n", encoding="utf-8")

@@ -557,7 +557,7 @@ class _Request:
             bells = submovement_bells(subs, v)
         else:
             bells = find_bells(extrema, v)
-        pruned = prune(bells, v, rule=self.rule, skeleton=sk, **self.rule_params)
+        pruned = _prune_per_subject(bells, v, joints, self.rule, sk, self.rule_params)
 
         params: dict[str, Any] = {
             "kinelab_version": str(__version__),
@@ -600,6 +600,31 @@ class _Request:
         )
 
 
+def _prune_per_subject(
+    bells: pd.DataFrame,
+    v: xr.DataArray,
+    joints: xr.Dataset,
+    rule: Any,
+    sk: Skeleton,
+    rule_params: dict[str, Any],
+) -> pd.DataFrame:
+    """:func:`prune` within each subject's joints (:mod:`kinelab.joint_centres.subjects`)."""
+    from kinelab.joint_centres.subjects import joint_groups
+
+    groups = joint_groups(joints)
+    if len(groups) < 2:
+        return prune(bells, v, rule=rule, skeleton=sk, **rule_params)
+    parts = []
+    for names in groups:
+        mine = bells.loc[bells["joint"].isin(names)]
+        parts.append(
+            prune(mine, v.sel(marker=names), rule=rule, skeleton=sk.restrict(names), **rule_params)
+        )
+    out = pd.concat(parts).loc[bells.index]
+    out.attrs = dict(parts[0].attrs, skeleton_edges=sk.to_attr())
+    return out
+
+
 def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: str | None = None):
     """Load, segment and write ``segments.csv`` and ``params.json`` into ``out`` (atomically).
 
@@ -623,6 +648,13 @@ def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: st
     from kinelab.outputs import write_result
 
     ds = load(path, **({"format": read_format} if read_format else {}))
+    options = dict(options)
+    subject = options.pop("subject", None)
+    if subject is not None:
+        from kinelab.joint_centres.subjects import select_subject
+
+        ds = select_subject(ds, subject)
     result = segment(ds, **options)
-    write_result(result, out, input=path)
+    extra = {"subject": subject} if subject is not None else {}
+    write_result(result, out, input=path, **extra)
     return result

@@ -155,3 +155,16 @@ def clusters(rec) -> xr.Dataset:
         cols[f"{s}SPR"] = _m(rec, f"{s}WRA")
         cols[f"{s}SPU"] = _m(rec, f"{s}WRB")
     return _build(rec, cols, "clusters.csv")
+
+
+def two_subjects(rec_a, rec_b, names=("Derrick", "Anna"), sync: bool = True) -> xr.Dataset:
+    """Two Plug-in Gait people 2 m apart under subject prefixes, and a static sync marker."""
+    cols = {}
+    for name, rec, shift in ((names[0], rec_a, 0.0), (names[1], rec_b, 2000.0)):
+        for label in rec.positions["marker"].values:
+            cols[f"{name}:{label}"] = _m(rec, str(label)) + np.array([shift, 0.0, 0.0])
+    if sync:
+        n = rec_a.positions.sizes["time"]
+        blink = np.where((np.arange(n) // 50) % 2 == 0, 1.0, np.nan)  # a blinking LED
+        cols["Sync"] = np.array([500.0, -1500.0, 900.0]) * blink[:, None]
+    return _build(rec_a, cols, "two_players.c3d")

@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import kinelab
@@ -222,3 +223,16 @@ def test_readme_mapping_examples_work_as_written(tmp_path):
         )
     assert joints.attrs["joint_model"] == "my-arm"
     assert kinelab.joint_skeleton(joints).edges == (("RShoulder", "RElbow"), ("RElbow", "RHand"))
+
+
+@pytest.mark.parametrize("build", [mf.cmu41, mf.isb, mf.clusters])
+def test_dask_backed_recognised_set_equals_in_memory(build, rec):
+    ds = build(rec)
+    lazy = ds.chunk({"marker": 5})
+    eager = kinelab.segment(ds)
+    chunked = kinelab.segment(lazy)
+    assert chunked.params == eager.params
+    np.testing.assert_allclose(
+        chunked.joints["position"].values, eager.joints["position"].values, atol=1e-9
+    )
+    pd.testing.assert_frame_equal(chunked.bells, eager.bells)

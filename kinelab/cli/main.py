@@ -29,7 +29,17 @@ def _cmd_info(args: argparse.Namespace) -> int:
     from kinelab.joint_centres.markersets import describe_recognition
 
     ds = load(args.file, **({"format": args.format} if args.format else {}))
+    from kinelab.joint_centres.subjects import select_subject, subject_names
+
     print(describe(ds))
+    names = subject_names(ds)
+    if len(names) > 1:
+        print(f"subjects:  {len(names)}: {', '.join(names)} (each segmented on its own markers)")
+        for name in names:
+            print()
+            print(f"subject {name}:")
+            print(describe_recognition(select_subject(ds, name)))
+        return 0
     print()
     print(describe_recognition(ds))  # which joint model matched, with which markers, why
     return 0

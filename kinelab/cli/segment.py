@@ -82,6 +82,11 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not treat the first/last valid samples as bell boundaries",
     )
+    p.add_argument(
+        "--subject",
+        metavar="NAME",
+        help="segment one subject of a multi-subject file (`kinelab info` lists them)",
+    )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
 
@@ -115,6 +120,8 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     options.update(parse_rule_params(args.rule_param))
     if getattr(args, "submovements", False):
         options["level"] = "submovement"
+    if getattr(args, "subject", None):
+        options["subject"] = args.subject  # taken out by kinelab.pipeline.segment_file
     return options
 
 

@@ -306,11 +306,16 @@ def joint_centres_unchecked(
     labels = [str(m) for m in ds["marker"].values]
     resolve = label_resolver(labels)
     if isinstance(model, str) and model == "auto":
-        model = choose_model(ds, resolve)
-        if not isinstance(model, (str, dict)):  # a recognised marker set: .markersets
-            from kinelab.joint_centres.markersets import recognised_joint_centres
+        from kinelab.joint_centres.subjects import per_subject_joint_centres
 
-            return recognised_joint_centres(ds, model)
+        several = per_subject_joint_centres(ds)  # 2+ subjects: each on its own markers
+        if several is not None:
+            return several
+        model = choose_model(ds, resolve)
+    if hasattr(model, "virtual_markers"):  # a recognised marker set: .markersets
+        from kinelab.joint_centres.markersets import recognised_joint_centres
+
+        return recognised_joint_centres(ds, model)
     if isinstance(model, str) and model == PIG_NAME:
         return _plug_in_gait(ds, resolve, measurements)
     if measurements is not None:

@@ -554,7 +554,12 @@ def recognised_joint_centres(ds: xr.Dataset, recognition: Recognition, /) -> xr.
     labels = [str(m) for m in ds["marker"].values]
     index = {label: i for i, label in enumerate(labels)}
     values = np.asarray(ds["position"].values)
-    virtual = recognition.virtual_markers()
+    # a dataset holding some of the markers (a chunk of joints) gives the joints they make
+    virtual = {
+        name: group
+        for name, group in recognition.virtual_markers().items()
+        if all(g in index for g in group)
+    }
     canonical = {label: name for name, group in virtual.items() for label in group}
     points = {name: _virtual_point(values, [index[g] for g in group], group)
               for name, group in virtual.items()}  # fmt: skip
@@ -567,15 +572,25 @@ def recognised_joint_centres(ds: xr.Dataset, recognition: Recognition, /) -> xr.
         vds = make_positions(data, names, float(ds.attrs["rate"]), units=str(ds.attrs["units"]))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", KinelabWarning)
-            pig = joint_centres(vds, model="plug-in-gait")
-        measurements = [str(x) for x in np.atleast_1d(pig.attrs.get("joint_measurements", []))]
-        for j, name in enumerate(str(m) for m in pig["marker"].values):
-            if name in pig_names:
-                parts[name] = pig["position"].values[:, j, :]
+            try:
+                pig = joint_centres(vds, model="plug-in-gait")
+            except MissingMarkersError:  # a chunk of joints without a Plug-in Gait one
+                pig = None
+        if pig is not None:
+            measurements = [str(x) for x in np.atleast_1d(pig.attrs["joint_measurements"])]
+            for j, name in enumerate(str(m) for m in pig["marker"].values):
+                if name in pig_names:
+                    parts[name] = pig["position"].values[:, j, :]
     for joint, rule in recognition.rules.items():
-        if rule != "plug-in-gait":
+        if rule != "plug-in-gait" and all(g in canonical for g in recognition.joints[joint]):
             used = list(dict.fromkeys(canonical[label] for label in recognition.joints[joint]))
             parts[joint] = np.mean([points[v] for v in used], axis=0)
+    if not parts:
+        raise MissingMarkersError(
+            sorted({g for gs in recognition.joints.values() for g in gs} - set(index)),
+            needed_for=f"any joint of the {recognition.model!r} marker set",
+            source=str(ds.attrs.get("source") or ""),
+        )
     names = [j for j in recognition.joints if j in parts]
     data = np.stack([parts[j] for j in names], axis=1).astype(float)
     data[~np.isfinite(data)] = np.nan
