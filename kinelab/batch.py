@@ -474,7 +474,7 @@ def _full_options(options: dict[str, Any]) -> dict[str, Any]:
         if p.kind is inspect.Parameter.KEYWORD_ONLY
     }
     full = {**named, **{k: v for k, v in options.items() if k in named}}
-    per_file = ("subject",)  # segment_file's own (--subject)
+    per_file = ("subject", "exclude", "include")  # segment_file's (--subject, --exclude ...)
     rule_params = {k: v for k, v in options.items() if k not in named and k not in per_file}
     func, name = resolve_rule(full["rule"])
     full["rule_params"] = bind_rule_params(func, name, rule_params)

@@ -31,7 +31,18 @@ __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_CO
 LEVELS = ("bells", "submovement")
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
-CSV_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on")
+CSV_COLUMNS = (
+    "joint",
+    "start",
+    "middle",
+    "end",
+    "peak_speed",
+    "distance",
+    "kept",
+    "dependent_on",
+    "start_frame",
+    "end_frame",
+)
 
 
 @dataclass(frozen=True, repr=False)
@@ -150,8 +161,10 @@ class Segmentation:
         ----------
         path : str or os.PathLike
             Output file. Columns, exactly: ``joint,start,middle,end,peak_speed,distance,
-            kept,dependent_on`` (times in s, peak speed in m/s, distance in m; ``kept`` is
-            ``True``/``False``; ``dependent_on`` empty for kept bells).
+            kept,dependent_on,start_frame,end_frame`` (times in s from the first frame, peak
+            speed in m/s, distance in m; ``kept`` is ``True``/``False``; ``dependent_on``
+            empty for kept bells; ``start_frame``/``end_frame`` the file's own frame numbers
+            of ``start``/``end``: ``params["first_frame"] + round(t * rate)``).
 
         Returns
         -------
@@ -170,7 +183,12 @@ class Segmentation:
         if source and Path(source).exists() and path.exists():
             if Path(source).resolve() == path.resolve():
                 raise OutputError(f"{str(path)!r}: refusing to overwrite the input recording")
-        table = self.bells.loc[:, list(CSV_COLUMNS)]
+        table = self.bells.loc[:, list(CSV_COLUMNS[:-2])].copy()
+        first = int(self.params.get("first_frame", 0))
+        rate = float(self.params.get("rate", 1.0))
+        for name, column in (("start_frame", "start"), ("end_frame", "end")):
+            seconds = table[column].to_numpy(dtype=float)
+            table[name] = first + np.rint(seconds * rate).astype(np.int64)
         with atomic_path(path) as tmp:
             table.to_csv(tmp, index=False, float_format="%.9g", lineterminator="\n")
         return path
@@ -534,6 +552,11 @@ class _Request:
         from kinelab.joint_centres import skeleton
 
         sk = skeleton(joints)
+        if self.rule_name == "chain" and not sk.edges and joints.sizes["marker"] > 1:
+            from kinelab.pruning import NO_SKELETON
+
+            source = str(ds.attrs.get("source") or "")
+            raise KinelabError((f"{source!r}: " if source else "") + NO_SKELETON)
         extrema_kw: dict[str, Any] = dict(self.extrema_kw, edges=bool(self.edges))
         if self.rest_speed is not None:
             extrema_kw["rest_speed"] = self.rest_speed
@@ -564,6 +587,7 @@ class _Request:
             "source": str(ds.attrs.get("source", "")),
             "rate": float(ds.attrs["rate"]),
             "units": str(ds.attrs["units"]),
+            "first_frame": int(ds.attrs.get("first_frame", 0)),
             "model": _jsonable(self.model),
             "joint_model": str(joints.attrs.get("joint_model", "")),
             "cutoff": _jsonable(v.attrs.get("cutoff", self.cutoff)),
@@ -580,6 +604,9 @@ class _Request:
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
         }
+        if "excluded_markers" in joints.attrs:  # props left out (joint_centres.props)
+            excluded = np.atleast_1d(joints.attrs["excluded_markers"]).tolist()
+            params["excluded_markers"] = [str(x) for x in excluded]
         if subs is not None:  # the default (bells) record is unchanged
             params["level"] = self.level
             params["decompose"] = _jsonable(dict(subs.attrs))
@@ -650,11 +677,20 @@ def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: st
     ds = load(path, **({"format": read_format} if read_format else {}))
     options = dict(options)
     subject = options.pop("subject", None)
+    exclude, include = options.pop("exclude", []), options.pop("include", [])
     if subject is not None:
         from kinelab.joint_centres.subjects import select_subject
 
         ds = select_subject(ds, subject)
+    if exclude:
+        from kinelab.joint_centres.props import exclude_markers
+
+        ds = exclude_markers(ds, exclude)
+    if include:
+        ds = ds.assign_attrs(include=list(include))  # read by the props detection
     result = segment(ds, **options)
-    extra = {"subject": subject} if subject is not None else {}
+    extra: dict[str, Any] = {"subject": subject} if subject is not None else {}
+    if exclude or include:
+        extra.update(exclude=list(exclude), include=list(include))
     write_result(result, out, input=path, **extra)
     return result

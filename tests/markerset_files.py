@@ -168,3 +168,30 @@ def two_subjects(rec_a, rec_b, names=("Derrick", "Anna"), sync: bool = True) -> 
         blink = np.where((np.arange(n) // 50) % 2 == 0, 1.0, np.nan)  # a blinking LED
         cols["Sync"] = np.array([500.0, -1500.0, 900.0]) * blink[:, None]
     return _build(rec_a, cols, "two_players.c3d")
+
+
+def with_props(ds: xr.Dataset, rng_seed: int = 0, names=("Stick1", "Stick2"), sync="Sync"):
+    """``ds`` plus a stick (two markers 40 cm apart, waved about on its own) and a static
+    blinking sync marker."""
+    rng = np.random.default_rng(rng_seed)
+    n = ds.sizes["time"]
+    t = np.arange(n) / float(ds.attrs["rate"])
+    phase = rng.uniform(0, 2 * np.pi)
+    centre = np.c_[600 + 300 * np.sin(1.3 * t + phase), 500 + 200 * np.cos(0.9 * t), 1200 + 0 * t]
+    angle = 2.0 * np.sin(0.7 * t)
+    half = 200.0 * np.c_[np.cos(angle), np.sin(angle), 0 * t]
+    cols = {names[0]: centre + half, names[1]: centre - half}
+    if sync:
+        blink = np.where((np.arange(n) // 50) % 2 == 0, 1.0, np.nan)
+        cols[sync] = np.array([-900.0, 1500.0, 800.0]) * blink[:, None]
+    labels = [str(m) for m in ds["marker"].values] + list(cols)
+    data = np.concatenate(
+        [ds["position"].values, np.stack([cols[k] for k in cols], axis=1)], axis=1
+    )
+    return kinelab.make_positions(data, labels, float(ds.attrs["rate"]), source="props.c3d")
+
+
+def anonymous(rec) -> xr.Dataset:
+    """The dancer's markers under labels no alias knows (M01 ...): the markers model."""
+    cols = {f"M{k + 1:02d}": _m(rec, str(m)) for k, m in enumerate(rec.positions["marker"].values)}
+    return _build(rec, cols, "anonymous.c3d")

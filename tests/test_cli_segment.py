@@ -14,7 +14,10 @@ from kinelab.cli import main
 from tests.conftest import ROOT
 
 SAMPLE = ROOT / "data_samples" / "dancer_30s.c3d"
-COLUMNS = ["joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on"]
+COLUMNS = [
+    "joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on",
+    "start_frame", "end_frame",
+]  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -236,3 +236,12 @@ def test_dask_backed_recognised_set_equals_in_memory(build, rec):
         chunked.joints["position"].values, eager.joints["position"].values, atol=1e-9
     )
     pd.testing.assert_frame_equal(chunked.bells, eager.bells)
+
+
+@pytest.mark.parametrize("name", ["ADL001FR1.csv", "ADL001FR2.csv"])
+def test_one_clean_reach_gives_one_kept_attention_point(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kinelab.KinelabWarning)  # the empty anatomical markers
+        seg = kinelab.segment(kinelab.load(shared_file(f"UE_ADLdatabase/{name}")))
+    assert seg.params["joint_model"] == "clusters"
+    assert seg.segments["joint"].tolist() == ["RHand"]

@@ -256,6 +256,7 @@ def test_params_are_complete_and_json_serialisable(seg):
         "source": "synthetic-reach",
         "rate": 100.0,
         "units": "mm",
+        "first_frame": 0,
         "model": "auto",
         "joint_model": "markers",
         "cutoff": 6.0,

@@ -87,6 +87,20 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="segment one subject of a multi-subject file (`kinelab info` lists them)",
     )
+    p.add_argument(
+        "--exclude",
+        action="append",
+        default=[],
+        metavar="PATTERN",
+        help="leave out markers whose labels match (shell pattern, e.g. 'Stick*'; repeatable)",
+    )
+    p.add_argument(
+        "--include",
+        action="append",
+        default=[],
+        metavar="PATTERN",
+        help="never treat these markers as props (by default props are left out of the joints)",
+    )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
 
@@ -122,6 +136,10 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
         options["level"] = "submovement"
     if getattr(args, "subject", None):
         options["subject"] = args.subject  # taken out by kinelab.pipeline.segment_file
+    if getattr(args, "exclude", None):
+        options["exclude"] = list(args.exclude)  # (so are these two)
+    if getattr(args, "include", None):
+        options["include"] = list(args.include)
     return options
 
 

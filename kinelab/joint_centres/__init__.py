@@ -303,6 +303,20 @@ def joint_centres_unchecked(
     >>> joint_centres_unchecked(ds).attrs["joint_model"]
     'markers'
     """
+    if isinstance(model, str) and model == "auto" and measurements is None:
+        from kinelab.joint_centres.props import auto_without_props  # props never become joints
+
+        return auto_without_props(ds, lambda d, m: _joint_centres_of(d, model=m))
+    return _joint_centres_of(ds, model=model, measurements=measurements)
+
+
+def _joint_centres_of(
+    ds: xr.Dataset,
+    *,
+    model: Any = "auto",
+    measurements: Mapping[str, float] | None = None,
+) -> xr.Dataset:
+    """:func:`joint_centres_unchecked` without the props detection."""
     labels = [str(m) for m in ds["marker"].values]
     resolve = label_resolver(labels)
     if isinstance(model, str) and model == "auto":

@@ -213,6 +213,13 @@ def _prefixes(texts: Sequence[str]) -> list[str]:
     for prefix, n in sorted(counts.items(), key=lambda kv: (-len(kv[0]), kv[0])):
         if n >= 2:
             found.setdefault(prefix, None)
+    firsts: dict[str, int] = {}
+    for t in texts:  # a one-letter prefix most labels share, though not all (props added)
+        if len(t) > 2:
+            firsts[t[0]] = firsts.get(t[0], 0) + 1
+    for first, n in firsts.items():
+        if n >= 3 and n >= 0.3 * len(texts):
+            found.setdefault(first, None)
     return sorted(found, key=len)  # shortest first: "X" before "XR_" keeps the side
 
 

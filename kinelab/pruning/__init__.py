@@ -540,6 +540,15 @@ def _chain_links(skeleton: Skeleton, source: str, present: set[str]) -> dict[str
     return best
 
 
+#: The error of the chain rule on joints without a skeleton (the "markers" model, a mapping
+#: without "edges"): it would otherwise keep every bell, silently.
+NO_SKELETON = (
+    "the 'chain' rule needs a skeleton and these joints have none (joint model 'markers' or a "
+    'mapping without "edges"); pass --joints a mapping with "edges" (see the README, '
+    "'How --joints auto chooses the joint model') or use --rule lineage or --rule paper"
+)
+
+
 def _chain_pairs(
     joints: list[str], skeleton: Skeleton | None, max_links: int, speed: xr.DataArray
 ) -> list:
@@ -548,6 +557,8 @@ def _chain_pairs(
             "the 'chain' rule needs the skeleton (prune(..., skeleton=...)); "
             "segment() passes the one of the joint model"
         )
+    if not skeleton.edges and len(joints) > 1:
+        raise KinelabError(NO_SKELETON)
     present = _observed(speed) & set(skeleton.joints)
     pairs = []
     for i, a in enumerate(joints):

@@ -1,0 +1,271 @@
+"""Props and other non-body markers: found from their labels and from their motion.
+
+Attention points live on the body's joints only, as in the paper. A recording often holds
+markers that are not the body: sticks, batons, a ball, a racket, a wheelchair, a box on a
+table, a probe, synchronisation and reference markers. :func:`find_props` names them, each
+with its reason:
+
+- **label**: a word of the label (``Stick1``, ``WheelchairRearR``, ``boite:avant``,
+  ``Sync``) is one of the non-body words of ``kinelab/joint_centres/models/aliases.json``;
+- **static**: the marker never moves more than :data:`STATIC_RANGE_MM` (a reference or a
+  sync marker, an object on a table);
+- **moves alone**: with body markers given, its distance to every one of them varies by more
+  than :data:`RIGID_STD_MM` (standard deviation over the trial): it moves rigidly with no
+  body segment.
+
+A label that names a body landmark (:mod:`kinelab.joint_centres.markersets`) is never a prop.
+``kinelab.joint_centres(ds, model="auto")`` leaves the props out of the joints, says so in
+one warning and records them in ``attrs["excluded_markers"]`` (``params.json``).
+``include`` patterns (``--include``) keep markers the detection would leave out;
+:func:`exclude_markers` (``--exclude``) drops markers by pattern before anything else.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import re
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from kinelab.errors import KinelabError, KinelabWarning
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+
+__all__ = [
+    "NonBodyWarning",
+    "find_props",
+    "exclude_markers",
+    "matches_any",
+    "STATIC_RANGE_MM",
+    "RIGID_STD_MM",
+]
+
+
+class NonBodyWarning(KinelabWarning):
+    """Markers that are not the body (props, sync, reference) were left out of the joints."""
+
+
+#: A marker whose position spans less than this on every axis over the trial is static, mm.
+STATIC_RANGE_MM = 5.0
+#: A marker is rigid with a body marker when their distance varies less than this (SD), mm.
+RIGID_STD_MM = 15.0
+#: Frames looked at for the motion tests (evenly spaced), at most.
+_MAX_FRAMES = 2000
+
+
+def _words(label: str) -> list[str]:
+    """Lower-case words of a label: separators, camelCase and digits split it."""
+    spaced = re.sub(r"([a-z])([A-Z])", r"\1 \2", label)
+    return [w for w in re.split(r"[^A-Za-z]+", spaced.lower()) if w]
+
+
+def _non_body_word(label: str) -> str | None:
+    from kinelab.joint_centres.markersets import aliases
+
+    words = aliases()["non_body"]["words"]
+    for token in _words(label):
+        for word in words:
+            if token == word or (len(word) >= 4 and token.startswith(word)):
+                return word
+    return None
+
+
+def matches_any(label: str, patterns: Sequence[str], /) -> bool:
+    """Whether ``label`` matches one of the shell-style ``patterns`` (case-insensitive).
+
+    Parameters
+    ----------
+    label : str
+        A marker label.
+    patterns : sequence of str
+        ``fnmatch`` patterns such as ``"Stick*"`` or ``"*:Probe?"``.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> matches_any("Stick1", ["stick*"]), matches_any("LSHO", ["stick*"])
+    (True, False)
+    """
+    return any(fnmatch.fnmatchcase(label.lower(), p.lower()) for p in patterns)
+
+
+def exclude_markers(ds: xr.Dataset, patterns: Sequence[str], /) -> xr.Dataset:
+    """Drop the markers whose labels match any of ``patterns`` (``--exclude``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset.
+    patterns : sequence of str
+        Shell-style patterns, case-insensitive (``"Stick*"``, ``"Wheelchair*"``).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``ds`` without those markers; ``attrs["exclude"]`` records the patterns.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        If every marker would be dropped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> ds = make_positions(np.zeros((2, 3, 3)), ["LSHO", "Stick1", "Stick2"], 100.0)
+    >>> list(exclude_markers(ds, ["stick*"])["marker"].values)
+    ['LSHO']
+    """
+    validate_positions(ds)
+    patterns = [str(p) for p in patterns]
+    if not patterns:
+        return ds
+    labels = [str(m) for m in ds["marker"].values]
+    keep = [i for i, label in enumerate(labels) if not matches_any(label, patterns)]
+    if not keep:
+        where = f"{ds.attrs.get('source')!r}: " if ds.attrs.get("source") else ""
+        raise KinelabError(f"{where}--exclude {' '.join(patterns)} leaves no marker")
+    out = ds.isel(marker=keep)
+    out.attrs = dict(ds.attrs, exclude=patterns)
+    return out
+
+
+def find_props(
+    ds: xr.Dataset,
+    /,
+    *,
+    candidates: Sequence[str] | None = None,
+    body: Sequence[str] = (),
+    include: Sequence[str] = (),
+) -> dict[str, str]:
+    """The markers that are not the body, each with the reason.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset.
+    candidates : sequence of str, optional
+        Labels to test (default: all); a label that names a body landmark is never a prop.
+    body : sequence of str, optional
+        Labels known to be on the body; with them a marker that moves rigidly with none of
+        them (distance SD above :data:`RIGID_STD_MM`) is a prop.
+    include : sequence of str, optional
+        Patterns of labels never called props (``--include``).
+
+    Returns
+    -------
+    dict
+        Label → ``"label 'WORD'"``, ``"static"`` or ``"moves alone"``, in label order.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> t = np.linspace(0, 2, 200)[:, None]
+    >>> hand = np.c_[300 * np.sin(t), 0 * t, 1000 + 0 * t]
+    >>> data = np.stack([hand, hand + [0, 50, 0], [900, 0, 0] + 0 * hand,
+    ...                  np.c_[0 * t, 400 * np.cos(3 * t), 500 + 0 * t]], axis=1)
+    >>> ds = make_positions(data, ["RFIN", "M2", "M3", "Stick_tip"], 100.0)
+    >>> find_props(ds, body=["RFIN"])
+    {'M3': 'static', 'Stick_tip': "label 'stick'"}
+    """
+    validate_positions(ds)
+    from kinelab.joint_centres.markersets import recognise
+
+    labels = [str(m) for m in ds["marker"].values]
+    known = {m.label for m in recognise(list(labels)).matches}  # body landmarks: never props
+    if candidates is None:
+        candidates = labels
+    candidates = [
+        c for c in candidates if c in set(labels) and c not in known and not matches_any(c, include)
+    ]
+    if not candidates:
+        return {}
+    out: dict[str, str] = {}
+    for label in candidates:
+        word = _non_body_word(label)
+        if word is not None:
+            out[label] = f"label {word!r}"
+    rest = [c for c in candidates if c not in out]
+    if not rest or not isinstance(ds["position"].data, np.ndarray):
+        return {label: out[label] for label in labels if label in out}
+    n = ds.sizes["time"]
+    frames = np.unique(np.linspace(0, n - 1, min(n, _MAX_FRAMES)).astype(int))
+    mm = UNITS_TO_METRES[str(ds.attrs["units"])] * 1e3  # one data unit in mm
+    index = {label: i for i, label in enumerate(labels)}
+    values = np.asarray(ds["position"].values)[frames] * mm
+    moving = values[:, [index[r] for r in rest], :]
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an empty marker
+        span = np.nanmax(moving, axis=0) - np.nanmin(moving, axis=0) if len(frames) else None
+    body_cols = [index[b] for b in body if b in index]
+    if body_cols:
+        ref = values[:, body_cols, :]
+        dist = np.linalg.norm(moving[:, :, None, :] - ref[:, None, :, :], axis=-1)
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a pair never seen together
+            spread = np.nanstd(dist, axis=0)  # (rest, body)
+            closest = np.nanmin(np.where(np.isfinite(spread), spread, np.inf), axis=1)
+    for k, label in enumerate(rest):
+        if span is not None and np.isfinite(span[k]).all() and (span[k] < STATIC_RANGE_MM).all():
+            out[label] = "static"
+        elif body_cols and np.isfinite(closest[k]) and closest[k] > RIGID_STD_MM:
+            out[label] = "moves alone"
+    return {label: out[label] for label in labels if label in out}
+
+
+def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
+    """``compute(ds, "auto")`` with the props left out of the joints and reported.
+
+    ``compute(ds, model)`` is the joint-centre computation. When the model chosen is
+    ``"markers"``, the props (by label, or static) are dropped from ``ds`` first; otherwise
+    the markers no joint uses are tested (label, static, moving with no body marker). Either
+    way they are named in one :class:`NonBodyWarning` and in
+    ``attrs["excluded_markers"]`` (``["label=reason", ...]``). ``attrs["include"]`` of
+    ``ds`` (patterns) keeps markers out of the detection.
+    """
+    include = [str(p) for p in np.atleast_1d(ds.attrs.get("include", [])).tolist()]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        joints = compute(ds, "auto")
+    labels = [str(m) for m in ds["marker"].values]
+    props: dict[str, str] = {}
+    if joints.attrs.get("joint_subjects") is not None or ds.attrs.get("kind") == "joints":
+        pass  # several subjects: the markers of no body were reported already; joints in
+    elif joints.attrs.get("joint_model") == "markers":
+        props = find_props(ds, candidates=labels, include=include)
+        if props and len(props) < len(labels):
+            ds = ds.isel(marker=[i for i, m in enumerate(labels) if m not in props])
+            joints = compute(ds, "markers")
+        else:
+            props = {}
+    else:
+        used = set()
+        for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
+            used.update(str(item).partition("=")[2].split("+"))
+        unused = [m for m in labels if m not in used]
+        props = find_props(ds, candidates=unused, body=sorted(used & set(labels)), include=include)
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if props:
+        shown = ", ".join(f"{k} ({v})" for k, v in list(props.items())[:12])
+        more = f" and {len(props) - 12} more" if len(props) > 12 else ""
+        source = ds.attrs.get("source") or ""
+        warnings.warn(
+            (f"{source!r}: " if source else "")
+            + f"{len(props)} marker(s) are not the body (or never move) and are left out of "
+            + "the joints: "
+            + shown
+            + more
+            + " (--include PATTERN keeps them)",
+            NonBodyWarning,
+            stacklevel=4,
+        )
+        joints.attrs["excluded_markers"] = [f"{k}={v}" for k, v in props.items()]
+    return joints

@@ -1,0 +1,28 @@
+"""segments.csv: the columns in order, then the file's own frame numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+import kinelab
+from kinelab.cli import main
+from kinelab.pipeline import CSV_COLUMNS
+from tests import markerset_files as mf
+
+
+def test_segments_csv_gains_the_files_frame_numbers(tmp_path):
+    rec = mf.dancer(seed=2, duration=6.0)
+    ds = rec.positions.assign_attrs(first_frame=1368)
+    path = kinelab.save(ds, tmp_path / "late_start.c3d")
+    assert kinelab.load(path).attrs["first_frame"] == 1368
+    assert main(["segment", str(path), "--out", str(tmp_path / "o")]) == 0
+    table = pd.read_csv(tmp_path / "o" / "segments.csv", keep_default_na=False)
+    assert tuple(table.columns) == CSV_COLUMNS
+    assert list(table.columns[:8]) == [
+        "joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on"
+    ]  # fmt: skip
+    assert len(table) > 3
+    np.testing.assert_array_equal(table["start_frame"], 1368 + np.rint(table["start"] * 100))
+    np.testing.assert_array_equal(table["end_frame"], 1368 + np.rint(table["end"] * 100))
+    assert table["start_frame"].min() >= 1368
