@@ -604,6 +604,11 @@ class _Request:
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
         }
+        from kinelab.reproduce import rule_record
+
+        params.update(rule_record(self.rule))  # a rule function: its import path and hash
+        if _is_mapping_model(self.model):  # the mapping's content, not only its file name
+            params["mapping"] = _mapping_content(joints)
         if "excluded_markers" in joints.attrs:  # props left out (joint_centres.props)
             excluded = np.atleast_1d(joints.attrs["excluded_markers"]).tolist()
             params["excluded_markers"] = [str(x) for x in excluded]
@@ -625,6 +630,25 @@ class _Request:
             params=params,
             submovements=subs,
         )
+
+
+def _is_mapping_model(model: Any) -> bool:
+    if isinstance(model, dict):
+        return True
+    if isinstance(model, (str, os.PathLike)):
+        return str(model) not in ("auto", "markers", "plug-in-gait")
+    return False
+
+
+def _mapping_content(joints: xr.Dataset) -> dict[str, Any]:
+    """The mapping a joints dataset was made with: name, joints (data labels) and edges."""
+    out: dict[str, Any] = {"name": str(joints.attrs.get("joint_model", "custom")), "joints": {}}
+    for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
+        joint, _, markers = str(item).partition("=")
+        out["joints"][joint] = markers.split("+")
+    edges = np.atleast_1d(joints.attrs.get("skeleton_edges", [])).tolist()
+    out["edges"] = [str(e).split(">", 1) for e in edges if ">" in str(e)]
+    return out
 
 
 def _prune_per_subject(

@@ -26,3 +26,13 @@ def test_segments_csv_gains_the_files_frame_numbers(tmp_path):
     np.testing.assert_array_equal(table["start_frame"], 1368 + np.rint(table["start"] * 100))
     np.testing.assert_array_equal(table["end_frame"], 1368 + np.rint(table["end"] * 100))
     assert table["start_frame"].min() >= 1368
+
+
+def test_no_progress_bars_when_stderr_is_not_a_terminal(tmp_path, capfd):
+    rec = mf.dancer(seed=2, duration=2.0)
+    path = kinelab.save(rec.positions, tmp_path / "short.c3d")
+    assert main(["segment", str(path), "--out", str(tmp_path / "o"), "--figures"]) == 0
+    assert main(["animate", str(path), "--out", str(tmp_path / "a.html")]) == 0
+    err = capfd.readouterr().err
+    assert "\r" not in err and "rendering" not in err  # stderr is captured: not a terminal
+    assert main(["segment", str(path), "--out", str(tmp_path / "p"), "--no-progress"]) == 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinelab.cli.segment import add_segment_options, segment_options
+from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import OutputError
 
 __all__ = ["register"]
@@ -65,7 +65,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         out,
         fps=args.fps,
         dpi=args.dpi,
-        progress=not args.no_progress,
+        progress=show_progress(args),
         view=_view(args.view),
         start=args.start,
         stop=args.stop,

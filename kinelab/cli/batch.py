@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from kinelab.cli.segment import add_segment_options, segment_options
+from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import KinelabError
 
 __all__ = ["register", "EXIT_FAILED"]
@@ -78,7 +78,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         args.out,
         workers=args.workers,
         scheduler=args.scheduler,
-        progress=not args.no_progress,
+        progress=show_progress(args),
         read_format=args.format,
         **segment_options(args),
     )

@@ -32,8 +32,18 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Writes OUT/segments.csv (one row per bell, kept and removed) and OUT/params.json."
         ),
     )
-    p.add_argument("input", help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc)")
+    p.add_argument(
+        "input",
+        nargs="?",
+        help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc); default with --params: "
+        "the recording that run used",
+    )
     p.add_argument("--out", required=True, help="output folder (created if missing)")
+    p.add_argument(
+        "--params",
+        metavar="PARAMS_JSON",
+        help="repeat a run: every setting (mapping, rule, parameters) from its params.json",
+    )
     p.add_argument(
         "--figures",
         action="store_true",
@@ -46,6 +56,11 @@ def register(sub: argparse._SubParsersAction) -> None:
             "decompose each joint's velocity into minimum-jerk submovements and prune those "
             "instead of bells; also writes submovements.csv"
         ),
+    )
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (none either when stderr is not a terminal)",
     )
     add_segment_options(p)
     p.set_defaults(func=_cmd_segment)
@@ -60,7 +75,12 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
     p.add_argument(
-        "--rule", default="lineage", help="pruning rule (lineage, paper, chain, peak_speed, none)"
+        "--rule",
+        default="lineage",
+        help=(
+            "pruning rule: lineage, paper, chain, peak_speed, none, or your own as "
+            "package.module:function"
+        ),
     )
     p.add_argument(
         "--rule-param",
@@ -120,9 +140,14 @@ def parse_rule_params(items: list[str]) -> dict[str, Any]:
 
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword arguments for :func:`kinelab.segment` from parsed command-line options."""
+    rule: Any = args.rule
+    if ":" in str(rule):  # a rule of one's own: package.module:function
+        from kinelab.reproduce import import_rule
+
+        rule = import_rule(str(rule))
     options: dict[str, Any] = {
         "model": args.joints,
-        "rule": args.rule,
+        "rule": rule,
         "cutoff": args.cutoff,
         "max_gap": args.max_gap,
         "edges": not args.no_edges,
@@ -193,10 +218,25 @@ def write_figures(
     return written
 
 
+def show_progress(args: argparse.Namespace) -> bool:
+    """Progress bars only on a terminal, and not with ``--no-progress`` (logs stay clean)."""
+    import sys
+
+    return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
 def _cmd_segment(args: argparse.Namespace) -> int:
-    path, out = Path(args.input), Path(args.out)
+    if args.params:  # repeat a recorded run
+        from kinelab.reproduce import options_from_params
+
+        recorded, options = options_from_params(args.params)
+        path = Path(args.input) if args.input else recorded
+    elif args.input:
+        path, options = Path(args.input), segment_options(args)
+    else:
+        raise KinelabError("segment needs an INPUT recording (or --params PARAMS_JSON)")
+    out = Path(args.out)
     check_output_folder(out, [path])
-    options = segment_options(args)
     from kinelab.pipeline import segment_file
 
     result = segment_file(path, out, options, args.format)
@@ -204,7 +244,7 @@ def _cmd_segment(args: argparse.Namespace) -> int:
     if result.submovements is not None:
         written.append(out / "submovements.csv")
     if args.figures:
-        written += write_figures(result, out)
+        written += write_figures(result, out, progress=show_progress(args))
     print(result.summary())
     print()
     print("wrote " + ", ".join(str(p) for p in written))
