@@ -303,14 +303,33 @@ def joint_centres_unchecked(
     >>> joint_centres_unchecked(ds).attrs["joint_model"]
     'markers'
     """
+    if isinstance(model, str) and model == "auto" and measurements is None:
+        from kinelab.joint_centres.props import auto_without_props  # props never become joints
+
+        return auto_without_props(ds, lambda d, m: _joint_centres_of(d, model=m))
+    return _joint_centres_of(ds, model=model, measurements=measurements)
+
+
+def _joint_centres_of(
+    ds: xr.Dataset,
+    *,
+    model: Any = "auto",
+    measurements: Mapping[str, float] | None = None,
+) -> xr.Dataset:
+    """:func:`joint_centres_unchecked` without the props detection."""
     labels = [str(m) for m in ds["marker"].values]
     resolve = label_resolver(labels)
     if isinstance(model, str) and model == "auto":
-        model = choose_model(ds, resolve)
-        if not isinstance(model, (str, dict)):  # a recognised marker set: .markersets
-            from kinelab.joint_centres.markersets import recognised_joint_centres
+        from kinelab.joint_centres.subjects import per_subject_joint_centres
 
-            return recognised_joint_centres(ds, model)
+        several = per_subject_joint_centres(ds)  # 2+ subjects: each on its own markers
+        if several is not None:
+            return several
+        model = choose_model(ds, resolve)
+    if hasattr(model, "virtual_markers"):  # a recognised marker set: .markersets
+        from kinelab.joint_centres.markersets import recognised_joint_centres
+
+        return recognised_joint_centres(ds, model)
     if isinstance(model, str) and model == PIG_NAME:
         return _plug_in_gait(ds, resolve, measurements)
     if measurements is not None:
