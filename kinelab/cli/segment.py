@@ -58,6 +58,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument(
+        "--events",
+        action="store_true",
+        help=(
+            "also write events.csv (start and end of each kept attention segment, with the "
+            "file's frame numbers) and, for a C3D input, events.c3d: a copy with these events"
+        ),
+    )
+    p.add_argument(
         "--no-progress",
         action="store_true",
         help="no progress bar (none either when stderr is not a terminal)",
@@ -243,6 +251,10 @@ def _cmd_segment(args: argparse.Namespace) -> int:
     written = [out / name for name in OUTPUT_FILES]
     if result.submovements is not None:
         written.append(out / "submovements.csv")
+    if args.events:
+        from kinelab.outputs import write_events
+
+        written += write_events(result, out, input=path)
     if args.figures:
         written += write_figures(result, out, progress=show_progress(args))
     print(result.summary())
