@@ -1,19 +1,26 @@
-"""kinelab.lsl: stream layout, dropped samples, the loopback configuration.
+"""kinelab.lsl: stream layout, dropped samples, the loopback configuration, live streams.
 
 The network rule of this project: traffic to 127.0.0.1 only, and no socket bound to any
-other address (0.0.0.0 included). liblsl binds every outlet's TCP data server and UDP time
-server to 0.0.0.0 whatever its configuration (its tcp_server.cpp / stream_outlet_impl.cpp
-have no setting for the bind address; measured with pylsl 1.18.6: ``0.0.0.0:16572`` TCP
-LISTEN and UDP, with the shipped lsl_loopback.cfg). So the live tests below, which would
-run an outlet and an inlet and check every socket, do not run liblsl here: they are
-skipped unless KINELAB_LSL_LIVE=1 is set on a machine where that is allowed.
+other address (0.0.0.0 included). liblsl keeps discovery on loopback with the shipped
+lsl_loopback.cfg, but binds every outlet's TCP data server and UDP time server to 0.0.0.0
+whatever its configuration (its tcp_server.cpp / stream_outlet_impl.cpp have no setting for
+the bind address; measured with pylsl 1.18.6). So the live tests below run both processes
+with ``tools/loopback_bind.c`` preloaded (compiled here into a temporary folder), which turns
+a bind to 0.0.0.0 into a bind to 127.0.0.1, and check every socket of both processes while
+they run. Without a C compiler or pylsl they are skipped, with the reason.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import re
+import shutil
 import subprocess
 import sys
+import threading
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,12 +28,46 @@ import pytest
 from kinelab import KinelabError
 from kinelab.lsl import LOOPBACK_CONFIG, channel_markers, frames_from_samples
 
-LIVE_REASON = (
-    "liblsl binds its TCP data server and UDP time server to 0.0.0.0 whatever lsl_api.cfg "
-    "says; the network rule allows sockets on 127.0.0.1 only, so liblsl is not run here "
-    "(set KINELAB_LSL_LIVE=1 where binding 0.0.0.0 is allowed)"
-)
-LIVE = os.environ.get("KINELAB_LSL_LIVE") == "1"
+ROOT = Path(__file__).resolve().parents[1]
+SHIM_SOURCE = ROOT / "tools" / "loopback_bind.c"
+
+
+@pytest.fixture(scope="module")
+def loopback_env(tmp_path_factory):
+    """The environment of a live LSL process: loopback config + the bind shim preloaded."""
+    pytest.importorskip("pylsl")
+    pytest.importorskip("psutil")
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the bind shim (LD_PRELOAD) is Linux-only")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler to build tools/loopback_bind.c (apt: gcc libc6-dev)")
+    lib = tmp_path_factory.mktemp("shim") / "loopback_bind.so"
+    built = subprocess.run(
+        [cc, "-shared", "-fPIC", "-O2", "-o", str(lib), str(SHIM_SOURCE), "-ldl"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert built.returncode == 0, built.stderr
+    return dict(os.environ, LSLAPICFG=str(LOOPBACK_CONFIG), LD_PRELOAD=str(lib))
+
+
+def _foreign_sockets(procs) -> list:
+    """Sockets of ``procs`` bound to, or talking to, anything but 127.0.0.1."""
+    import psutil
+
+    bad = []
+    for proc in procs:
+        try:
+            conns = psutil.Process(proc.pid).net_connections(kind="inet")
+        except (psutil.NoSuchProcess, psutil.ZombieProcess):
+            continue
+        for c in conns:
+            for addr in (c.laddr, c.raddr):
+                if addr and addr.ip != "127.0.0.1":
+                    bad.append((proc.pid, c))
+    return bad
 
 
 def test_channel_labels_give_markers():
@@ -93,47 +134,99 @@ def test_pylsl_is_imported_with_the_loopback_config_and_opens_no_socket():
     assert psutil  # imported for the subprocess's check
 
 
-@pytest.mark.skipif(not LIVE, reason=LIVE_REASON)
-def test_replay_and_stream_on_loopback_only(tmp_path):  # pragma: no cover - not run here
-    """Both ends for a bounded time; every socket of both processes on 127.0.0.1."""
-    import psutil
+def test_the_bind_shim_moves_wildcard_binds_to_loopback(loopback_env):
+    """A plain socket bound to 0.0.0.0 under the shim ends up on 127.0.0.1."""
+    code = (
+        "import socket\n"
+        "s = socket.socket(); s.bind(('0.0.0.0', 0)); s.listen()\n"
+        "u = socket.socket(type=socket.SOCK_DGRAM); u.bind(('', 0))\n"
+        "print(s.getsockname()[0], u.getsockname()[0])\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=loopback_env
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["127.0.0.1", "127.0.0.1"]
 
+
+def _reach_recording(tmp_path):
     from kinelab import save
     from kinelab.synthetic.reaches import Reach, reach_positions
 
-    ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0, duration=2.0)
+    reaches = [Reach(0.5, 0.6, (0.25, 0.0, 0.0)), Reach(1.6, 0.6, (-0.25, 0.0, 0.0))]
+    ds = reach_positions(reaches, rate=100.0, duration=2.5)
     rec = tmp_path / "reach.nc"
     save(ds, rec)
-    env = dict(os.environ, LSLAPICFG=str(LOOPBACK_CONFIG))
+    return rec
+
+
+def _lines(stream, into: list) -> threading.Thread:
+    """Collect a pipe's lines in a background thread (it ends with the pipe)."""
+
+    def read() -> None:
+        for line in stream:
+            into.append(line)
+
+    thread = threading.Thread(target=read, daemon=True)
+    thread.start()
+    return thread
+
+
+def _wait(condition, procs, bad: list, *, seconds: float) -> bool:
+    """Poll ``condition`` every 0.2 s for at most ``seconds``, checking sockets meanwhile."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        bad += _foreign_sockets(procs)
+        if condition():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def test_replay_and_stream_on_loopback_only(tmp_path, loopback_env):
+    """Both ends live for a bounded time, every socket on 127.0.0.1; a publisher that dies
+    and comes back is survived (its lost samples reported) and segmented again."""
+    rec = _reach_recording(tmp_path)
     cli = [sys.executable, "-m", "kinelab.cli"]
-    pub = subprocess.Popen([*cli, "replay", str(rec), "--lsl", "kl-test"], env=env)
+    publish = [*cli, "replay", str(rec), "--lsl", "kl-test", "--loop"]
+    pub = subprocess.Popen(publish, env=loopback_env, stderr=subprocess.DEVNULL)
     sub = subprocess.Popen(
-        [*cli, "stream", "--lsl", "kl-test", "--duration", "6", "--timeout", "3"],
-        env=env,
+        [*cli, "stream", "--lsl", "kl-test", "--duration", "90", "--timeout", "30"],
+        env=loopback_env,
         stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
     )
-    try:
-        bad = []
-        for _ in range(20):  # bounded: 20 looks, 0.2 s apart
-            for proc in (pub, sub):
-                try:
-                    conns = psutil.Process(proc.pid).net_connections(kind="inet")
-                except psutil.NoSuchProcess:
-                    continue
-                for c in conns:
-                    for addr in (c.laddr, c.raddr):
-                        if addr and addr.ip != "127.0.0.1":
-                            bad.append((proc.pid, c))
-            if sub.poll() is not None:
-                break
-            import time
+    procs = [pub, sub]
+    out: list[str] = []
+    err: list[str] = []
+    readers = [_lines(sub.stdout, out), _lines(sub.stderr, err)]
 
-            time.sleep(0.2)
-        out, _ = sub.communicate(timeout=30)
+    def peaks() -> int:
+        return sum('"type": "peak"' in line for line in out)
+
+    bad: list = []
+    try:
+        assert _wait(lambda: peaks() >= 2, procs, bad, seconds=60), "".join(err)
+        pub.kill()  # the publisher dies ...
+        pub.wait(timeout=10)
+        before = peaks()
+        time.sleep(1.0)
+        pub = subprocess.Popen(publish, env=loopback_env, stderr=subprocess.DEVNULL)
+        procs.append(pub)  # ... and comes back
+        assert _wait(lambda: peaks() >= before + 2, procs, bad, seconds=60), "".join(err)
     finally:
-        for proc in (pub, sub):
+        for proc in procs:
             if proc.poll() is None:
                 proc.kill()
+                proc.wait(timeout=10)
+        for reader in readers:
+            reader.join(timeout=10)
     assert not bad, bad
-    assert '"type": "peak"' in out
+    events = [json.loads(line) for line in out if line.strip()]
+    assert {"start", "peak", "end"} <= {e["type"] for e in events}
+    assert all(e["emitted_at"] >= e["time"] for e in events)
+    assert sub.returncode is not None and peaks() >= before + 2
+    # the second or more the dead publisher did not send is reported, as a gap or a restart
+    gaps = [int(n) for line in err for n in re.findall(r"(\d+) samples dropped", line)]
+    assert max(gaps, default=0) >= 100 or any("restarted" in line for line in err), err
