@@ -161,6 +161,50 @@ def test_recompute_sets_the_controls(player):
     assert player.result.params["rest_speed"] == pytest.approx(0.04)
 
 
+def test_auto_thresholds_show_as_auto_with_their_calibrated_median(player, result):
+    params = result.params
+    assert params["rest_speed"] == "auto" and params["min_distance"] == "auto"
+    for key in ("rest_speed", "min_distance"):
+        slider, box = getattr(player, key), getattr(player, f"{key}_auto")
+        median = float(np.median(list(params[f"{key}_by_joint"].values())))
+        assert box.value and slider.disabled
+        assert slider.value == pytest.approx(median, abs=1e-4)
+    assert "rest speed auto (0.0" in player.status.value and "m/s by joint)" in player.status.value
+    # a rule change keeps "auto": same thresholds as a fresh segment with that rule
+    player.rule.value = "none"
+    assert player.result.params["rest_speed"] == "auto"
+    fresh = kinelab.segment(result.joints, rule="none")
+    pd.testing.assert_frame_equal(player.result.bells, fresh.bells)
+    # unticking fixes the threshold at the value shown; ticking gives "auto" back
+    player.rest_speed_auto.value = False
+    assert not player.rest_speed.disabled
+    assert player.result.params["rest_speed"] == pytest.approx(player.rest_speed.value)
+    player.rest_speed_auto.value = True
+    assert player.result.params["rest_speed"] == "auto" and player.rest_speed.disabled
+    pd.testing.assert_frame_equal(player.result.bells, fresh.bells)
+    player.recompute(min_distance=0.03)
+    assert not player.min_distance_auto.value and player.result.params["min_distance"] == 0.03
+    player.recompute(min_distance="auto")
+    assert player.min_distance_auto.value and player.result.params["min_distance"] == "auto"
+
+
+def test_resegmentation_keeps_the_extrema_settings(recording):
+    paper = kinelab.segment(recording.positions, extrema="paper", rule="paper")
+    player = AttentionPlayer(paper)
+    assert not player.rest_speed_auto.value and player.rest_speed.value == 0.05
+    assert player.min_distance.value == 0.02
+    player.rule.value = "none"
+    new = player.result
+    assert new.params["extrema"] == paper.params["extrema"]
+    assert new.params["extrema"]["placement"] == "crossing"
+    assert (new.params["rest_speed"], new.params["min_distance"]) == (0.05, 0.02)
+    fresh = kinelab.segment(recording.positions, extrema="paper", rule="none")
+    pd.testing.assert_frame_equal(new.bells, fresh.bells)
+    # the default extrema would place the bells elsewhere: the settings mattered
+    default = kinelab.segment(recording.positions, rule="none")
+    assert not default.bells[["start", "end"]].equals(new.bells[["start", "end"]])
+
+
 def test_the_player_displays_as_one_widget_box(player):
     bundle = player._repr_mimebundle_()
     assert "application/vnd.jupyter.widget-view+json" in bundle

@@ -9,10 +9,14 @@ with research controls around it:
   playback speed 0.1–4×, loop, the timeline of kept bells (click one to jump) and a speed
   panel. Playback runs in the browser: no kernel call per frame.
 - **research** (ipywidgets): a pruning-rule dropdown fed by :func:`kinelab.pruning.rules`
-  and sliders for the speed filter's cut-off, the rest speed and the minimum distance.
-  Changing one re-runs :func:`kinelab.segmentation.segment` on the result's joints and
-  sends only what changed to the browser: the new bells (the ``bells`` trait), plus the
-  new speeds when the cut-off changed; the positions (``payload``) are sent once.
+  and sliders for the speed filter's cut-off, the rest speed and the minimum distance;
+  the two thresholds have an *auto* box (calibrated per joint, the pipeline's default):
+  while it is ticked the slider is greyed and shows the median calibrated value.
+  Changing one re-runs :func:`kinelab.segmentation.segment` on the result's joints, with
+  every other setting of the result (extrema settings, level, gaps, edges, rule
+  parameters), and sends only what changed to the browser: the new bells (the ``bells``
+  trait), plus the new speeds when the cut-off changed; the positions (``payload``) are
+  sent once.
 
 Headless (e.g. under ``nbval``) the widgets display as text and can be driven from code.
 ipywidgets and anywidget are imported here only: ``import kinelab`` does not import them.
@@ -93,7 +97,12 @@ class AttentionPlayer:
     viewer : anywidget.AnyWidget
         The WebGL viewer (:func:`viewer_widget_class`), kept for the player's lifetime.
     rule, cutoff, rest_speed, min_distance : ipywidgets widgets
-        Research controls (rule name; Hz; m/s; m).
+        Research controls (rule name; Hz; m/s; m). Setting ``rest_speed.value`` or
+        ``min_distance.value`` fixes that threshold (its *auto* box is unticked).
+    rest_speed_auto, min_distance_auto : ipywidgets.Checkbox
+        Ticked: the threshold is ``"auto"`` (calibrated per joint,
+        :func:`kinelab.extrema.calibrate_rest`); the slider then shows the median of the
+        calibrated values and is disabled.
     status : ipywidgets.HTML
         Bells found/kept, or the one-line error of a failed re-segmentation.
     widget : ipywidgets.VBox
@@ -105,8 +114,10 @@ class AttentionPlayer:
     Notes
     -----
     Re-segmentation calls ``segment(result.joints, rule=..., cutoff=..., max_gap=...,
-    rest_speed=..., min_distance=..., edges=..., **rule_params)`` with the result's own
-    ``max_gap`` and ``edges``; the rule parameters kept are those of the previous rule
+    rest_speed=..., min_distance=..., edges=..., extrema=..., level=..., **rule_params)``
+    with the result's own ``max_gap``, ``edges``, ``level`` and extrema settings
+    (``params["extrema"]``: placement, merge, prominence, pause), so a result of
+    ``extrema="paper"`` stays one; the rule parameters kept are those of the previous rule
     that the new rule accepts (e.g. ``min_overlap``), the others take the new rule's
     defaults. A failed re-segmentation (e.g. a user rule raising) leaves the current result
     in place and reports the error in :attr:`status`.
@@ -123,6 +134,11 @@ class AttentionPlayer:
     >>> player.rule.value = "none"               # keep every bell: re-segments
     >>> player.result.params["rule"], player.sent
     ('none', {'payload': 0, 'bells': 1, 'speed': 0})
+    >>> player.rest_speed_auto.value, player.rest_speed.disabled  # the default: "auto"
+    (True, True)
+    >>> player.rest_speed.value = 0.05           # a fixed threshold: re-segments
+    >>> player.result.params["rest_speed"], player.rest_speed_auto.value
+    (0.05, False)
     """
 
     def __init__(
@@ -184,29 +200,41 @@ class AttentionPlayer:
         self._settings: dict[str, Any] = {
             "rule": current_rule,
             "cutoff": _number(params.get("cutoff")),
-            "rest_speed": _number(params.get("rest_speed")),
-            "min_distance": _number(params.get("min_distance")),
+            "rest_speed": _threshold(params.get("rest_speed")),
+            "min_distance": _threshold(params.get("min_distance")),
         }
         top_cutoff = max(1.0, math.floor(0.45 * rate * 2) / 2)
         self.cutoff = _slider(
             widgets, "cutoff (Hz)", self._settings["cutoff"], 6.0, 1.0, min(20.0, top_cutoff),
             0.5, ".1f", style,
         )  # fmt: skip
+        # the thresholds: a slider (m/s, m) and an "auto" box; "auto" shows the median of the
+        # values calibrated per joint, greyed
         self.rest_speed = _slider(
-            widgets, "rest speed (m/s)", self._settings["rest_speed"], 0.05, 0.0, 0.2, 0.005,
-            ".3f", style,
+            widgets, "rest speed (m/s)", _shown(self._settings["rest_speed"], params,
+            "rest_speed", 0.05), 0.05, 0.0, 0.2, 0.005, ".3f", style,
         )  # fmt: skip
         self.min_distance = _slider(
-            widgets, "min distance (m)", self._settings["min_distance"], 0.02, 0.0, 0.1, 0.005,
-            ".3f", style,
+            widgets, "min distance (m)", _shown(self._settings["min_distance"], params,
+            "min_distance", 0.02), 0.02, 0.0, 0.1, 0.005, ".3f", style,
         )  # fmt: skip
+        self.rest_speed_auto = _auto_box(widgets, "rest speed")
+        self.min_distance_auto = _auto_box(widgets, "min distance")
+        self._sync_controls(self._settings)
         self.status = widgets.HTML()
-        for control in (self.rule, self.cutoff, self.rest_speed, self.min_distance):
+        for control in (
+            self.rule, self.cutoff, self.rest_speed, self.min_distance,
+            self.rest_speed_auto, self.min_distance_auto,
+        ):  # fmt: skip
             control.observe(self._on_setting, names="value")
         research = widgets.HBox(
-            [self.rule, self.cutoff, self.rest_speed, self.min_distance],
+            [
+                self.rule, self.cutoff,
+                widgets.HBox([self.rest_speed, self.rest_speed_auto]),
+                widgets.HBox([self.min_distance, self.min_distance_auto]),
+            ],
             layout=widgets.Layout(flex_flow="row wrap"),
-        )
+        )  # fmt: skip
         self.widget = widgets.VBox([self.viewer, research, self.status])
         self._report()
 
@@ -263,10 +291,10 @@ class AttentionPlayer:
             A registered pruning rule (:func:`kinelab.pruning.rules`).
         cutoff : float, optional
             Cut-off of the speed filter, Hz.
-        rest_speed : float, optional
-            Rest speed, m/s.
-        min_distance : float, optional
-            Minimum distance of a sub-movement, m.
+        rest_speed : float or "auto", optional
+            Rest speed, m/s (``"auto"``: calibrated per joint).
+        min_distance : float or "auto", optional
+            Minimum distance of a sub-movement, m (``"auto"``: calibrated per joint).
 
         Returns
         -------
@@ -296,7 +324,8 @@ class AttentionPlayer:
         text = (
             f"rule <b>{_escape(str(params.get('rule')))}</b>: {len(bells)} bells found, "
             f"{kept} kept (cutoff {params.get('cutoff')} Hz, rest speed "
-            f"{params.get('rest_speed')} m/s, min distance {params.get('min_distance')} m)"
+            f"{_threshold_text(params, 'rest_speed', 'm/s')}, min distance "
+            f"{_threshold_text(params, 'min_distance', 'm')})"
         )
         if error:
             text = f"<span style='color:#b00'>not re-segmented: {_escape(error)}</span><br>{text}"
@@ -311,6 +340,12 @@ class AttentionPlayer:
             for key in ("cutoff", "rest_speed", "min_distance"):
                 control = getattr(self, key)
                 value = settings[key]
+                auto = getattr(self, f"{key}_auto", None)
+                if auto is not None:
+                    auto.value = value == "auto"
+                    control.disabled = value == "auto"
+                    if value == "auto":
+                        value = _shown("auto", self.result.params, key, control.value)
                 if value is not None:
                     control.max = max(control.max, value)
                     control.min = min(control.min, value)
@@ -329,11 +364,12 @@ class AttentionPlayer:
         try:
             accepted = rule_parameters(settings["rule"])
             rule_params = {k: v for k, v in previous.items() if k in accepted}
+            extrema = {k: v for k, v in dict(params.get("extrema") or {}).items() if v is not None}
             new = segment(
                 old.joints, rule=settings["rule"], cutoff=settings["cutoff"],
                 max_gap=params.get("max_gap", 0.1), rest_speed=settings["rest_speed"],
                 min_distance=settings["min_distance"], edges=bool(params.get("edges", True)),
-                **rule_params,
+                extrema=extrema, level=str(params.get("level", "bells")), **rule_params,
             )  # fmt: skip
         except Exception as error:  # noqa: BLE001 - a user's rule may raise anything
             self._sync_controls(self._settings)
@@ -342,6 +378,7 @@ class AttentionPlayer:
         speed_changed = settings["cutoff"] != self._settings["cutoff"]
         self._settings = settings
         self.result = new
+        self._sync_controls(settings)  # "auto" thresholds show the new calibrated values
         if speed_changed:
             self.viewer.speed = speed_payload(new, self._names, self._frames)
         self.viewer.bells = bells_payload(new, self._names, *self._window)
@@ -355,7 +392,9 @@ class AttentionPlayer:
         owner = change["owner"]
         for key in ("rule", "cutoff", "rest_speed", "min_distance"):
             if owner is getattr(self, key):
-                settings[key] = change["new"]
+                settings[key] = change["new"]  # a threshold set by hand is fixed
+            elif owner is getattr(self, f"{key}_auto", None):
+                settings[key] = "auto" if change["new"] else getattr(self, key).value
         self._resegment(settings)
 
 
@@ -366,6 +405,43 @@ def _number(value: Any) -> float | None:
     except (TypeError, ValueError):
         return None
     return f if math.isfinite(f) else None
+
+
+def _threshold(value: Any) -> float | str | None:
+    """A threshold of ``params``: ``"auto"``, a finite float, or None (the default)."""
+    return "auto" if value == "auto" else _number(value)
+
+
+def _shown(value: Any, params: dict[str, Any], key: str, fallback: float) -> float:
+    """The number a threshold's slider shows.
+
+    The value itself, or for ``"auto"`` the median of the values calibrated per joint
+    (``params[key + "_by_joint"]``).
+    """
+    if value != "auto":
+        return fallback if value is None else float(value)
+    used = [_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values()]
+    used = [v for v in used if v is not None]
+    return round(float(np.median(used)), 4) if used else fallback
+
+
+def _threshold_text(params: dict[str, Any], key: str, unit: str) -> str:
+    value = params.get(key)
+    if value != "auto":
+        return f"{value} {unit}"
+    used = [_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values()]
+    used = [v for v in used if v is not None]
+    if not used:
+        return "auto"
+    return f"auto ({min(used):.3f}–{max(used):.3f} {unit} by joint)"
+
+
+def _auto_box(widgets: Any, what: str) -> Any:
+    return widgets.Checkbox(
+        value=False, description="auto", indent=False,
+        tooltip=f"{what}: calibrated per joint (the slider shows their median)",
+        layout=widgets.Layout(width="70px"),
+    )  # fmt: skip
 
 
 def _slider(
