@@ -15,7 +15,13 @@ import numpy as np
 import xarray as xr
 
 from kinelab.errors import KinelabWarning
-from kinelab.joint_centres import MARKERS_NAME, choose_model, joint_centres, label_resolver
+from kinelab.joint_centres import (
+    MARKERS_NAME,
+    choose_model,
+    joint_centres,
+    label_resolver,
+    skipped_joints_unreported,
+)
 from kinelab.model.contracts import is_dask, raise_if_inf
 from kinelab.speed import speed_unchecked
 
@@ -24,9 +30,7 @@ __all__ = ["joints_and_speed"]
 
 def _group_joints(sub: xr.Dataset, model: Any, names: list[str]) -> xr.Dataset:
     """Joint centres ``names`` from the in-memory markers ``sub`` they need."""
-    with warnings.catch_warnings():
-        # joints the markers of this group cannot make are reported once, by the probe
-        warnings.simplefilter("ignore", KinelabWarning)
+    with skipped_joints_unreported():  # the probe reported them, once
         joints = joint_centres(sub, model=model)
     return joints.sel(marker=names)
 

@@ -33,11 +33,13 @@ Labels are matched exactly; a label written ``"Subject:Marker"`` also answers to
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextvars import ContextVar
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -67,7 +69,39 @@ __all__ = [
     "PIG_EDGES",
     "MARKERS_NAME",
     "PIG_NAME",
+    "skipped_joints_unreported",
 ]
+
+#: True inside :func:`skipped_joints_unreported`; a context variable, so it holds for the
+#: thread (or dask task) that set it only, unlike a warnings filter, which is process-wide.
+_SKIPPED_UNREPORTED: ContextVar[bool] = ContextVar("kinelab_skipped_unreported", default=False)
+
+
+@contextlib.contextmanager
+def skipped_joints_unreported() -> Iterator[None]:
+    """Do not warn about joints skipped for missing markers, in this thread only.
+
+    The chunked path computes joint centres group by group in dask's worker threads, each
+    group from the few markers it needs, so every group "skips" the others' joints; the
+    skipped joints are reported once, by the probe. ``warnings.catch_warnings`` cannot do
+    this: it changes the process-wide filters, and threads leaving it restore each other's.
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.dancer import synthetic_dancer
+    >>> ds = synthetic_dancer(duration=1.0).positions
+    >>> few = ds.sel(marker=["RSHO", "RELB", "RWRA", "RWRB", "C7", "CLAV", "STRN", "T10"])
+    >>> with skipped_joints_unreported():
+    ...     joints = joint_centres(few, model="plug-in-gait")
+    >>> "RElbow" in joints["marker"].values
+    True
+    """
+    token = _SKIPPED_UNREPORTED.set(True)
+    try:
+        yield
+    finally:
+        _SKIPPED_UNREPORTED.reset(token)
+
 
 #: Default Plug-in Gait subject measurements in mm (typical adult values). Override any of
 #: them with ``joint_centres(ds, model="plug-in-gait", measurements={...})``.
@@ -1065,7 +1099,7 @@ def _report(
             needed_for=f"any joint of the {model!r} joint model",
             source=str(ds.attrs.get("source") or ""),
         )
-    if skipped:
+    if skipped and not _SKIPPED_UNREPORTED.get():
         listed = "; ".join(f"{joint} (missing {', '.join(ms)})" for joint, ms in skipped)
         warnings.warn(
             f"{_where(ds)}{model}: skipped {len(skipped)} joint(s): {listed}",

@@ -48,7 +48,12 @@ import numpy as np
 import xarray as xr
 
 from kinelab.errors import KinelabError, KinelabWarning, MissingMarkersError
-from kinelab.joint_centres import PIG_EDGES, joint_centres, joint_models
+from kinelab.joint_centres import (
+    PIG_EDGES,
+    joint_centres,
+    joint_models,
+    skipped_joints_unreported,
+)
 from kinelab.model.positions import make_positions
 
 __all__ = ["recognise", "Recognition", "LabelMatch", "aliases", "describe_recognition"]
@@ -577,8 +582,7 @@ def recognised_joint_centres(ds: xr.Dataset, recognition: Recognition, /) -> xr.
         names = list(points)
         data = np.stack([points[n] for n in names], axis=1)
         vds = make_positions(data, names, float(ds.attrs["rate"]), units=str(ds.attrs["units"]))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", KinelabWarning)
+        with skipped_joints_unreported():  # thread-safe, unlike catch_warnings
             try:
                 pig = joint_centres(vds, model="plug-in-gait")
             except MissingMarkersError:  # a chunk of joints without a Plug-in Gait one
@@ -636,9 +640,12 @@ def _virtual_point(values: np.ndarray, columns: list[int], labels: list[str]) ->
         return values[:, columns[0], :]
     block = values[:, columns, :]
     if len({re.sub(r"_\d+$", "", label) for label in labels}) == 1:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # frames with no piece: NaN
-            return np.nanmean(block, axis=1)
+        present = np.isfinite(block)
+        total = np.where(present, block, 0.0).sum(axis=1)
+        count = present.sum(axis=1)
+        out = np.full(total.shape, np.nan)
+        np.divide(total, count, out=out, where=count > 0)  # frames with no piece: NaN
+        return out
     return block.mean(axis=1)
 
 
