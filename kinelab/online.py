@@ -1078,6 +1078,13 @@ class OnlineSegmenter:
             now = self._now
             items = list(open_bells.items())
             travelled: dict[tuple[int, int], float] = {}
+            since: dict[tuple[int, float], float] = {}  # each (joint, time) once per frame
+
+            def travel(j: int, t: float) -> float:
+                if (j, t) not in since:
+                    since[j, t] = self._since(j, t)
+                return since[j, t]
+
             for a in range(len(items)):
                 for b in range(a + 1, len(items)):
                     (ja, ba), (jb, bb) = items[a], items[b]
@@ -1088,8 +1095,8 @@ class OnlineSegmenter:
                     shorter = min(ea - ba.start_time, eb - bb.start_time)
                     if overlap <= 0 or overlap < self.min_overlap * shorter:
                         continue
-                    da = self._since(ja, t_ov)
-                    db = self._since(jb, t_ov)
+                    da = travel(ja, t_ov)
+                    db = travel(jb, t_ov)
                     travelled[(ja, jb)] = da - db
             lost: dict[int, tuple[float, int]] = {}
             for (ja, jb), diff in travelled.items():
@@ -1118,13 +1125,28 @@ class OnlineSegmenter:
             )
 
     def _since(self, j: int, t: float) -> float:
-        """Distance joint ``j`` travelled since time ``t`` (s), m (from its history)."""
-        n = int(self._n[j])
-        tw, _, cw, _ = self._window(j, n - self._H + 1, n - 1)
-        k = int(np.searchsorted(tw, t + self.delay))
-        k = min(max(k, 0), tw.size - 1)
-        c0 = cw[k] if np.isfinite(cw[k]) else 0.0
-        return float(self._cum[j] - c0)
+        """Distance joint ``j`` travelled since time ``t`` (s), m (from its history).
+
+        The ring holds the joint's last ``H - 1`` samples in time order from position
+        ``first % H`` on, wrapping once: two binary searches on views of its column find
+        ``t`` without copying the history (this runs for every pair of open bells, every
+        frame).
+        """
+        n, H = int(self._n[j]), self._H
+        first = max(n - H + 1, 0)
+        size = n - first
+        if size <= 0:
+            return float(self._cum[j])
+        target = t + self.delay
+        times = self._hist_t[:, j]
+        a = first % H
+        head = min(size, H - a)
+        k = int(np.searchsorted(times[a : a + head], target))
+        if k == head and size > head:
+            k += int(np.searchsorted(times[: size - head], target))
+        k = min(max(k, 0), size - 1)
+        c0 = self._hist_c[(first + k) % H, j]
+        return float(self._cum[j] - (c0 if np.isfinite(c0) else 0.0))
 
 
 def _first(mask: np.ndarray) -> int:
