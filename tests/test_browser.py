@@ -253,6 +253,80 @@ def test_removed_bells_are_drawn_in_the_scene_on_demand(browser, two_minutes):
     assert p.errors == []
 
 
+def test_a_second_subject_in_its_colour_and_props_faint(browser, tmp_path):
+    import warnings
+
+    from PIL import Image
+
+    from tests import markerset_files as mf
+
+    a, b = mf.dancer(seed=5, duration=6.0), mf.dancer(seed=6, duration=6.0)
+    ds = mf.with_props(mf.two_subjects(a, b, sync=False), sync=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kinelab.KinelabWarning)  # "left out of the joints"
+        result = kinelab.segment(ds)
+    path = tmp_path / "two players.html"
+    kinelab.export_animation(result, path, autoplay=False, markers=ds)
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        page.evaluate("window.kinelabViewer.labelLayer.style.visibility = 'hidden'")
+        png = page.locator(".klv-stage canvas").screenshot()
+        rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+        state = page.evaluate(
+            """() => {
+              const v = window.kinelabViewer, d = v.data, m = v.jointMesh;
+              const c = m.instanceColor.array, e = m.instanceMatrix.array;
+              const scale = (j) => Math.hypot(e[16 * j], e[16 * j + 1], e[16 * j + 2]);
+              const colour = (j) => [c[3 * j], c[3 * j + 1], c[3 * j + 2]];
+              const bones = v.boneMesh.instanceColor.array;
+              const bone = (k) => Array.from(bones.slice(3 * k, 3 * k + 3));
+              const first = d.edges.findIndex(([x]) => d.subject[x] === 0);
+              const second = d.edges.findIndex(([x]) => d.subject[x] === 1);
+              const props = d.joints.map((n, j) => j).filter((j) => d.prop[j]);
+              const r = v.canvas.getBoundingClientRect();
+              const onScreen = props.map((j) => {
+                const n = v.n, P = v.positions, i = v.frame();
+                const q = v._v.set(P[3 * j * n + i], P[(3 * j + 1) * n + i], P[(3 * j + 2) * n + i])
+                  .project(v.camera);
+                return [((q.x + 1) / 2) * r.width, ((1 - q.y) / 2) * r.height];
+              });
+              const body = d.joints.findIndex((n, j) => !d.prop[j] && !v.activeJoints.includes(j));
+              return {subjects: d.subjects, props: props.map((j) => d.joints[j]),
+                      propColour: colour(props[0]), propScale: scale(props[0]),
+                      bodyScale: scale(body), first: bone(first), second: bone(second),
+                      onScreen};
+            }"""
+        )
+        # hide the props (the last joints) and look at the same picture again
+        page.evaluate(
+            "(() => { const v = window.kinelabViewer; v.draw(); "
+            "v.jointMesh.count = v.J - v.data.prop.filter(Boolean).length; "
+            "v.renderer.render(v.scene, v.camera); })()"
+        )
+        without = p.canvas()
+    finally:
+        p.close()
+    assert state["subjects"] == ["Derrick", "Anna"]
+    assert state["props"] == ["Stick1", "Stick2"]
+    srgb = np.array([0x17, 0x64, 0xAB]) / 255.0
+    blue = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)  # three.js
+    assert np.allclose(state["second"], blue, atol=0.01)  # Anna's bones in her colour
+    assert not np.allclose(state["first"], blue, atol=0.2)
+    # her colour is on screen: bluish pixels (blue well above red; Derrick's are grey)
+    bluish = (rgb[..., 2] - rgb[..., 0] > 80) & (rgb[..., 2] > 120)
+    assert bluish.sum() > 100, bluish.sum()
+    # props: light grey (linear 0.5 is sRGB #bcbcbc), smaller than the body's joints, and
+    # drawn where they are (the picture there changes when they are hidden)
+    assert min(state["propColour"]) > 0.5 and state["propScale"] < state["bodyScale"]
+    grey = _pixels(png)
+    for x, y in state["onScreen"]:
+        xi, yi = int(round(x)), int(round(y))
+        patch = (slice(max(0, yi - 3), yi + 4), slice(max(0, xi - 3), xi + 4))
+        assert np.abs(grey[patch] - without[patch]).max() > 10, (x, y)
+    assert p.errors == []
+
+
 def test_hostile_labels_stay_text(browser, tmp_path):
     rec = kinelab.synthetic_dancer(duration=3.0, seed=5)
     ds = rec.positions

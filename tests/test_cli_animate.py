@@ -57,3 +57,21 @@ def test_animate_refuses_unknown_suffix_and_its_own_input(short_recording, tmp_p
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "a.avi" in err[0] and "input file" in err[1]
     assert kinelab.load(short_recording).sizes["time"] == 400
+
+
+def test_animate_html_draws_the_props_left_out_of_the_joints(tmp_path, capsys):
+    import json
+
+    from tests import markerset_files as mf
+
+    path = kinelab.save(
+        mf.with_props(mf.dancer(seed=7, duration=3.0).positions), tmp_path / "p.c3d"
+    )
+    out = tmp_path / "props.html"
+    assert main(["animate", str(path), "--out", str(out), "--no-progress"]) == 0
+    assert "Stick1" in capsys.readouterr().err  # left out of the joints, said so
+    text = out.read_text(encoding="utf-8")
+    data = json.loads(text.split('id="kinelab-viewer-data">', 1)[1].split("</script>", 1)[0])
+    props = [j for j, prop in enumerate(data["prop"]) if prop]
+    assert {data["joints"][j] for j in props} == {"Stick1", "Stick2", "Sync"}
+    assert not set(props) & set(data["bells"]["joint"])  # drawn, never an attention point

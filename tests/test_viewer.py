@@ -202,3 +202,39 @@ def test_the_bundle_is_package_data_and_ignored_by_git():
     assert "/kinelab/viz/static/viewer.js" in (root / ".gitignore").read_text().splitlines()
     lock = (root / "js" / "package-lock.json").read_text()
     assert '"node_modules/three"' in lock and '"node_modules/esbuild"' in lock
+
+
+def test_markers_left_out_of_the_joints_are_shown_as_props():
+    import warnings
+
+    from tests import markerset_files as mf
+
+    a, b = mf.dancer(seed=5, duration=4.0), mf.dancer(seed=6, duration=4.0)
+    one = mf.with_props(a.positions)
+    two = mf.with_props(mf.two_subjects(a, b), sync=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kinelab.KinelabWarning)  # "left out of the joints"
+        seg_one, seg_two = kinelab.segment(one), kinelab.segment(two)
+    left_out = ["Stick1", "Stick2", "Sync"]
+    p = viewer_payload(seg_one, markers=one)
+    assert p["joints"] == seg_one.joint_names + left_out
+    assert p["prop"] == [False] * 20 + [True] * 3 and p["subjects"] == [""]
+    assert all(i < 20 and j < 20 for i, j in p["edges"]) and len(p["edges"]) == 19
+    assert all(j < 20 for j in p["bells"]["joint"])
+    xyz = decode_channels(p["positions"]).reshape(23, 3, -1)
+    pos = seg_one.joints["position"].transpose("time", "marker", "axis").values / 1000.0
+    matrix, _ = display_frame(seg_one.joint_names, pos)
+    stick = one["position"].sel(marker="Stick1").values / 1000.0 @ matrix.T
+    assert np.nanmax(np.abs(xyz[20].T - stick)) <= POSITION_STEP / 2 + 1e-9
+    speed = decode_channels(p["speed"])
+    assert np.isnan(speed[20:]).all() and np.isfinite(speed[:20]).mean() > 0.9
+    assert viewer_payload(seg_one)["joints"] == seg_one.joint_names  # without markers: none
+    # two subjects: the markers of no subject's group (the stick) are props of no subject
+    q = viewer_payload(seg_two, markers=two)
+    assert q["subjects"] == ["Derrick", "Anna"] and len(set(q["subject_colours"])) == 2
+    assert q["joints"][40:] == ["Sync", "Stick1", "Stick2"] and q["subject"][40:] == [-1] * 3
+    assert q["subject"][:40] == [0] * 20 + [1] * 20 and q["prop"].count(True) == 3
+    with pytest.raises(KinelabError, match="frames"):
+        viewer_payload(seg_one, markers=one.isel(time=slice(0, 100)))
+    with pytest.raises(KinelabError, match="position dataset"):
+        viewer_payload(seg_one, markers=seg_one.bells)

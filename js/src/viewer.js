@@ -933,7 +933,7 @@ export class Viewer {
     this.removedJoints = removed;
     if (this.hovered >= 0) {
       const s = this.speed[this.hovered * n + i];
-      this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
+      this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 && d.subject[this.hovered] >= 0 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
       this.tip.style.display = "block";
       this.tip.style.left = `${this._tipAt[0] + 12}px`;
       this.tip.style.top = `${this._tipAt[1] + 8}px`;

@@ -60,6 +60,8 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         raise OutputError(f"{str(out)!r}: folder {str(out.parent)!r} does not exist")
     ds = load(path, **({"format": args.format} if args.format else {}))
     result = segment(ds, **segment_options(args))
+    # the HTML viewer also draws the markers left out of the joints (props), faint
+    extra = {"markers": ds} if out.suffix.lower() in (".html", ".htm") else {}
     written = export_animation(
         result,
         out,
@@ -69,6 +71,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         view=_view(args.view),
         start=args.start,
         stop=args.stop,
+        **extra,
     )
     print(f"wrote {written} ({written.stat().st_size / 1e6:.1f} MB)")
     return 0

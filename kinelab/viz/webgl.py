@@ -315,6 +315,7 @@ def viewer_payload(
     props: Iterable[str] | None = None,
     autoplay: bool = False,
     step: float = POSITION_STEP,
+    markers: Any = None,
 ) -> dict[str, Any]:
     """Everything the WebGL viewer shows, as one JSON-serialisable dict.
 
@@ -340,6 +341,11 @@ def viewer_payload(
         Start playing when the page opens.
     step : float, default :data:`POSITION_STEP`
         Quantisation step of the positions, m (larger for ranges over 32 m).
+    markers : xarray.Dataset, optional
+        The marker positions ``result`` was segmented from. The markers the pipeline left
+        out of the joints (``result.params["excluded_markers"]``: props, sync and reference
+        markers) are then shown too, as props:
+        faint, without bones, bells or speed. It must have the result's frames.
 
     Returns
     -------
@@ -389,7 +395,12 @@ def viewer_payload(
     frames = _frames(result, start, stop)
     pos = np.asarray(joints["position"].transpose("time", "marker", "axis").values, float)
     pos = pos * _UNITS_TO_METRES[units]
-    matrix, axes = display_frame(names, pos)
+    matrix, axes = display_frame(names, pos)  # the front from the body's joints only
+    left_out = _left_out(result, markers, pos.shape[0])
+    body_names = list(names)
+    if left_out:
+        names = names + list(left_out)
+        pos = np.concatenate([pos, np.stack(list(left_out.values()), axis=1)], axis=1)
     display = (pos @ matrix.T)[frames]
     views = {
         name: [round(float(v), 3) for v in view_angles(name, names, display)] for name in named
@@ -397,13 +408,16 @@ def viewer_payload(
     if not isinstance(view, str):
         views["custom"] = [round(float(v), 3) for v in view_angles(view, names, display)]
         view = "custom"
-    subject, subjects, prop = _subjects(names, dict(joints.attrs))
+    subject, subjects, prop = _subjects(body_names, dict(joints.attrs))
+    index_of = {name: k for k, name in enumerate(subjects)}
+    subject += [index_of.get(_prefix(m), -1) for m in left_out]  # -1: of no subject
+    prop += [True] * len(left_out)
     if props is not None:
         wanted = {str(p) for p in ([props] if isinstance(props, str) else props)}
         unknown = sorted(wanted - set(names))
         if unknown:
             raise KinelabError(f"props {unknown} are not joints of this result")
-        prop = [n in wanted for n in names]
+        prop = [n in wanted or n in left_out for n in names]
     body = np.asarray([not p for p in prop]) if not all(prop) else np.ones(len(names), bool)
     with np.errstate(invalid="ignore"), _quiet():
         centre = np.nanmean(display[:, body], axis=1)
@@ -427,6 +441,12 @@ def viewer_payload(
         rate = 1.0 / float(np.median(np.diff(times))) if times.size > 1 else 1.0
     source = str(result.params.get("source") or joints.attrs.get("source") or "")
     channels = np.transpose(display, (1, 2, 0)).reshape(len(names) * 3, -1)
+    speed = speed_payload(result, body_names, frames)
+    if left_out:  # no speed for what is not a joint
+        speed = _encode_channels(
+            np.vstack([decode_channels(speed), np.full((len(left_out), display.shape[0]), np.nan)]),
+            SPEED_STEP,
+        )
     return {
         "format": "kinelab-viewer",
         "version": 1,
@@ -445,7 +465,7 @@ def viewer_payload(
         "colours": [_hex(colours[n]) for n in names],
         "edges": edges,
         "positions": _encode_channels(channels, step),
-        "speed": speed_payload(result, names, frames),
+        "speed": speed,
         "bells": bells_payload(
             result, names, float(times[frames.start]), float(times[frames.stop - 1])
         ),
@@ -458,6 +478,45 @@ def viewer_payload(
         "follow": bool(follow),
         "autoplay": bool(autoplay),
     }
+
+
+def _prefix(label: str) -> str:
+    return label.split(":", 1)[0].strip() if ":" in label else ""
+
+
+def _left_out(result: Any, markers: Any, n: int) -> dict[str, np.ndarray]:
+    """Positions (time, axis) in m of the markers the pipeline left out of the joints.
+
+    Those of ``params["excluded_markers"]`` (props found by ``find_props``), and with
+    subject-prefixed joints (``SUBJECT:JOINT``) the markers of no subject's prefix group,
+    which :func:`kinelab.joint_centres` leaves out of every subject's joints.
+    """
+    if markers is None:
+        return {}
+    position = getattr(markers, "data_vars", {}).get("position")
+    if position is None or "marker" not in position.dims:
+        raise KinelabError("markers must be a kinelab position dataset (kinelab.load)")
+    source = str(markers.attrs.get("source") or "markers")
+    units = str(markers.attrs.get("units", "m"))
+    if units not in _UNITS_TO_METRES:
+        raise KinelabError(f"{source!r}: unknown units {units!r}")
+    if position.sizes.get("time") != n:
+        raise KinelabError(
+            f"{source!r}: {position.sizes.get('time')} frames, the result has {n}: "
+            "pass the positions the result was segmented from"
+        )
+    labels = [str(m) for m in markers["marker"].values]
+    joints = set(_names(result))
+    excluded = [str(e).split("=", 1)[0] for e in result.params.get("excluded_markers", ())]
+    subjects = {_prefix(j) for j in joints}
+    if "" not in subjects:  # several subjects: a marker of no subject's group belongs to no body
+        excluded += [m for m in labels if _prefix(m) not in subjects]
+    chosen = [m for m in dict.fromkeys(excluded) if m in labels and m not in joints]
+    if not chosen:
+        return {}
+    values = position.transpose("time", "marker", "axis").sel(marker=chosen).values
+    values = np.asarray(values, dtype=float) * _UNITS_TO_METRES[units]
+    return {m: values[:, k] for k, m in enumerate(chosen)}
 
 
 class _quiet:
