@@ -74,6 +74,14 @@ SUMMARY_COLUMNS = (
 )
 
 _OUTPUTS = ("segments.csv", "params.json")
+#: Extra outputs of ``figures=True`` and ``events=True`` (removed with the others).
+_EXTRA_OUTPUTS = (
+    "speed_bells.png",
+    "timeline.png",
+    "animation.html",
+    "events.csv",
+    "events.c3d",
+)
 _GLOB_CHARS = frozenset("*?[")
 
 
@@ -291,19 +299,29 @@ def _plain_json(value: Any) -> Any:
     return json.loads(json.dumps(jsonable(value), sort_keys=True))
 
 
-def _options_key(options: dict[str, Any], read_format: str | None) -> dict[str, Any]:
+def _options_key(
+    options: dict[str, Any],
+    read_format: str | None,
+    *,
+    figures: bool = False,
+    events: bool = False,
+) -> dict[str, Any]:
     from kinelab._version import __version__
 
     model = options.get("model")
     model_file = None
     if isinstance(model, (str, os.PathLike)) and Path(model).is_file():
         model_file = _stamp(Path(model))  # a JSON mapping: its edits count as new options
-    return {
+    key = {
         "options": _plain_json(_full_options(options)),
         "read_format": read_format,
         "model_file": model_file,
         "kinelab_version": str(__version__),
     }
+    extra = [name for name, on in (("events", events), ("figures", figures)) if on]
+    if extra:  # absent when none: older records stay up to date for plain runs
+        key["extra_outputs"] = extra
+    return key
 
 
 def _up_to_date(item: BatchInput, folder: Path, key: dict[str, Any]) -> dict[str, Any] | None:
@@ -326,11 +344,11 @@ def _up_to_date(item: BatchInput, folder: Path, key: dict[str, Any]) -> dict[str
 
 def _clear_outputs(folder: Path) -> None:
     """Remove a folder's outputs, params.json first, and temporary files of killed runs."""
-    for name in ("params.json", "segments.csv"):
+    for name in ("params.json", "segments.csv", *_EXTRA_OUTPUTS):
         with contextlib.suppress(FileNotFoundError):
             (folder / name).unlink()
     if folder.is_dir():
-        for name in _OUTPUTS:
+        for name in (*_OUTPUTS, *_EXTRA_OUTPUTS):
             for part in folder.glob(f".{name}.*.part"):
                 with contextlib.suppress(FileNotFoundError):
                     part.unlink()
@@ -357,6 +375,9 @@ def process_file(
     folder: str | os.PathLike[str],
     options: dict[str, Any],
     read_format: str | None = None,
+    *,
+    figures: bool = False,
+    events: bool = False,
 ) -> dict[str, Any]:
     """Segment one recording into ``folder``; never raises for a bad file.
 
@@ -375,14 +396,21 @@ def process_file(
         Keyword arguments for :func:`kinelab.segment`.
     read_format : str, optional
         Force a reader.
+    figures : bool, default False
+        Also write ``speed_bells.png``, ``timeline.png`` and ``animation.html``
+        (:func:`kinelab.viz.export.write_figures`, matplotlib's ``Agg`` backend).
+    events : bool, default False
+        Also write ``events.csv`` and, for a C3D input, ``events.c3d``
+        (:func:`kinelab.outputs.write_events`).
 
     Returns
     -------
     dict
         ``status`` (``"ok"`` or ``"error"``), ``duration`` (s), ``joints``, ``bells``,
-        ``bells_kept``, ``seconds`` (processing time, s) and ``error`` (one line, ``""``
-        when ok). A :class:`kinelab.KinelabError` gives its message; an ``OSError`` while
-        writing gives ``cannot write outputs``; anything else is an ``internal error``.
+        ``bells_kept``, ``seconds`` (processing time, s), ``error`` (one line, ``""``
+        when ok) and ``warnings`` (the file's warnings, one line each). A
+        :class:`kinelab.KinelabError` gives its message; an ``OSError`` while writing gives
+        ``cannot write outputs``; anything else is an ``internal error``.
     """
     from kinelab.pipeline import segment_file
 
@@ -399,6 +427,18 @@ def process_file(
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", KinelabWarning)
             result = segment_file(path, folder, options, read_format)
+            if events:
+                from kinelab.outputs import write_events
+
+                write_events(result, folder, input=path)
+            if figures:
+                import matplotlib
+
+                matplotlib.use("Agg")  # a worker never opens windows
+                from kinelab.viz.export import write_figures
+
+                write_figures(result, folder, progress=False)
+        messages = [_one_line(w.message) for w in caught if issubclass(w.category, KinelabWarning)]
         bells = result.bells
         counts = {
             "duration": float(result.speed.sizes["time"] / float(result.params["rate"])),
@@ -410,15 +450,13 @@ def process_file(
         params["batch"] = {
             **stamp,
             "input_sha256": digest,
-            **_options_key(options, read_format),
+            **_options_key(options, read_format, figures=figures, events=events),
             **counts,
-            "warnings": [
-                _one_line(w.message) for w in caught if issubclass(w.category, KinelabWarning)
-            ],
+            "warnings": messages,
         }
         with atomic_path(folder / "params.json") as tmp:
             tmp.write_text(json.dumps(params, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-        row.update(counts, status="ok")
+        row.update(counts, status="ok", warnings=messages)
     except KinelabError as exc:
         row["error"] = _naming(path, str(exc))
     except OSError as exc:  # the input was readable: the output folder is not writable
@@ -524,6 +562,8 @@ def run_batch(
     scheduler: Any = None,
     progress: bool = True,
     read_format: str | None = None,
+    figures: bool = False,
+    events: bool = False,
     **segment_options: Any,
 ) -> pd.DataFrame:
     """Segment every recording of a folder or glob in parallel, on dask.distributed.
@@ -545,6 +585,12 @@ def run_batch(
         Show a progress bar (tqdm) on stderr.
     read_format : str, optional
         Force a reader for every file (see ``kinelab formats``).
+    figures : bool, default False
+        Also write each file's ``speed_bells.png``, ``timeline.png`` and
+        ``animation.html`` (as ``kinelab segment --figures``).
+    events : bool, default False
+        Also write each file's ``events.csv`` (and ``events.c3d`` for a C3D input), as
+        ``kinelab segment --events``.
     **segment_options
         Keyword arguments for :func:`kinelab.segment` (``model``, ``rule``, ``cutoff`` in
         Hz, ``max_gap`` in s, ``rest_speed`` in m/s, ``min_distance`` in m, ``edges``,
@@ -558,7 +604,9 @@ def run_batch(
         ``"error"`` or ``"skipped"`` = up to date), ``duration`` (s of recording),
         ``joints``, ``bells``, ``bells_kept``, ``seconds`` (processing time, s; 0 when
         skipped) and ``error`` (one line). Also written to ``out/summary.csv``
-        (atomically). ``.attrs``: ``out``, ``root`` (input folder), ``elapsed`` (s).
+        (atomically). ``.attrs``: ``out``, ``root`` (input folder), ``elapsed`` (s),
+        ``warnings`` (``{file: [one-line warning, ...]}`` for the files that raised
+        any, skipped files included: their record's).
 
     Raises
     ------
@@ -580,7 +628,8 @@ def run_batch(
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise KinelabError(f"workers must be an integer >= 1, got {workers!r}")
     options = _absolute_model(dict(segment_options))
-    key = _options_key(options, read_format)  # checks the rule and its parameters
+    # checks the rule and its parameters
+    key = _options_key(options, read_format, figures=figures, events=events)
     out_abs = Path(os.path.abspath(out))
 
     rows: dict[int, dict[str, Any]] = {}
@@ -593,13 +642,24 @@ def run_batch(
                 **{k: record.get(k) for k in ("duration", "joints", "bells", "bells_kept")},
                 "seconds": 0.0,
                 "error": "",
+                "warnings": list(record.get("warnings") or []),
             }
         else:
             todo.append(i)
 
     if todo:
         rows.update(
-            _run_tasks(items, todo, out_abs, options, read_format, workers, scheduler, progress)
+            _run_tasks(
+                items,
+                todo,
+                out_abs,
+                options,
+                read_format,
+                workers,
+                scheduler,
+                progress,
+                extras={"figures": bool(figures), "events": bool(events)},
+            )
         )
     out_abs.mkdir(parents=True, exist_ok=True)
     table = _summary_table(items, rows)
@@ -609,6 +669,11 @@ def run_batch(
         out=str(out_abs),
         root=os.path.commonpath([str(i.path.parent) for i in items]),
         elapsed=time.perf_counter() - started,
+        warnings={
+            items[i].file: [str(m) for m in rows[i]["warnings"]]
+            for i in range(len(items))
+            if rows[i].get("warnings")
+        },
     )
     return table
 
@@ -622,6 +687,8 @@ def _run_tasks(
     workers: int,
     scheduler: Any,
     progress: bool,
+    *,
+    extras: dict[str, bool] | None = None,
 ) -> dict[int, dict[str, Any]]:
     """Run :func:`process_file` for ``items[i]``, ``i`` in ``todo``, on dask; rows by ``i``."""
     from distributed import as_completed
@@ -642,6 +709,7 @@ def _run_tasks(
                     options,
                     read_format,
                     pure=False,
+                    **(extras or {}),
                 ): i
                 for i in todo
             }

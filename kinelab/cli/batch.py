@@ -18,13 +18,15 @@ _MAX_LISTED = 30  # longer batches list only their failures (summary.csv has eve
 _EPILOG = """\
 outputs:
   OUT/<relative path of each input without suffix>/segments.csv and params.json
-  (as `kinelab segment` writes them; a_c3d/ and a_tsv/ when a.c3d and a.tsv share a folder),
+  (as `kinelab segment` writes them; a_c3d/ and a_tsv/ when a.c3d and a.tsv share a folder;
+  with --figures also the PNGs and animation.html, with --events events.csv/events.c3d),
   OUT/summary.csv: file, status (ok / error / skipped), duration (s of recording), joints,
   bells, bells_kept, seconds (processing time), error (one line).
 
 re-running skips the files whose outputs are complete and up to date (same input size and
 modification time, same options and joint-mapping file, same kinelab version); everything
-else is recomputed.
+else is recomputed. Each file's warnings are printed (`kinelab: warning: FILE: ...`)
+and kept in its params.json.
 Outputs are written atomically; params.json is written last.
 
 exit status:
@@ -63,9 +65,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="ADDRESS",
         help="address of a running dask scheduler, e.g. tcp://10.0.0.5:8786 (HPC, cloud)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument(
+        "--figures",
+        action="store_true",
+        help="also write each file's speed_bells.png, timeline.png and animation.html",
+    )
+    p.add_argument(
+        "--events",
+        action="store_true",
+        help="also write each file's events.csv (and events.c3d for a C3D input)",
+    )
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar on stderr (none either when stderr is not a terminal)",
+    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_batch)
+
+
+def _without_source(message: str) -> str:
+    """A warning without its leading quoted file name (the batch names the file itself)."""
+    if message.startswith("'") and "': " in message:
+        return message.split("': ", 1)[1]
+    return message
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
@@ -80,8 +103,13 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=show_progress(args),
         read_format=args.format,
+        figures=args.figures,
+        events=args.events,
         **segment_options(args),
     )
+    for file, messages in table.attrs.get("warnings", {}).items():
+        for message in messages:
+            print(f"kinelab: warning: {file}: {_without_source(message)}", file=sys.stderr)
     counts = table["status"].value_counts()
     n_ok, n_skip, n_err = (int(counts.get(k, 0)) for k in ("ok", "skipped", "error"))
     failed = table[table["status"] == "error"]

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-from kinelab._atomic import atomic_path
 from kinelab.errors import KinelabError
 from kinelab.outputs import OUTPUT_FILES, check_output_folder
 
@@ -16,10 +15,8 @@ __all__ = [
     "add_segment_options",
     "parse_rule_params",
     "segment_options",
-    "write_figures",
+    "show_progress",
 ]
-
-FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -176,56 +173,6 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     return options
 
 
-def write_figures(
-    result, out: Path, *, animation: bool = True, progress: bool = True
-) -> list[Path]:
-    """Write the paper's figures (and the HTML animation) of a segmentation into ``out``.
-
-    Parameters
-    ----------
-    result : kinelab.Segmentation
-        The segmentation to show.
-    out : pathlib.Path
-        An existing folder.
-    animation : bool, default True
-        Also write ``animation.html`` (self-contained; plays in any browser, offline).
-    progress : bool, default True
-        Show a progress bar while the animation renders.
-
-    Returns
-    -------
-    list of pathlib.Path
-        The files written (each atomically): ``speed_bells.png``, ``timeline.png`` and
-        ``animation.html``.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")  # the command line never opens windows
-    import matplotlib.pyplot as plt
-
-    from kinelab.viz.export import export_animation
-    from kinelab.viz.figures import plot_speed_bells, plot_timeline
-
-    written = []
-    overlay = True if getattr(result, "submovements", None) is not None else None
-    kept = result.segments
-    joints = list(dict.fromkeys(kept["joint"])) or None
-    for name, draw in (
-        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
-        ("timeline.png", lambda: plot_timeline(result)),
-    ):
-        artists = draw()
-        try:
-            with atomic_path(out / name) as tmp:
-                artists.figure.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-        finally:
-            plt.close(artists.figure)
-        written.append(out / name)
-    if animation:
-        written.append(export_animation(result, out / "animation.html", progress=progress))
-    return written
-
-
 def show_progress(args: argparse.Namespace) -> bool:
     """Progress bars only on a terminal, and not with ``--no-progress`` (logs stay clean)."""
     import sys
@@ -256,6 +203,11 @@ def _cmd_segment(args: argparse.Namespace) -> int:
 
         written += write_events(result, out, input=path)
     if args.figures:
+        import matplotlib
+
+        matplotlib.use("Agg")  # the command line never opens windows
+        from kinelab.viz.export import write_figures
+
         written += write_figures(result, out, progress=show_progress(args))
     print(result.summary())
     print()

@@ -25,7 +25,10 @@ from typing import Any
 from kinelab._atomic import atomic_path
 from kinelab.errors import KinelabError, OutputError
 
-__all__ = ["export_animation", "FORMATS", "DEFAULTS"]
+__all__ = ["export_animation", "write_figures", "FORMATS", "DEFAULTS", "FIGURE_FILES"]
+
+#: The files :func:`write_figures` writes (``kinelab segment --figures``), in this order.
+FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
 
 #: File suffixes handled by :func:`export_animation` and the format they select.
 FORMATS = {".html": "html", ".htm": "html", ".gif": "gif", ".mp4": "mp4"}
@@ -139,6 +142,68 @@ def export_animation(
         else:
             _write_mp4(animator, tmp, path, dpi, progress)
     return path
+
+
+def write_figures(
+    result: Any, out: Path, /, *, animation: bool = True, progress: bool = True
+) -> list[Path]:
+    """Write the paper's figures (and the HTML animation) of a segmentation into ``out``.
+
+    Parameters
+    ----------
+    result : kinelab.Segmentation
+        The segmentation to show.
+    out : pathlib.Path
+        An existing folder.
+    animation : bool, default True
+        Also write ``animation.html`` (self-contained; plays in any browser, offline).
+    progress : bool, default True
+        Show a progress bar while the animation renders.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (each atomically): ``speed_bells.png``, ``timeline.png`` and
+        ``animation.html`` (:data:`FIGURE_FILES`).
+
+    Notes
+    -----
+    The figures are drawn with matplotlib's current backend (the command line and
+    :func:`kinelab.run_batch` select the non-interactive ``Agg``) and closed after saving.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> result = segment(reach_positions([Reach(0.5, 1.0, (0.2, 0.0, 0.0))], joints=["RHand"]))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     [p.name for p in write_figures(result, Path(tmp), animation=False)]
+    ['speed_bells.png', 'timeline.png']
+    """
+    import matplotlib.pyplot as plt
+
+    from kinelab.viz.figures import plot_speed_bells, plot_timeline
+
+    written = []
+    overlay = True if getattr(result, "submovements", None) is not None else None
+    kept = result.segments
+    joints = list(dict.fromkeys(kept["joint"])) or None
+    for name, draw in (
+        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
+        ("timeline.png", lambda: plot_timeline(result)),
+    ):
+        artists = draw()
+        try:
+            with atomic_path(out / name) as tmp:
+                artists.figure.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+        finally:
+            plt.close(artists.figure)
+        written.append(out / name)
+    if animation:
+        written.append(export_animation(result, out / "animation.html", progress=progress))
+    return written
 
 
 # ----------------------------------------------------------------------------- helpers
