@@ -30,11 +30,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--dpi", type=float, help=".gif/.mp4: resolution of the frames")
     p.add_argument(
+        "--speed",
+        type=float,
+        metavar="FACTOR",
+        help=".gif/.mp4: playback speed (default 1 = real time; 0.25 = four times slower)",
+    )
+    p.add_argument(
         "--view", default="front", help="front, back, side, left, top, or AZIMUTH,ELEVATION"
     )
     p.add_argument("--start", type=float, help="first time shown, s")
     p.add_argument("--stop", type=float, help="last time shown, s")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (none either when stderr is not a terminal)",
+    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_animate)
 
@@ -65,6 +75,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         out,
         fps=args.fps,
         dpi=args.dpi,
+        speed=args.speed,
         progress=show_progress(args),
         view=_view(args.view),
         start=args.start,

@@ -195,7 +195,12 @@ class AttentionAnimator:
     result : kinelab.pipeline.Segmentation
         The segmentation to animate (not modified).
     fps : float, default 25
-        Frames per second of the animation; frame *i* shows time ``start + i / fps`` s.
+        Frames per second of the animation; frame *i* shows time
+        ``start + i * speed / fps`` s.
+    speed : float, default 1
+        Playback speed, recording seconds per second of animation: 0.25 plays four times
+        slower than real time (slow motion, four times as many frames), 2 twice as fast.
+        The frame's time text says so (``t = 0.50 s  ×0.25``).
     view : str or (float, float), default "front"
         ``"front"``, ``"back"``, ``"side"``, ``"left"``, ``"top"`` or ``(azimuth,
         elevation)`` in degrees; see :func:`kinelab.viz.figures.view_angles` (the front is
@@ -282,6 +287,7 @@ class AttentionAnimator:
         result: Any,
         *,
         fps: float = 25.0,
+        speed: float = 1.0,
         view: str | Sequence[float] = "front",
         trail: float = 0.3,
         start: float | None = None,
@@ -300,11 +306,15 @@ class AttentionAnimator:
         fps = float(fps)
         if not (math.isfinite(fps) and fps > 0):
             raise KinelabError(f"fps must be a positive number of frames per second, got {fps}")
+        speed = float(speed)
+        if not (math.isfinite(speed) and speed > 0):
+            raise KinelabError(f"speed must be a positive factor (0.25 = slow motion), got {speed}")
         trail = float(trail or 0.0)
         if not (math.isfinite(trail) and trail >= 0):
             raise KinelabError(f"trail must be a duration >= 0 in s, got {trail}")
         self.result = result
         self.fps = fps
+        self.speed = speed
         self.trail = trail
         self._rows_arg = joints
         self._truth = truth
@@ -320,8 +330,8 @@ class AttentionAnimator:
                 f"start/stop must satisfy {rec_times[0]:g} <= start <= stop <= "
                 f"{rec_times[-1]:g} s, got start={t0:g}, stop={t1:g}"
             )
-        self.n_frames = int(math.floor((t1 - t0) * fps + 1e-9)) + 1
-        self.times = t0 + np.arange(self.n_frames) / fps
+        self.n_frames = int(math.floor((t1 - t0) * fps / speed + 1e-9)) + 1
+        self.times = t0 + np.arange(self.n_frames) * speed / fps
         frame_of = np.rint(np.interp(self.times, rec_times, np.arange(rec_times.size)))
         self._source = frame_of.astype(int)
 
@@ -443,7 +453,8 @@ class AttentionAnimator:
         self._labelled = ever if self._labels_on else []
         self._label_xyz = self._label_positions(here, self._labelled)
 
-        self._time_text = [f"t = {t:.2f} s" for t in self.times]
+        pace = "" if self.speed == 1 else f"  ×{self.speed:g}"
+        self._time_text = [f"t = {t:.2f} s{pace}" for t in self.times]
         self._active_text = [
             "attention: " + (", ".join(n for n, on in zip(names, row, strict=True) if on) or "–")
             for row in self.active
@@ -587,7 +598,8 @@ class AttentionAnimator:
 
     def frame_at(self, t: float) -> int:
         """Index of the frame nearest time ``t`` (s), clipped to the animation."""
-        return int(np.clip(np.rint((float(t) - self.times[0]) * self.fps), 0, self.n_frames - 1))
+        i = np.rint((float(t) - self.times[0]) * self.fps / self.speed)
+        return int(np.clip(i, 0, self.n_frames - 1))
 
     def set_result(self, result: Any, /) -> tuple[Any, ...]:
         """Show another segmentation of the same joints, reusing the figure and its artists.

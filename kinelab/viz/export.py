@@ -50,6 +50,7 @@ def export_animation(
     format: str | None = None,
     fps: float | None = None,
     dpi: float | None = None,
+    speed: float | None = None,
     progress: bool = True,
     autoplay: bool = True,
     **kwargs: Any,
@@ -70,6 +71,10 @@ def export_animation(
     dpi : float, optional
         GIF/MP4 only: resolution of the (6.4 × 7.2 in) figure; default 60 for GIF
         (384 × 432 px), 100 for MP4.
+    speed : float, optional
+        GIF/MP4 only: playback speed, recording seconds per second of video (default 1,
+        real time; 0.25 = slow motion, four times as many frames). The HTML viewer has its
+        own speed control.
     progress : bool, default True
         GIF/MP4: show a tqdm progress bar (on stderr) while frames render.
     autoplay : bool, default True
@@ -119,9 +124,10 @@ def export_animation(
     if not path.parent.is_dir():
         raise OutputError(f"{str(path)!r}: folder {str(path.parent)!r} does not exist")
     if kind == "html":
-        if fps is not None or dpi is not None:
+        if fps is not None or dpi is not None or speed is not None:
             raise KinelabError(
-                "fps and dpi apply to .gif/.mp4; the HTML viewer plays the recording's frames"
+                "fps, dpi and speed apply to .gif/.mp4; the HTML viewer plays the recording's "
+                "frames (at the speed chosen in the page)"
             )
         from kinelab.viz.webgl import write_viewer_html
 
@@ -135,7 +141,8 @@ def export_animation(
 
     from kinelab.viz.animation import AttentionAnimator
 
-    animator = AttentionAnimator(result, fps=fps, dpi=dpi, **kwargs)
+    speed = 1.0 if speed is None else speed
+    animator = AttentionAnimator(result, fps=fps, dpi=dpi, speed=speed, **kwargs)
     with atomic_path(path) as tmp:
         if kind == "gif":
             _write_gif(animator, tmp, path, progress)
