@@ -51,7 +51,7 @@ def test_animator_times_and_text_follow_the_speed():
 def test_html_refuses_a_speed(tmp_path):
     with pytest.warns(kinelab.KinelabWarning):
         result = kinelab.segment(kinelab.load(shared_file(VICON)))
-    with pytest.raises(kinelab.KinelabError, match="speed apply to .gif/.mp4"):
+    with pytest.raises(kinelab.KinelabError, match="speed applies to .gif/.mp4"):
         kinelab.export_animation(result, tmp_path / "a.html", speed=0.5)
     assert not (tmp_path / "a.html").exists()
 

@@ -124,11 +124,12 @@ def export_animation(
     if not path.parent.is_dir():
         raise OutputError(f"{str(path)!r}: folder {str(path.parent)!r} does not exist")
     if kind == "html":
-        if fps is not None or dpi is not None or speed is not None:
+        if fps is not None or dpi is not None:
             raise KinelabError(
-                "fps, dpi and speed apply to .gif/.mp4; the HTML viewer plays the recording's "
-                "frames (at the speed chosen in the page)"
+                "fps and dpi apply to .gif/.mp4; the HTML viewer plays the recording's frames"
             )
+        if speed is not None:
+            raise KinelabError("speed applies to .gif/.mp4; the HTML viewer has its own control")
         from kinelab.viz.webgl import write_viewer_html
 
         return write_viewer_html(result, path, autoplay=autoplay, **kwargs)
