@@ -37,10 +37,9 @@ nbformat = pytest.importorskip("nbformat")
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 
-#: Notebooks owned by other engineers that do not follow the rules yet (issue 15), by number:
-#: 03, 04 and 06 (accuracy), 05 (viewer), and the announced 09 (submovements) and 10 (online),
-#: which may land before they are converted. Remove a number once its notebook passes.
-NOT_YET_CONVERTED = {"05", "10"}
+#: Notebooks that do not follow the rules yet (issue 15), by number: 05 (the viewer's, whose
+#: player is still changing). Remove a number once its notebook passes.
+NOT_YET_CONVERTED = {"05"}
 
 UNITS = {
     # unit: the scale factors by which a code literal may express it
