@@ -25,7 +25,20 @@ from typing import Any
 from kinelab._atomic import atomic_path
 from kinelab.errors import KinelabError, OutputError
 
-__all__ = ["export_animation", "write_figures", "FORMATS", "DEFAULTS", "FIGURE_FILES"]
+__all__ = [
+    "export_animation",
+    "write_figures",
+    "busiest_joints",
+    "FORMATS",
+    "DEFAULTS",
+    "FIGURE_FILES",
+    "SPEED_BELLS_JOINTS",
+]
+
+#: Most joints drawn in ``speed_bells.png`` by :func:`write_figures`: beyond this many
+#: curves the figure is unreadable (and the legend outgrows the axes), so only the
+#: :func:`busiest_joints` are drawn, as its title says.
+SPEED_BELLS_JOINTS = 8
 
 #: The files :func:`write_figures` writes (``kinelab segment --figures``), in this order.
 FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
@@ -172,7 +185,9 @@ def write_figures(
     -------
     list of pathlib.Path
         The files written (each atomically): ``speed_bells.png``, ``timeline.png`` and
-        ``animation.html`` (:data:`FIGURE_FILES`).
+        ``animation.html`` (:data:`FIGURE_FILES`). ``speed_bells.png`` shows every joint
+        with a kept bell, or, beyond :data:`SPEED_BELLS_JOINTS` of them, the
+        :func:`busiest_joints` (its title says how many of how many).
 
     Notes
     -----
@@ -192,14 +207,25 @@ def write_figures(
     """
     import matplotlib.pyplot as plt
 
-    from kinelab.viz.figures import plot_speed_bells, plot_timeline
+    from kinelab.viz.figures import describe, plot_speed_bells, plot_timeline
 
     written = []
     overlay = True if getattr(result, "submovements", None) is not None else None
     kept = result.segments
     joints = list(dict.fromkeys(kept["joint"])) or None
+    title: str | bool = True
+    if joints is not None and len(joints) > SPEED_BELLS_JOINTS:
+        shown = busiest_joints(result, SPEED_BELLS_JOINTS)
+        title = (
+            f"Joint speed and its bells: the {len(shown)} joints with the most attention "
+            f"points (of {len(joints)} with any) — {describe(result)}"
+        )
+        joints = shown
     for name, draw in (
-        ("speed_bells.png", lambda: plot_speed_bells(result, joints, submovements=overlay)),
+        (
+            "speed_bells.png",
+            lambda: plot_speed_bells(result, joints, submovements=overlay, title=title),
+        ),
         ("timeline.png", lambda: plot_timeline(result)),
     ):
         artists = draw()
@@ -212,6 +238,47 @@ def write_figures(
     if animation:
         written.append(export_animation(result, out / "animation.html", progress=progress))
     return written
+
+
+def busiest_joints(result: Any, n: int = SPEED_BELLS_JOINTS, /) -> list[str]:
+    """The ``n`` joints with the most kept bells (attention points), in the joints' order.
+
+    Parameters
+    ----------
+    result : kinelab.Segmentation
+        A segmentation.
+    n : int, default :data:`SPEED_BELLS_JOINTS`
+        How many joints (an integer >= 1).
+
+    Returns
+    -------
+    list of str
+        At most ``n`` joints with at least one kept bell: most kept bells first, ties
+        broken by the larger summed distance of the kept bells (m), then by the joints'
+        order; returned in the order of ``result.joint_names``.
+
+    Examples
+    --------
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> result = segment(reach_positions(
+    ...     [Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RHand",)), Reach(2.0, 0.8, (0, 0.2, 0), ("LHand",)),
+    ...      Reach(3.5, 0.8, (0, 0.3, 0), ("LHand",))], joints=["RHand", "LHand"]))
+    >>> busiest_joints(result, 1)
+    ['LHand']
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise KinelabError(f"n must be an integer >= 1, got {n!r}")
+    kept = result.segments
+    names = [str(j) for j in result.joint_names]
+    per = kept.groupby(kept["joint"].astype(str))
+    counts, travel = per.size(), per["distance"].sum()
+    ranked = sorted(
+        counts.index,
+        key=lambda j: (-int(counts[j]), -float(travel[j]), names.index(j) if j in names else 0),
+    )
+    chosen = set(ranked[:n])
+    return [j for j in names if j in chosen]
 
 
 # ----------------------------------------------------------------------------- helpers
