@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -148,14 +149,15 @@ def part2(repeats: int = 3) -> dict[str, Any]:
 
     bells()
     decompose(ds)  # warm up (imports)
-    tb, td = [], []
+    tb, td, cpu = [], [], []
     for _ in range(repeats):
         start = time.perf_counter()
         bells()
         tb.append(time.perf_counter() - start)
-        start = time.perf_counter()
+        start, cpu0 = time.perf_counter(), time.process_time()
         decompose(ds)
         td.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - cpu0)
     ratio = statistics.median(np.array(td) / np.array(tb))
     out = {
         "seconds_of_data": seconds,
@@ -164,6 +166,9 @@ def part2(repeats: int = 3) -> dict[str, Any]:
         "decompose_x_real_time": seconds / statistics.median(td),
         "bells_x_real_time": seconds / statistics.median(tb),
         "ratio_decompose_to_bells": float(ratio),
+        # CPU seconds of this process: what the machine's load does not inflate
+        "decompose_cpu_s": statistics.median(cpu),
+        "decompose_cpu_x_real_time": seconds / statistics.median(cpu),
     }
     print(f"\n== Speed: one joint, 100 Hz, {seconds:.0f} s of data, 0.5 mm noise")
     print(
@@ -179,6 +184,10 @@ def part2(repeats: int = 3) -> dict[str, Any]:
             ],
             ["", "s", "real time", "ratio to bells"],
         )
+    )
+    print(
+        f"decompose CPU time: {out['decompose_cpu_s']:.3f} s "
+        f"({out['decompose_cpu_x_real_time']:.0f}x real time; {os.cpu_count()} cores)"
     )
     print("goal: decompose >= 50x real time")
     return out

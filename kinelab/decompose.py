@@ -379,7 +379,8 @@ def decompose(
     ± 0.3 s, at most half-way to the next group), ``D_k`` (bounded by ``durations``) and
     ``a_k`` (free), fitted on all three axes of the velocity at once — so two
     submovements in different directions are told apart even when the speed shows one
-    bell — by :func:`scipy.optimize.least_squares` (``method="lm"``, analytic Jacobian)
+    bell — by Levenberg–Marquardt (MINPACK's ``lmder`` through
+    :func:`scipy.optimize.leastsq`, analytic Jacobian)
     with variable projection: the ``a_k`` are the linear least-squares solution for given
     peaks and durations, so only 2K parameters are iterated on, and the bounds are kept
     by a sine change of variables. The velocity is sampled at about ``fit_rate`` for the
@@ -479,7 +480,7 @@ def decompose(
     rng = np.random.default_rng(seed)
     from threadpoolctl import threadpool_limits
 
-    # least_squares factors small matrices; BLAS threads only cost time on them
+    # the fits factor small matrices; BLAS threads only cost time on them
     with threadpool_limits(limits=1, user_api="blas"):
         rows = _decompose_joints(
             joints, bells, speed, settings, rng, fit_cutoff=fit_cutoff, order=order, max_gap=max_gap
@@ -510,8 +511,8 @@ def decompose(
         "seed": int(seed),
         "method": (
             "sum of minimum-jerk velocity profiles fitted to the 3-D velocity per bell "
-            "group (scipy least_squares, bounded); number by BIC with an error floor; "
-            "confidence from refits on residual-shifted data"
+            "group (Levenberg-Marquardt, bounded by a change of variables); number by BIC "
+            "with an error floor; confidence from refits on residual-shifted data"
         ),
     }
     return table
@@ -645,14 +646,14 @@ def _potrs(c: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 class _Problem:
-    """Residual and Jacobian of a sum of submovements on one window, for least_squares.
+    """Residual and Jacobian of a sum of submovements on one window, for MINPACK's lmder.
 
     Variable projection (Golub & Pereyra 1973): for given peak times and durations the
     best displacement vectors are a linear least-squares solution, so only the 2K
     nonlinear parameters are iterated on, with Kaufman's (1975) Jacobian of the projected
     residual. The bounded parameters (peak time in ``[t_lo, t_hi]``, duration in
     ``[d_lo, d_hi]``) are mapped from free ones by ``lo + (hi − lo)(1 + sin u) / 2``, so
-    the compiled Levenberg–Marquardt solver (``method="lm"``, which takes no bounds) can
+    the compiled Levenberg–Marquardt solver (MINPACK, which takes no bounds) can
     be used: every value of ``u`` is a feasible submovement.
     """
 
@@ -670,7 +671,7 @@ class _Problem:
     def _parts(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
         key = x.tobytes()
         if key != self._key:
-            u = x.reshape(-1, 2)
+            u = x.reshape(-1, 2).copy()  # MINPACK reuses its buffer for the next x
             q = np.sin(u)
             q += 1.0
             q *= self.half
@@ -742,25 +743,27 @@ def _fit(
     tol: float = 1e-5,
 ) -> tuple[np.ndarray, float]:
     """Least-squares fit from one starting point; returns (params (K, 5), RSS)."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import leastsq
 
     problem = _Problem(t, v, bounds)
     t_lo, t_hi, d_lo, d_hi = bounds
     x0 = problem.to_free(np.column_stack([np.clip(tc, t_lo, t_hi), np.clip(dur, d_lo, d_hi)]))
-    res = least_squares(
+    # MINPACK's lmder through scipy's thin wrapper: the same iterations as least_squares(
+    # method="lm", x_scale="jac"), whose bookkeeping cost as much as the residuals here
+    x, _, info, _, _ = leastsq(
         problem.fun,
         x0,
-        jac=problem.jac,
-        method="lm",
-        x_scale="jac",
+        Dfun=problem.jac,
+        full_output=True,
         ftol=tol,
         xtol=tol,
         gtol=tol,
-        max_nfev=max_nfev or 20 * (tc.size + 1),
+        maxfev=max_nfev or 20 * (tc.size + 1),
     )
-    p = problem.params(res.x)
+    fvec = info["fvec"]
+    p = problem.params(x)
     p = p[np.argsort(p[:, 0], kind="stable")]
-    return p, float(2.0 * res.cost)
+    return p, float(np.dot(fvec, fvec))
 
 
 # ------------------------------------------------------------------------------ one group
