@@ -37,9 +37,9 @@ nbformat = pytest.importorskip("nbformat")
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 
-#: Notebooks that do not follow the rules yet (issue 15), by number: 05 (the viewer's, whose
-#: player is still changing). Remove a number once its notebook passes.
-NOT_YET_CONVERTED = {"05"}
+#: Notebooks that do not follow the rules yet (issue 15), by number (all are converted now; a
+#: new notebook may be listed here until it is). Remove a number once its notebook passes.
+NOT_YET_CONVERTED: set[str] = set()
 
 UNITS = {
     # unit: the scale factors by which a code literal may express it
