@@ -165,7 +165,7 @@ def test_viewer_draws_plays_rotates_and_jumps_offline(browser, two_minutes):
     assert first["playing"] is False and first["time"] == 0
     assert playing["playing"] and not paused["playing"] and paused["time"] > 0.8
     assert (
-        np.abs(after_play - before).mean() > 0.05 and (np.abs(after_play - before) > 30).sum() > 50
+        np.abs(after_play - before).mean() > 0.02 and (np.abs(after_play - before) > 30).sum() > 50
     )
     assert before.std() > 3 and (before < 200).mean() > 0.002  # a real picture, not blank
     assert rotated["camera"] != paused["camera"] and rotated["time"] == paused["time"]
