@@ -1,16 +1,19 @@
 """kinelab: attention points from motion capture.
 
-The method, one module per step (each usable alone from a notebook):
+:func:`load` reads a recording (C3D, Qualisys TSV, Vicon CSV, TRC, BVH, MoCap Toolbox,
+netCDF) into a position dataset. Then the method, one unit per step (each usable alone
+from a notebook), numbered as in the README, the notebooks and ``docs/architecture.md``:
 
-1. :func:`load` a recording (C3D, Qualisys TSV, Vicon CSV, TRC, BVH, MoCap Toolbox, netCDF);
-2. :func:`joint_centres` — rough joint centres (Plug-in Gait rules or a marker mapping);
-3. :func:`speed` — gap-aware, low-pass filtered 3-D speed of each joint (m/s);
-4. :func:`find_extrema` — velocity-based segmentation (Osaki et al. 2000);
-5. :func:`find_bells` — minimum–maximum–minimum triples: bell-shaped waveforms;
-6. :func:`prune` — dependency pruning with a pluggable rule (:func:`rules`);
-7. :func:`segment` runs them all and returns a :class:`Segmentation`;
-8. :func:`plot_speed_bells`, :func:`plot_timeline`, :func:`plot_pose`, :func:`animate` and
-   :func:`export_animation` show the attention points (matplotlib is imported only then).
+1. :func:`joint_centres` — rough joint centres (Plug-in Gait rules or a marker mapping);
+2. :func:`speed` — gap-aware, low-pass filtered 3-D speed of each joint (m/s);
+3. :func:`find_extrema` — velocity-based segmentation (Osaki et al. 2000);
+4. :func:`find_bells` — minimum–maximum–minimum triples: bell-shaped waveforms;
+5. :func:`prune` — dependency pruning with a pluggable rule (:func:`rules`);
+6. :func:`segment` runs them all and returns the attention segments, a
+   :class:`Segmentation`.
+
+:func:`plot_speed_bells`, :func:`plot_timeline`, :func:`plot_pose`, :func:`animate` and
+:func:`export_animation` show the attention points (matplotlib is imported only then).
 """
 
 from kinelab._version import __version__ as __version__

@@ -570,6 +570,28 @@ def run_batch(
     Each file is one task (:func:`process_file`); tasks are independent, so the batch
     scales with the number of workers until the disk saturates. See the module
     documentation for the output layout and the up-to-date rule.
+
+    Examples
+    --------
+    Two recordings on an in-process dask cluster (one thread); the second run finds the
+    outputs up to date:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from distributed import Client
+    >>> import kinelab
+    >>> with tempfile.TemporaryDirectory() as tmp, Client(
+    ...     processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0"
+    ... ) as client:
+    ...     src = Path(tmp) / "in"
+    ...     src.mkdir()
+    ...     for seed in (1, 2):
+    ...         rec = kinelab.synthetic_dancer(duration=3.0, rate=50.0, seed=seed)
+    ...         _ = kinelab.save(rec.positions, src / f"trial{seed}.nc")
+    ...     first = run_batch(src, Path(tmp) / "out", scheduler=client, progress=False)
+    ...     again = run_batch(src, Path(tmp) / "out", scheduler=client, progress=False)
+    >>> first["status"].tolist(), again["status"].tolist()
+    (['ok', 'ok'], ['skipped', 'skipped'])
     """
     started = time.perf_counter()
     items, roots = _find(inputs)

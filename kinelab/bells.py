@@ -1,4 +1,4 @@
-"""Bell-shaped speed waveforms from velocity-based extrema, stage 4 of the pipeline.
+"""Step 4 of the method: bell-shaped speed waveforms from the velocity-based extrema.
 
 A bell is a boundary–maximum–boundary triple of consecutive extrema of one joint
 (:func:`kinelab.extrema.find_extrema`): one goal-directed sub-movement.

@@ -1,4 +1,4 @@
-"""Velocity-based extrema of joint speed (Osaki et al. 2000), stage 3 of the pipeline.
+"""Step 3 of the method: velocity-based extrema of joint speed (Osaki et al. 2000).
 
 :func:`find_extrema` marks, per joint, the speed maxima, the minima between them, the
 arrivals at and departures from rest, and the edges of the recording; consecutive

@@ -1,6 +1,6 @@
-"""The whole pipeline in one call: positions → attention segments labelled by joint.
+"""Step 6 of the method: attention segments labelled by joint, the whole pipeline in one call.
 
-:func:`segment` chains the stages (joint centres → speed → extrema → bells → pruning) and
+:func:`segment` chains steps 1-5 (joint centres → speed → extrema → bells → pruning) and
 returns a :class:`Segmentation` holding every intermediate result, the parameters used and
 helpers to ask "which joints draw attention at time *t*?".
 """

@@ -1,6 +1,6 @@
-"""Speed of joints (or markers): gap bridging, zero-phase low-pass filtering, differentiation.
+"""Step 2 of the method: joint speed (gap bridging, zero-phase low-pass, differentiation).
 
-:func:`speed` is stage 2 of the pipeline: positions → tangential speed in m/s, the signal
+:func:`speed` is step 2 of the pipeline: positions → tangential speed in m/s, the signal
 on which velocity-based segmentation (:mod:`kinelab.extrema`) works.
 """
 

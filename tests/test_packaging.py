@@ -79,6 +79,23 @@ def test_every_public_name_is_documented_with_parameters_and_returns():
     assert not missing, f"undocumented public API: {missing}"
 
 
+def test_every_public_function_has_a_runnable_example():
+    """An Examples section with a doctest (``>>>``) on every function of ``kinelab.__all__``.
+
+    (The doctests themselves run with ``--doctest-modules``.)
+    """
+    lacking = []
+    for name in kinelab.__all__:
+        obj = getattr(kinelab, name)
+        if not inspect.isfunction(obj):
+            continue
+        doc = inspect.getdoc(obj) or ""
+        examples = doc.split("Examples\n--------", 1)
+        if len(examples) != 2 or ">>>" not in examples[1]:
+            lacking.append(name)
+    assert not lacking, f"public functions without an Examples section: {lacking}"
+
+
 def test_public_modules_import_without_side_effects():
     code = (
         "import sys, warnings; warnings.simplefilter('error');"

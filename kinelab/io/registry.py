@@ -80,6 +80,25 @@ def register_reader(
     -------
     callable
         The decorator, which returns the reader unchanged.
+
+    Examples
+    --------
+    A reader of a (made-up) ``.xyz`` text format: one frame per line, x y z in mm.
+
+    >>> import numpy as np, tempfile
+    >>> from pathlib import Path
+    >>> import kinelab
+    >>> @register_reader("xyz-doc", (".xyz",), description="one marker, x y z per line")
+    ... def read_xyz(path, /):
+    ...     xyz = np.loadtxt(path, ndmin=2)[:, None, :]
+    ...     return kinelab.make_positions(xyz, ["M"], rate=100.0, units="mm")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "trial.xyz"
+    ...     _ = path.write_text("0 0 0\\n1 2 3\\n")
+    ...     ds = kinelab.load(path)
+    >>> ds.attrs["source"], ds.sizes["time"], "xyz-doc" in readers()
+    ('trial.xyz', 2, True)
+    >>> del _READERS["xyz-doc"]  # (the example's reader, unregistered again)
     """
 
     def decorate(func: ReaderFunction) -> ReaderFunction:
@@ -90,7 +109,19 @@ def register_reader(
 
 
 def readers() -> dict[str, Reader]:
-    """Return the registered readers by format name (a copy)."""
+    """Return the registered readers by format name (a copy).
+
+    Returns
+    -------
+    dict of str to Reader
+        Format name → its :class:`Reader` (suffixes, description, options).
+
+    Examples
+    --------
+    >>> table = readers()
+    >>> table["c3d"].suffixes, "name" in table["mocap_toolbox"].options
+    (('.c3d',), True)
+    """
     _ensure_builtin_readers()
     return dict(_READERS)
 
@@ -184,6 +215,17 @@ def load(
     kinelab.FileReadError
         If the file is missing, empty, truncated, corrupt or of an unknown type; the
         message names the file and the problem. The file is only ever opened for reading.
+
+    Examples
+    --------
+    The bundled sample (a synthetic dancer, 39 Plug-in Gait markers):
+
+    >>> from pathlib import Path
+    >>> import kinelab
+    >>> sample = Path(kinelab.__file__).parents[1] / "data_samples" / "dancer_30s.c3d"
+    >>> ds = load(sample)
+    >>> ds.attrs["format"], ds.attrs["rate"], ds.attrs["units"], ds.sizes["marker"]
+    ('c3d', 100.0, 'mm', 39)
     """
     path = Path(path)
     _check_input_file(path)

@@ -47,6 +47,18 @@ def save(ds: xr.Dataset, path: str | os.PathLike[str], /) -> Path:
     ------
     kinelab.OutputError
         For an unknown suffix or a folder that does not exist.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import kinelab
+    >>> ds = kinelab.synthetic_dancer(duration=1.0, rate=50.0, seed=0).positions
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     written = save(ds, Path(tmp) / "dancer.nc")
+    ...     back = kinelab.load(written)
+    ...     print(written.name, back["position"].equals(ds["position"]))
+    dancer.nc True
     """
     validate_positions(ds)
     from kinelab.io import _builtin  # noqa: F401  (registers the writers)

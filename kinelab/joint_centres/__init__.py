@@ -1,4 +1,4 @@
-"""Joint centres from marker positions: the first stage of the attention-point pipeline.
+"""Step 1 of the method: joint centres from marker positions.
 
 The study puts attention points on joint centres only (and on the head centre), so markers
 are first turned into joints. Three kinds of joint model exist:

@@ -1,4 +1,4 @@
-r"""Dependency pruning: drop bells that are one movement seen on two joints.
+r"""Step 5 of the method: dependency pruning, dropping bells of one movement seen on two joints.
 
 When the hand reaches, the wrist, elbow and shoulder move too; each shows a bell of its
 own at about the same time. The pruning step keeps the bell of the joint that *drives* the

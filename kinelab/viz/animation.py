@@ -706,6 +706,16 @@ def animate(
     matplotlib.animation.FuncAnimation
         With ``.animator`` (the :class:`AttentionAnimator`). Keep a reference to it while
         it plays.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> seg = segment(reach_positions([Reach(0.2, 0.6, (0.2, 0.0, 0.0))], joints=["RHand"]))
+    >>> anim = animate(seg, fps=5.0, figure=Figure())
+    >>> type(anim).__name__, anim.animator.n_frames >= 5
+    ('FuncAnimation', True)
     """
     from matplotlib.animation import FuncAnimation
 
