@@ -377,7 +377,9 @@ def test_dancer_gaps_give_nan_exactly_where_a_needed_marker_is_missing(dancer):
 
 
 def _mapping(name: str) -> dict:
-    text = (resources.files("kinelab.joint_centres") / "models" / f"{name}.json").read_text(encoding="utf-8")
+    text = (resources.files("kinelab.joint_centres") / "models" / f"{name}.json").read_text(
+        encoding="utf-8"
+    )
     return json.loads(text)
 
 

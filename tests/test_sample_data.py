@@ -19,9 +19,9 @@ from kinelab.synthetic.dancer import (
     JOINTS,
     MARKERS,
     SKELETON,
-    minimum_jerk,
     synthetic_dancer,
 )
+from kinelab.synthetic.reaches import minimum_jerk_profile
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "data_samples"
@@ -147,7 +147,7 @@ def test_isolated_reach_has_minimum_jerk_speed_profile(clean):
             continue  # superposed: not a pure minimum-jerk bell
         inside = (t >= row.start) & (t <= row.end)
         tau = (t[inside] - row.start) / (row.end - row.start)
-        _, ds = minimum_jerk(tau)
+        _, ds = minimum_jerk_profile(tau)
         shape = v[inside] / v[inside].max()
         assert np.max(np.abs(shape - ds / 1.875)) < 0.02
         assert abs(row.peak - (row.start + row.end) / 2) < 0.011  # symmetric bell

@@ -62,7 +62,7 @@ def register_reader(
     sniff: Callable[[bytes], bool] | None = None,
     description: str = "",
 ) -> Callable[[ReaderFunction], ReaderFunction]:
-    """Register a reader function under a format name (decorator).
+    r"""Register a reader function under a format name (decorator).
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def register_reader(
     ...     return kinelab.make_positions(xyz, ["M"], rate=100.0, units="mm")
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = Path(tmp) / "trial.xyz"
-    ...     _ = path.write_text("0 0 0\\n1 2 3\\n")
+    ...     _ = path.write_text("0 0 0\n1 2 3\n")
     ...     ds = kinelab.load(path)
     >>> ds.attrs["source"], ds.sizes["time"], "xyz-doc" in readers()
     ('trial.xyz', 2, True)

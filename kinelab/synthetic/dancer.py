@@ -146,6 +146,7 @@ import xarray as xr
 from kinelab.errors import KinelabError
 from kinelab.model.positions import make_positions
 from kinelab.model.skeleton import Skeleton
+from kinelab.synthetic.reaches import minimum_jerk_profile
 
 __all__ = [
     "BodyGeometry",
@@ -154,7 +155,6 @@ __all__ = [
     "MARKERS",
     "SKELETON",
     "SyntheticRecording",
-    "minimum_jerk",
     "synthetic_dancer",
 ]
 
@@ -310,37 +310,6 @@ class SyntheticRecording:
     params: dict[str, Any] = field(default_factory=dict)
 
 
-def minimum_jerk(tau: Any, /) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-jerk position profile and its derivative on normalised time.
-
-    Parameters
-    ----------
-    tau : array_like
-        Normalised time ``(t - start) / duration`` (dimensionless); clipped to [0, 1].
-
-    Returns
-    -------
-    s, ds : numpy.ndarray
-        ``s = 10τ³ - 15τ⁴ + 6τ⁵`` (0 → 1) and ``ds/dτ = 30τ²(1 - τ)²`` (peak 1.875 at 0.5).
-
-    Notes
-    -----
-    The trajectory that minimises the integrated squared jerk between two rest positions
-    (Flash & Hogan 1985); its speed is a symmetric bell.
-
-    Examples
-    --------
-    >>> s, ds = minimum_jerk([0.0, 0.5, 1.0, 2.0])
-    >>> s.tolist(), ds.tolist()
-    ([0.0, 0.5, 1.0, 1.0], [0.0, 1.875, 0.0, 0.0])
-    """
-    x = np.clip(np.asarray(tau, dtype=np.float64), 0.0, 1.0)
-    x2 = x * x
-    s = x2 * x * (10.0 + x * (-15.0 + 6.0 * x))
-    ds = 30.0 * x2 * (1.0 - x) ** 2
-    return s, ds
-
-
 # --------------------------------------------------------------------------------------
 # Small vector helpers (arrays of shape (..., 3)).
 
@@ -394,7 +363,7 @@ class _Plan:
         for t0, dur, d in zip(self.start, self.duration, self.delta, strict=True):
             i0, i1 = np.searchsorted(t, [t0, t0 + dur])
             if i0 < i1:
-                s, _ = minimum_jerk((t[i0:i1] - t0) / dur)
+                s, _ = minimum_jerk_profile((t[i0:i1] - t0) / dur)
                 out[i0:i1] += s[:, None] * d
             steps[i1] += d
         return self.origin + out + np.cumsum(steps[:n], axis=0)

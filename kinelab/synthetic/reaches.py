@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -21,6 +22,7 @@ from kinelab.model.positions import make_positions
 __all__ = [
     "Reach",
     "minimum_jerk",
+    "minimum_jerk_profile",
     "minimum_jerk_speed",
     "reach_positions",
     "reach_speed",
@@ -123,6 +125,40 @@ def minimum_jerk(
     a = np.atleast_1d(np.asarray(start, dtype=np.float64))
     b = np.atleast_1d(np.asarray(end, dtype=np.float64))
     return a + (b - a) * shape[:, None]
+
+
+def minimum_jerk_profile(tau: Any, /) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk position profile and its derivative on normalised time.
+
+    The dimensionless form of :func:`minimum_jerk` (which scales it to positions and
+    times); :mod:`kinelab.synthetic.dancer` builds its movements from it.
+
+    Parameters
+    ----------
+    tau : array_like
+        Normalised time ``(t - start) / duration`` (dimensionless); clipped to [0, 1].
+
+    Returns
+    -------
+    s, ds : numpy.ndarray
+        ``s = 10τ³ - 15τ⁴ + 6τ⁵`` (0 → 1) and ``ds/dτ = 30τ²(1 - τ)²`` (peak 1.875 at 0.5).
+
+    Notes
+    -----
+    The trajectory that minimises the integrated squared jerk between two rest positions
+    (Flash & Hogan 1985); its speed is a symmetric bell.
+
+    Examples
+    --------
+    >>> s, ds = minimum_jerk_profile([0.0, 0.5, 1.0, 2.0])
+    >>> s.tolist(), ds.tolist()
+    ([0.0, 0.5, 1.0, 1.0], [0.0, 1.875, 0.0, 0.0])
+    """
+    x = np.clip(np.asarray(tau, dtype=np.float64), 0.0, 1.0)
+    x2 = x * x
+    s = x2 * x * (10.0 + x * (-15.0 + 6.0 * x))
+    ds = 30.0 * x2 * (1.0 - x) ** 2
+    return s, ds
 
 
 def minimum_jerk_speed(t: np.ndarray, t0: float, duration: float, distance: float) -> np.ndarray:
