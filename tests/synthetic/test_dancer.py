@@ -23,7 +23,7 @@ from kinelab.synthetic.dancer import (
 )
 from kinelab.synthetic.reaches import minimum_jerk_profile
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "data_samples"
 
 

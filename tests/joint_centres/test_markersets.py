@@ -13,8 +13,8 @@ import pytest
 import kinelab
 from kinelab.cli import main
 from kinelab.joint_centres.markersets import aliases, describe_recognition, recognise
-from tests import markerset_files as mf
 from tests.conftest import shared_file
+from tests.joint_centres import markerset_files as mf
 
 PIG_JOINTS = [
     "Head", "Neck", "Thorax", "Pelvis", "RShoulder", "RElbow", "RWrist", "RHand",
@@ -202,7 +202,7 @@ def test_describe_lists_unknown_and_empty_labels():
 
 
 def test_readme_mapping_examples_work_as_written(tmp_path):
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     section = readme.split("## How `--joints auto` chooses the joint model")[1].split("\n## ")[0]
     blocks = re.findall(r"```json\n(.*?)```", section, re.S)
     assert len(blocks) == 2

@@ -39,7 +39,7 @@ from kinelab.viz.figures import (  # noqa: E402
 )
 
 JOINT_PALETTE_RGBA = {name: matplotlib.colors.to_rgba(c) for name, c in JOINT_PALETTE.items()}
-SAMPLE = Path(__file__).resolve().parents[1] / "data_samples" / "dancer_30s.c3d"
+SAMPLE = Path(__file__).resolve().parents[2] / "data_samples" / "dancer_30s.c3d"
 
 
 @pytest.fixture(scope="module")
