@@ -22,30 +22,34 @@ import numpy as np
 
 from kinelab.errors import KinelabError
 from kinelab.viz.figures import (
-    BAR_HALF_HEIGHT,
-    BONE_COLOUR,
-    OVERLAP_COLOUR,
+    _kept_ranges,
+    _listed,
+    _overlap_spans,
+    _rectangles,
+    _result_colours,
+    _timeline_rows,
+    describe,
+    plot_timeline,
+)
+from kinelab.viz.scene import (
     _bone_polyline,
     _check_result,
     _edges,
     _joint_names,
-    _kept_ranges,
     _limits,
-    _listed,
-    _overlap_spans,
     _positions_m,
     _quiet_nan,
-    _rectangles,
-    _result_colours,
     _setup_3d,
-    _timeline_rows,
     bell_state,
-    describe,
     display_frame,
-    plot_timeline,
+    view_angles,
+)
+from kinelab.viz.style import (
+    BAR_HALF_HEIGHT,
+    BONE_COLOUR,
+    OVERLAP_COLOUR,
     point_style,
     progress_key,
-    view_angles,
 )
 
 __all__ = ["AttentionAnimator", "animate"]

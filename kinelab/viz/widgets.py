@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
-from kinelab.viz.figures import BAR_HALF_HEIGHT as _BAR_HALF_HEIGHT  # rows of plot_timeline
+from kinelab.viz.style import BAR_HALF_HEIGHT as _BAR_HALF_HEIGHT  # rows of plot_timeline
 
 __all__ = ["AttentionPlayer", "PLAYBACK_SPEEDS", "VIEWS"]
 
@@ -481,7 +481,7 @@ class AttentionPlayer:
         if name == "custom":
             return
         from kinelab.model.positions import to_units
-        from kinelab.viz.figures import view_angles
+        from kinelab.viz.scene import view_angles
 
         joints = to_units(self.result.joints, "m")
         pos = np.asarray(joints["position"].transpose("time", "marker", "axis").values, float)

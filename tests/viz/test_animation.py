@@ -23,13 +23,8 @@ from kinelab.pipeline import segment  # noqa: E402
 from kinelab.synthetic.dancer import synthetic_dancer  # noqa: E402
 from kinelab.viz.animation import AttentionAnimator, animate  # noqa: E402
 from kinelab.viz.export import FFMPEG_MISSING, export_animation  # noqa: E402
-from kinelab.viz.figures import (  # noqa: E402
-    BASE_SIZE,
-    GREY,
-    HIGHLIGHT_MAX_SIZE,
-    joint_colours,
-    plot_timeline,
-)
+from kinelab.viz.figures import plot_timeline  # noqa: E402
+from kinelab.viz.style import BASE_SIZE, GREY, HIGHLIGHT_MAX_SIZE, joint_colours  # noqa: E402
 
 #: The HTML size budget for the 30 s sample, in bytes.
 HTML_BUDGET = 10_000_000

@@ -22,20 +22,15 @@ from kinelab.errors import KinelabError  # noqa: E402
 from kinelab.model.positions import make_positions  # noqa: E402
 from kinelab.pipeline import Segmentation, segment  # noqa: E402
 from kinelab.synthetic.dancer import synthetic_dancer  # noqa: E402
-from kinelab.viz.figures import (  # noqa: E402
+from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline  # noqa: E402
+from kinelab.viz.scene import DEFAULT_VIEW, bell_state, display_frame, view_angles  # noqa: E402
+from kinelab.viz.style import (  # noqa: E402
     BASE_SIZE,
-    DEFAULT_VIEW,
     GREY,
     HIGHLIGHT_MAX_SIZE,
     HIGHLIGHT_MIN_SIZE,
     JOINT_PALETTE,
-    bell_state,
-    display_frame,
     joint_colours,
-    plot_pose,
-    plot_speed_bells,
-    plot_timeline,
-    view_angles,
 )
 
 JOINT_PALETTE_RGBA = {name: matplotlib.colors.to_rgba(c) for name, c in JOINT_PALETTE.items()}
