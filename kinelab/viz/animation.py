@@ -22,30 +22,34 @@ import numpy as np
 
 from kinelab.errors import KinelabError
 from kinelab.viz.figures import (
-    BAR_HALF_HEIGHT,
-    BONE_COLOUR,
-    OVERLAP_COLOUR,
+    _kept_ranges,
+    _listed,
+    _overlap_spans,
+    _rectangles,
+    _result_colours,
+    _timeline_rows,
+    describe,
+    plot_timeline,
+)
+from kinelab.viz.scene import (
     _bone_polyline,
     _check_result,
     _edges,
     _joint_names,
-    _kept_ranges,
     _limits,
-    _listed,
-    _overlap_spans,
     _positions_m,
     _quiet_nan,
-    _rectangles,
-    _result_colours,
     _setup_3d,
-    _timeline_rows,
     bell_state,
-    describe,
     display_frame,
-    plot_timeline,
+    view_angles,
+)
+from kinelab.viz.style import (
+    BAR_HALF_HEIGHT,
+    BONE_COLOUR,
+    OVERLAP_COLOUR,
     point_style,
     progress_key,
-    view_angles,
 )
 
 __all__ = ["AttentionAnimator", "animate"]
@@ -706,6 +710,16 @@ def animate(
     matplotlib.animation.FuncAnimation
         With ``.animator`` (the :class:`AttentionAnimator`). Keep a reference to it while
         it plays.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> seg = segment(reach_positions([Reach(0.2, 0.6, (0.2, 0.0, 0.0))], joints=["RHand"]))
+    >>> anim = animate(seg, fps=5.0, figure=Figure())
+    >>> type(anim).__name__, anim.animator.n_frames >= 5
+    ('FuncAnimation', True)
     """
     from matplotlib.animation import FuncAnimation
 
