@@ -51,6 +51,7 @@ from kinelab._atomic import atomic_path
 from kinelab._params import jsonable
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, OutputError
 from kinelab.outputs import check_output_folder
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "run_batch",
@@ -518,7 +519,7 @@ def run_batch(
     inputs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
     out: str | os.PathLike[str],
     *,
-    workers: int = 2,
+    workers: int = DEFAULTS.workers,
     scheduler: Any = None,
     progress: bool = True,
     read_format: str | None = None,

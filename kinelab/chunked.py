@@ -17,6 +17,7 @@ import xarray as xr
 from kinelab.errors import KinelabWarning
 from kinelab.joint_centres import MARKERS_NAME, choose_model, joint_centres, label_resolver
 from kinelab.model.contracts import is_dask, raise_if_inf
+from kinelab.settings import DEFAULTS
 from kinelab.speed import speed_unchecked
 
 __all__ = ["joints_and_speed"]
@@ -65,10 +66,10 @@ def joints_and_speed(
     ds: xr.Dataset,
     /,
     *,
-    model: Any = "auto",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
-    joints_per_chunk: int = 4,
+    model: Any = DEFAULTS.model,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
+    joints_per_chunk: int = DEFAULTS.joints_per_chunk,
     scheduler: Any = None,
 ) -> tuple[xr.Dataset, xr.DataArray]:
     """Joint centres (dask-backed) and joint speed of a validated, dask-backed dataset.

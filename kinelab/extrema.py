@@ -16,6 +16,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import validate_speed
+from kinelab.settings import DEFAULTS
 from kinelab.speed import valid_runs
 
 __all__ = ["find_extrema", "EXTREMA_COLUMNS", "KINDS", "START_KINDS", "END_KINDS"]
@@ -41,9 +42,9 @@ def find_extrema(
     speed: xr.DataArray,
     /,
     *,
-    rest_speed: float = 0.05,
-    min_distance: float = 0.02,
-    edges: bool = True,
+    rest_speed: float = DEFAULTS.rest_speed,
+    min_distance: float = DEFAULTS.min_distance,
+    edges: bool = DEFAULTS.edges,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 

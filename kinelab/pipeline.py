@@ -24,6 +24,7 @@ from kinelab.errors import KinelabError, OutputError
 from kinelab.model.contracts import is_dask, validate_positions
 from kinelab.model.skeleton import Skeleton
 from kinelab.pruning import bind_rule_params, prune, resolve_rule
+from kinelab.settings import DEFAULTS
 
 __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_COLUMNS"]
 
@@ -207,13 +208,13 @@ def segment(
     ds: xr.Dataset,
     /,
     *,
-    model: Any = "auto",
-    rule: Any = "paper",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
+    model: Any = DEFAULTS.model,
+    rule: Any = DEFAULTS.rule,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
     rest_speed: float | None = None,
     min_distance: float | None = None,
-    edges: bool = True,
+    edges: bool = DEFAULTS.edges,
     **rule_params: Any,
 ) -> Segmentation:
     """Segment a recording into attention points: bells of joint speed, pruned.
@@ -307,7 +308,9 @@ def segment(
         model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
     )
     if is_dask(ds["position"]):
-        return _segment_dask(ds, request, joints_per_chunk=4, scheduler=None)
+        return _segment_dask(
+            ds, request, joints_per_chunk=DEFAULTS.joints_per_chunk, scheduler=None
+        )
     joints = joint_centres_unchecked(
         ds, model=model
     )  # ds validated above; joints by make_positions
@@ -318,14 +321,14 @@ def segment_chunked(
     ds: xr.Dataset,
     /,
     *,
-    model: Any = "auto",
-    rule: Any = "paper",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
+    model: Any = DEFAULTS.model,
+    rule: Any = DEFAULTS.rule,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
     rest_speed: float | None = None,
     min_distance: float | None = None,
-    edges: bool = True,
-    joints_per_chunk: int = 4,
+    edges: bool = DEFAULTS.edges,
+    joints_per_chunk: int = DEFAULTS.joints_per_chunk,
     scheduler: Any = None,
     **rule_params: Any,
 ) -> Any:

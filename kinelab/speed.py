@@ -14,6 +14,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
+from kinelab.settings import DEFAULTS
 
 __all__ = ["speed", "speed_unchecked", "valid_runs"]
 
@@ -26,9 +27,9 @@ def speed(
     joints: xr.Dataset,
     /,
     *,
-    cutoff: float | None = 6.0,
-    order: int = 2,
-    max_gap: float = 0.1,
+    cutoff: float | None = DEFAULTS.cutoff,
+    order: int = DEFAULTS.order,
+    max_gap: float = DEFAULTS.max_gap,
 ) -> xr.DataArray:
     """Tangential speed of every joint (or marker), in m/s, from a position dataset.
 
@@ -139,7 +140,11 @@ def speed(
 
 
 def speed_unchecked(
-    joints: xr.Dataset, *, cutoff: float | None = 6.0, order: int = 2, max_gap: float = 0.1
+    joints: xr.Dataset,
+    *,
+    cutoff: float | None = DEFAULTS.cutoff,
+    order: int = DEFAULTS.order,
+    max_gap: float = DEFAULTS.max_gap,
 ) -> xr.DataArray:
     """:func:`speed` of a dataset already validated (no second validation pass).
 

@@ -186,11 +186,15 @@ def test_the_units_are_the_target_layout():
     for expected in ("kinelab.model", "kinelab.io", "kinelab.joint_centres", "kinelab.speed",
                      "kinelab.extrema", "kinelab.bells", "kinelab.pruning", "kinelab.pipeline",
                      "kinelab.chunked", "kinelab.outputs", "kinelab.batch", "kinelab.viz",
-                     "kinelab.synthetic", "kinelab.evaluation", "kinelab.cli"):  # fmt: skip
+                     "kinelab.synthetic", "kinelab.evaluation", "kinelab.cli",
+                     "kinelab.settings"):  # fmt: skip
         assert expected in units
     # the library never imports its command line
     graph = unit_graph(PACKAGE)
     assert not [u for u, deps in graph.items() if "kinelab.cli" in deps]
+    # the settings and the data model are the bottom layers
+    assert graph["kinelab.settings"] == set()
+    assert graph["kinelab.model"] <= {"kinelab.errors"}
 
 
 # --------------------------------------------------------------------------------------

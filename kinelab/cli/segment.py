@@ -10,6 +10,7 @@ from typing import Any
 from kinelab._atomic import atomic_path
 from kinelab.errors import KinelabError
 from kinelab.outputs import OUTPUT_FILES, check_output_folder
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "register",
@@ -47,11 +48,13 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
     """The method's options, shared by ``segment`` and ``batch``."""
     p.add_argument(
         "--joints",
-        default="auto",
+        default=DEFAULTS.model,
         metavar="MODEL_OR_MAPPING",
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
-    p.add_argument("--rule", default="paper", help="pruning rule (paper, chain, peak_speed, none)")
+    p.add_argument(
+        "--rule", default=DEFAULTS.rule, help="pruning rule (paper, chain, peak_speed, none)"
+    )
     p.add_argument(
         "--rule-param",
         action="append",
@@ -59,9 +62,15 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="a parameter of the rule, e.g. --rule-param min_overlap=0.3 (repeatable)",
     )
-    p.add_argument("--cutoff", type=float, default=6.0, metavar="HZ", help="low-pass cut-off, Hz")
     p.add_argument(
-        "--max-gap", type=float, default=0.1, metavar="S", help="longest gap interpolated, s"
+        "--cutoff", type=float, default=DEFAULTS.cutoff, metavar="HZ", help="low-pass cut-off, Hz"
+    )
+    p.add_argument(
+        "--max-gap",
+        type=float,
+        default=DEFAULTS.max_gap,
+        metavar="S",
+        help="longest gap interpolated, s",
     )
     p.add_argument("--rest-speed", type=float, metavar="M_S", help="speed counted as rest, m/s")
     p.add_argument(

@@ -84,6 +84,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from kinelab.errors import KinelabError
 from kinelab.model.skeleton import Skeleton
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "prune",
@@ -99,7 +100,7 @@ __all__ = [
 BELL_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance")
 
 #: Default fraction of the shorter bell the overlap must cover (see module Notes).
-DEFAULT_MIN_OVERLAP = 0.5
+DEFAULT_MIN_OVERLAP = DEFAULTS.min_overlap
 
 Rule = Callable[..., pd.DataFrame]
 _RULES: dict[str, Rule] = {}

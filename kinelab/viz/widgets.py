@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 from kinelab.viz.style import BAR_HALF_HEIGHT as _BAR_HALF_HEIGHT  # rows of plot_timeline
 
 __all__ = ["AttentionPlayer", "PLAYBACK_SPEEDS", "VIEWS"]
@@ -196,7 +197,7 @@ class AttentionPlayer:
         params = result.params
         rate = float(params.get("rate") or result.joints.attrs.get("rate", 100.0))
         names = sorted(rules())
-        current_rule = str(params.get("rule", "paper"))
+        current_rule = str(params.get("rule", DEFAULTS.rule))
         if current_rule not in names:
             names.insert(0, current_rule)
         self.rule = widgets.Dropdown(
@@ -210,15 +211,16 @@ class AttentionPlayer:
         }
         top_cutoff = max(1.0, math.floor(0.45 * rate * 2) / 2)
         self.cutoff = _slider(
-            widgets, "cutoff (Hz)", self._settings["cutoff"], 6.0, 1.0, min(20.0, top_cutoff),
-            0.5, ".1f", style,
+            widgets, "cutoff (Hz)", self._settings["cutoff"], DEFAULTS.cutoff, 1.0,
+            min(20.0, top_cutoff), 0.5, ".1f", style,
         )  # fmt: skip
         self.rest_speed = _slider(
-            widgets, "rest speed (m/s)", self._settings["rest_speed"], 0.05, 0.0, 0.2, 0.005,
-            ".3f", style,
+            widgets, "rest speed (m/s)", self._settings["rest_speed"], DEFAULTS.rest_speed,
+            0.0, 0.2, 0.005, ".3f", style,
         )  # fmt: skip
         self.min_distance = _slider(
-            widgets, "min distance (m)", self._settings["min_distance"], 0.02, 0.0, 0.1, 0.005,
+            widgets, "min distance (m)", self._settings["min_distance"], DEFAULTS.min_distance,
+            0.0, 0.1, 0.005,
             ".3f", style,
         )  # fmt: skip
         self.status = widgets.HTML()
