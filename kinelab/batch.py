@@ -450,7 +450,7 @@ def _absolute_model(options: dict[str, Any]) -> dict[str, Any]:
     """Make a JSON mapping path absolute, so that workers elsewhere find the same file."""
     from kinelab.joint_centres import joint_models
 
-    model = options.get("model", "auto")
+    model = options.get("model", DEFAULTS.model)
     if isinstance(model, (str, os.PathLike)) and str(model) not in ("auto", *joint_models()):
         if Path(model).is_file():
             return {**options, "model": os.path.abspath(model)}

@@ -17,9 +17,21 @@ import xarray as xr
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import validate_speed
 from kinelab.settings import DEFAULTS
+from kinelab.settings import PAPER as PAPER_SETTINGS
 from kinelab.speed import valid_runs
 
-__all__ = ["find_extrema", "EXTREMA_COLUMNS", "KINDS", "START_KINDS", "END_KINDS"]
+__all__ = [
+    "find_extrema",
+    "calibrate_rest",
+    "place_at_floor",
+    "EXTREMA_COLUMNS",
+    "KINDS",
+    "START_KINDS",
+    "END_KINDS",
+    "PAPER",
+    "PLACEMENTS",
+    "MERGES",
+]
 
 #: Columns of the table returned by :func:`find_extrema`.
 EXTREMA_COLUMNS = ("joint", "index", "time", "kind", "speed")
@@ -29,6 +41,26 @@ KINDS = ("min", "max", "rest-start", "rest-end", "edge")
 START_KINDS = ("min", "rest-end", "edge")
 #: Kinds that can end a bell.
 END_KINDS = ("min", "rest-start", "edge")
+
+#: Where a rest boundary is placed (see :func:`find_extrema`).
+PLACEMENTS = ("onset", "floor", "crossing")
+#: Over-detection criteria of the dip merging (see :func:`find_extrema`).
+MERGES = ("prominence", "osaki")
+#: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
+ONSET_LEVELS = (0.2, 0.5)
+#: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
+MIN_DISTANCE_TIME = 0.4
+#: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
+#: ``find_extrema(speed, **PAPER)`` (from :data:`kinelab.settings.PAPER`).
+PAPER = PAPER_SETTINGS.extrema_settings()
+
+# calibrate_rest: noise factor, movement fraction, lowest rest speed (m/s), window (samples).
+_NOISE_FACTOR = 3.0
+_MOVE_FRACTION = 0.05
+_REST_FLOOR = 0.02
+_SAMPLE_CAP = 6_000
+# min_distance="auto": the smallest movement that can be an attention point, m.
+_DISTANCE_FLOOR = 0.01
 
 # Differences of speed below this (m/s, relative to the run's peak when above 1 m/s) are
 # exact plateaus: floating-point ripple of a constant speed is not a sign change.
@@ -42,9 +74,13 @@ def find_extrema(
     speed: xr.DataArray,
     /,
     *,
-    rest_speed: float = DEFAULTS.rest_speed,
-    min_distance: float = DEFAULTS.min_distance,
+    rest_speed: float | str = DEFAULTS.rest_speed,
+    min_distance: float | str = DEFAULTS.min_distance,
     edges: bool = DEFAULTS.edges,
+    placement: str = DEFAULTS.placement,
+    merge: str = DEFAULTS.merge,
+    min_prominence: float = DEFAULTS.min_prominence,
+    min_pause: float = DEFAULTS.min_pause,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -53,15 +89,37 @@ def find_extrema(
     speed : xarray.DataArray
         Speed on dims ``("time", "marker")`` in m/s, as returned by
         :func:`kinelab.speed.speed`; NaN where unknown.
-    rest_speed : float, default 0.05
-        Speed in m/s below which a joint counts as at rest ("zero" speed).
-    min_distance : float, default 0.02
-        Travelled distance in m (∫ speed dt) below which a dip/peak pair, or an isolated
-        bell between rests, is an over-detection and is merged away.
+    rest_speed : float or "auto", default "auto"
+        Speed in m/s below which a joint counts as at rest ("zero" speed). ``"auto"``:
+        calibrated per joint from the recording itself (:func:`calibrate_rest`); a number
+        is used for every joint (the paper's fixed threshold, e.g. 0.05).
+    min_distance : float or "auto", default "auto"
+        Travelled distance in m (∫ speed dt) below which a dip/peak pair (``merge="osaki"``
+        or ``"prominence"``), or an isolated bell between rests, is an over-detection and
+        is merged away. ``"auto"``: per joint, the distance covered in
+        :data:`MIN_DISTANCE_TIME` (0.4 s) at the joint's rest speed.
     edges : bool, default True
         Report the first and last valid samples of every run as ``"edge"`` boundaries, so
         that movements cut by the start or end of the recording, or by a long gap, still
         form bells.
+    placement : {"floor", "crossing"}, default "floor"
+        Where a rest boundary goes. ``"crossing"`` (the paper): at the sample where speed
+        crosses ``rest_speed`` -- late for departures, early for arrivals, by the time a
+        movement takes to rise through the threshold. ``"floor"``: the threshold only
+        *detects* the rest; the departure is moved back from the crossing, and the arrival
+        forward, to the local speed floor (:func:`place_at_floor`).
+    merge : {"prominence", "osaki"}, default "prominence"
+        The over-detection criterion of rule 4 (see Notes). ``"osaki"``: the spatial
+        criterion of Osaki et al. (a dip/peak pair travelling less than ``min_distance``).
+        ``"prominence"``: that, *or* a dip whose depth below the lower of its two
+        neighbouring peaks is less than ``min_prominence`` times that peak.
+    min_prominence : float, default 0.15
+        Relative depth (0-1) a dip needs to stay a boundary with ``merge="prominence"``.
+    min_pause : float, default 0.1
+        Shortest stop, in s, that keeps two boundaries (an arrival and a departure); a
+        shorter one -- a brief stop between two movements -- gives one boundary at its
+        lowest speed, as a dip does. Measured between the placed boundaries; 0 keeps
+        every pause (the paper; ``placement="crossing"`` with 0 applies no such rule).
 
     Returns
     -------
@@ -70,14 +128,18 @@ def find_extrema(
         ``time`` (s), ``kind`` (one of ``"min"``, ``"max"``, ``"rest-start"``,
         ``"rest-end"``, ``"edge"``), ``speed`` (m/s). Sorted by joint, then time (at the
         same frame: a run's first edge, rest-start, rest-end, a run's last edge).
-        ``.attrs`` holds ``rest_speed``, ``min_distance``, ``edges``, ``rate``, ``source``.
+        ``.attrs`` holds ``rest_speed``, ``min_distance`` (the settings as given:
+        numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
+        (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
+        ``min_prominence``, ``min_pause``, ``rate``, ``source``.
 
     Raises
     ------
     kinelab.ValidationError
         If ``speed`` is not a DataArray on ``("time", "marker")`` with a time coordinate.
     kinelab.KinelabError
-        If ``rest_speed`` or ``min_distance`` is negative or not finite.
+        If ``rest_speed`` or ``min_distance`` is negative, not finite and not ``"auto"``,
+        or ``placement``, ``merge`` or ``min_prominence`` is not one of the choices.
 
     Notes
     -----
@@ -100,7 +162,11 @@ def find_extrema(
        computed — the merging below uses them — and reported when ``edges=True``).
     4. **Dip merging** (the spatial criterion). A ``"min"`` is a dip between two
        neighbouring candidates, a max on at least one side. If the distance travelled
-       between the dip and a neighbouring max is below ``min_distance``, the dip is not a
+       between the dip and a neighbouring max is below ``min_distance`` -- or, with
+       ``merge="prominence"``, if the dip's depth below the lower of its two flanking
+       peaks (the peak's prominence over the dip, as :func:`scipy.signal.find_peaks`
+       measures prominence) is less than ``min_prominence`` times that peak's speed, so
+       that one reach with a wobble stays one bell -- the dip is not a
        real boundary: the dip and the *smaller* of its two flanking peaks are removed (the
        larger survives as the peak of the merged bell). When the other flank is an edge,
        the edge's speed plays the role of that peak (the edge itself is never removed).
@@ -113,6 +179,14 @@ def find_extrema(
        (a noise bump during a pause); when both neighbours are rests, the rest-end and
        rest-start around it go too, so the pause stays one pause.
 
+    6. **Placement.** Each surviving rest boundary is moved from the threshold crossing
+       to the estimated onset (``"onset"``, see below) or to the local speed floor
+       (``"floor"``: a departure back, an arrival forward, along the monotonic flank, to
+       the nearest local minimum of speed, never past the other end of its rest). Then a
+       stop whose arrival and departure end up less than ``min_pause`` apart (a brief
+       stop between two movements) gives one boundary at its lowest speed, as a dip
+       would; a longer pause keeps two, where the movement reaches and leaves it.
+
     Rest and edge boundaries are never removed except by rule 5.
 
     **NaN.** NaN speed (long gaps, runs too short to filter, a joint never seen) splits the
@@ -123,7 +197,23 @@ def find_extrema(
     never forms a bell across the gap. A peak that lies in the gap itself (speed only
     falling away from both of its edges) is not observed and yields no max.
 
-    **Defaults**, measured on the nine hand-labelled pick-and-place runs of
+    **Why a crossing is late.** A movement that starts from rest accelerates smoothly:
+    a minimum-jerk reach of duration *T* and peak speed *V* has speed
+    ``16 V (t/T)^2 (1 - t/T)^2``, so it takes ``T * sqrt(rest_speed / 16 V)`` to climb
+    to the threshold -- about 60 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
+    for slow or small movements. The threshold crossing is where the movement is
+    *detected*, not where it began. ``placement="onset"`` (the default) keeps the
+    detection and estimates the onset from the flank: it reads the times where the flank
+    crosses 20 % and 50 % of its rise above the local speed floor and extrapolates the
+    minimum-jerk profile through them back to zero speed -- exact for a minimum-jerk
+    movement (Flash & Hogan 1985) and read where the flank stands well above the noise;
+    never past the local floor. ``placement="floor"`` moves the boundary to the floor
+    itself (about 10 ms early: the zero-phase filter's spread). The median timing error
+    on held-out synthetic families is within a frame (``benchmarks/bench_accuracy.py``).
+
+    **The paper's fixed defaults** (``rest_speed=0.05, min_distance=0.02,
+    placement="crossing", merge="osaki"``; kept selectable as :data:`PAPER`), measured
+    on the nine hand-labelled pick-and-place runs of
     ``vMCI_segmentation/subject1_run*.tsv`` (Qualisys, 60 Hz; speed of the centroid of the
     three hand markers, 6 Hz filter; 96 labelled boundaries of top-level segments, 33
     pauses between consecutive movements; scored with
@@ -153,7 +243,9 @@ def find_extrema(
     0.68, 0.70, 0.74: the dips merged are real but small sub-movements the annotators did
     not split. ``min_distance = 0.02`` m removes the wiggles that survive filtering (a few
     mm) while keeping movements of 2 cm and more — finger, head and trunk movements of
-    other joints — which larger values, tuned on 20–50 cm reaches, would erase.
+    other joints — which larger values, tuned on 20–50 cm reaches, would erase. Those
+    numbers were chosen and scored on the same runs (in-sample); the self-calibrating
+    defaults replace them, chosen by the protocol of ``benchmarks/bench_accuracy.py``.
 
     Examples
     --------
@@ -162,17 +254,37 @@ def find_extrema(
     >>> bell = np.clip(np.sin(np.pi * (t - 1.0)), 0, None) * (t < 2.0)  # one 1 s bell
     >>> v = xr.DataArray(bell[:, None], dims=("time", "marker"),
     ...                  coords={"time": t, "marker": ["RHand"]})
-    >>> find_extrema(v)[["index", "kind"]].to_records(index=False).tolist()
+    >>> find_extrema(v)[["index", "kind"]].to_records(index=False).tolist()  # true onset/end
+    [(0, 'edge'), (100, 'rest-end'), (150, 'max'), (200, 'rest-start'), (299, 'edge')]
+    >>> find_extrema(v, **PAPER)[["index", "kind"]].to_records(index=False).tolist()
     [(0, 'edge'), (101, 'rest-end'), (150, 'max'), (199, 'rest-start'), (299, 'edge')]
     """
     values, times, joints = validate_speed(speed)
-    rest = _non_negative(rest_speed, "rest_speed", "m/s")
-    min_dist = _non_negative(min_distance, "min_distance", "m")
+    rest_auto = _is_auto(rest_speed)
+    dist_auto = _is_auto(min_distance)
+    rest = None if rest_auto else _non_negative(rest_speed, "rest_speed", "m/s")
+    min_dist = None if dist_auto else _non_negative(min_distance, "min_distance", "m")
+    _choice(placement, "placement", PLACEMENTS)
+    _choice(merge, "merge", MERGES)
+    prominence = _non_negative(min_prominence, "min_prominence", "(a fraction)")
+    pause = _non_negative(min_pause, "min_pause", "s")
+    if prominence > 1:
+        raise KinelabError(
+            f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
+        )
+    if merge == "osaki":
+        prominence = 0.0
 
     frames: list[pd.DataFrame] = []
+    used_rest: dict[str, float] = {}
+    used_dist: dict[str, float] = {}
     for j in np.argsort(np.asarray(joints, dtype=str), kind="stable"):
         column = np.ascontiguousarray(values[:, j])  # one pass; the rules make many
-        idx, kind = _joint_extrema(column, times, rest, min_dist)
+        r = calibrate_rest(column) if rest_auto else rest
+        d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if dist_auto else min_dist
+        used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
+        where = {"onset": "onset", "floor": True, "crossing": False}[placement]
+        idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause)
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
@@ -190,13 +302,248 @@ def find_extrema(
             )
     table = pd.concat(frames, ignore_index=True) if frames else _empty()
     table.attrs = {
-        "rest_speed": rest,
-        "min_distance": min_dist,
+        "rest_speed": "auto" if rest_auto else rest,
+        "min_distance": "auto" if dist_auto else min_dist,
+        "rest_speed_by_joint": used_rest,
+        "min_distance_by_joint": used_dist,
         "edges": bool(edges),
+        "placement": str(placement),
+        "merge": str(merge),
+        "min_prominence": float(min_prominence),
+        "min_pause": float(pause),
         "rate": float(speed.attrs.get("rate", np.nan)),
         "source": str(speed.attrs.get("source", "")),
     }
     return table
+
+
+def calibrate_rest(
+    speed: np.ndarray,
+    /,
+    *,
+    rate: float | None = None,
+    noise_factor: float = _NOISE_FACTOR,
+    move_fraction: float = _MOVE_FRACTION,
+) -> float:
+    """The rest speed of one joint, from its own speed signal (``rest_speed="auto"``).
+
+    Parameters
+    ----------
+    speed : array_like of float
+        One joint's speed in m/s over the recording; NaN ignored.
+    rate : float, optional
+        Sampling rate in Hz; unused (the estimator works on sample counts only, so that it
+        is the same at 50 and 240 Hz); accepted for symmetry with the other stages.
+    noise_factor : float, default 3.0
+        Multiple of the noise floor below which a sample is at rest.
+    move_fraction : float, default 0.05
+        Fraction of the movement scale below which a sample is at rest.
+
+    Returns
+    -------
+    float
+        ``max(noise_factor * floor, move_fraction * scale, 0.02)`` in m/s, where
+        *floor* is the noise floor and *scale* the movement scale (see Notes); 0.02 m/s
+        is the lowest rest speed: postural sway (a few mm/s) is not an attention point,
+        and since boundaries are placed from the flank (``placement="onset"``), a
+        threshold above the noise only detects the rest, it does not delay the
+        boundary. NaN-only input gives 0.02.
+
+    Notes
+    -----
+    **Noise floor.** The finite samples are cut into blocks of 8 consecutive samples; the
+    floor is the 5th percentile of the block medians. A still marker's filtered speed is
+    a chi-3 variable whose median is 1.54 times its scale, and whose 99.9th percentile
+    is 2.6 times its median, so
+    ``3 x`` the median of a still stretch bounds all but one in a thousand noise
+    samples. The 5th percentile of block medians is the median speed of the stillest
+    twentieth of the recording: a joint still at least 5 % of the time gives its noise
+    floor; a joint that never stops gives the speed of its slowest phases, which is
+    then the level it is "at rest" relative to.
+
+    **Movement scale.** The 95th percentile of the finite samples: the speed of the
+    joint's fast movements, unlike the maximum not set by one outlier. 5 % of it is the
+    threshold of a fixed-fraction onset detector (the ``3 %``-``5 %`` of peak speed used in
+    reaching studies), so a 60 cm reach and a 2 cm finger movement each get a threshold
+    in proportion, and the two never mix across joints.
+
+    Both are computed on at most 6,000 evenly spaced samples, so the cost per joint is
+    bounded on long recordings.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> still = np.abs(rng.normal(0, 0.003, 3000))               # 3 mm/s noise
+    >>> round(calibrate_rest(np.r_[still, np.full(600, 1.6)]), 3)  # 5 % of 1.6 m/s
+    0.08
+    >>> calibrate_rest(still)                                     # never below 0.02 m/s
+    0.02
+    """
+    v = np.asarray(speed, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return _REST_FLOOR
+    if v.size > _SAMPLE_CAP:
+        v = v[:: int(np.ceil(v.size / _SAMPLE_CAP))]
+    width = 8
+    blocks = v[: (v.size // width) * width].reshape(-1, width) if v.size >= width else v[None]
+    medians = np.median(blocks, axis=1)
+    floor = float(np.percentile(medians, 5))
+    scale = float(np.percentile(v, 95))
+    return float(max(noise_factor * floor, move_fraction * scale, _REST_FLOOR))
+
+
+def place_at_floor(speed: np.ndarray, index: np.ndarray, kind: np.ndarray, /) -> np.ndarray:
+    """Move rest boundaries from the threshold crossing to the local speed floor.
+
+    Parameters
+    ----------
+    speed : array_like of float
+        One finite run of a joint's speed, m/s.
+    index : array_like of int
+        Frame indices (into ``speed``) of the run's extrema, in order.
+    kind : array_like of str or int
+        Their kinds (``"rest-start"``, ``"rest-end"``, ... as in :data:`KINDS`, or the
+        codes ``KINDS.index(kind)``).
+
+    Returns
+    -------
+    numpy.ndarray
+        New indices: each ``"rest-end"`` (departure) moved back, each ``"rest-start"``
+        (arrival) moved forward, while speed keeps falling, i.e. to the nearest local
+        minimum on that side; never past the neighbouring extremum. Other kinds unchanged.
+
+    Examples
+    --------
+    >>> v = np.array([0.5, 0.2, 0.04, 0.01, 0.005, 0.006, 0.003, 0.002, 0.03, 0.3])
+    >>> place_at_floor(v, np.array([2, 7]), np.array(["rest-start", "rest-end"])).tolist()
+    [4, 7]
+    """
+    s = np.asarray(speed, dtype=np.float64)
+    idx = np.asarray(index, dtype=np.int64)
+    k = np.asarray(kind)
+    if k.dtype.kind in "US" or k.dtype == object:
+        k = np.array([KINDS.index(str(x)) for x in k], dtype=np.int64)
+    return _floor_indices(s, idx, k)
+
+
+def _floor_indices(s: np.ndarray, idx: np.ndarray, kind: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`place_at_floor` on codes."""
+    n = s.size
+    if n < 2 or idx.size == 0:
+        return idx
+    out = idx.copy()
+    arrive = kind == _REST_START
+    depart = kind == _REST_END
+    if not (arrive.any() or depart.any()):
+        return out
+    d = np.diff(s)
+    # first k >= i with s[k+1] >= s[k] (speed stops falling going forward; n-1 at the end)
+    stop_fwd = np.r_[np.flatnonzero(d >= 0), n - 1]
+    # last k <= i with s[k-1] >= s[k] (speed stops falling going back; 0 at the start)
+    stop_back = np.r_[0, np.flatnonzero(d <= 0) + 1]
+    lo = np.r_[0, idx[:-1]]
+    hi = np.r_[idx[1:], n - 1]
+    fwd = stop_fwd[np.searchsorted(stop_fwd, idx[arrive], side="left")]
+    back = stop_back[np.searchsorted(stop_back, idx[depart], side="right") - 1]
+    out[arrive] = np.minimum(fwd, hi[arrive])
+    out[depart] = np.maximum(back, lo[depart])
+    return out
+
+
+def _onset_indices(
+    s: np.ndarray,
+    idx: np.ndarray,
+    kind: np.ndarray,
+    levels: tuple[float, float] | None = None,
+    min_pause: float = 0.0,
+) -> np.ndarray:
+    """Rest boundaries at the onset extrapolated from the flank (see :func:`place_at_onset`)."""
+    f1, f2 = ONSET_LEVELS if levels is None else levels
+    tau1, tau2 = _mj_phase(f1), _mj_phase(f2)
+    n = s.size
+    out = idx.copy()
+    if n < 3 or idx.size == 0:
+        return out
+    floor = _floor_indices(s, idx, kind)
+    ks = np.flatnonzero((kind == _REST_START) | (kind == _REST_END))
+    if ks.size == 0:
+        return out
+    depart = kind[ks] == _REST_END
+    nxt = np.r_[idx[1:], n - 1][ks]
+    prv = np.r_[0, idx[:-1]][ks]
+    fl = floor[ks]
+    far = np.where(depart, nxt, prv)
+    step = np.where(depart, 1, -1)
+    length = np.abs(far - fl) + 1
+    # every flank's samples, from its floor towards its peak, one after the other
+    first = np.r_[0, np.cumsum(length)[:-1]]
+    seg = np.repeat(np.arange(ks.size), length)
+    local = np.arange(int(length.sum())) - first[seg]
+    vals = s[fl[seg] + step[seg] * local]
+    base = vals[first]
+    rise = np.maximum.reduceat(vals, first) - base
+    ok = (length >= 3) & (rise > 0)
+    # per-flank running maximum, made globally non-decreasing by an offset per flank,
+    # so one searchsorted finds every flank's first sample at or above its level
+    big = 2.0 * (float(np.max(vals)) + 1.0)
+    envelope = np.maximum.accumulate(vals + seg * big)
+
+    def crossing(fraction: float) -> np.ndarray:
+        level = base + fraction * rise
+        i = np.searchsorted(envelope, level + np.arange(ks.size) * big, side="left")
+        i = np.clip(i, first + 1, first + length - 1)
+        lo, hi = vals[i - 1], vals[i]
+        frac = np.where(hi > lo, (level - lo) / np.where(hi > lo, hi - lo, 1.0), 1.0)
+        return (i - first) - 1 + np.clip(frac, 0.0, 1.0)
+
+    t1, t2 = crossing(f1), crossing(f2)
+    duration = (t2 - t1) / (tau2 - tau1)
+    onset = np.maximum(t1 - tau1 * duration, 0.0)  # samples from the floor along the flank
+    placed = fl + step * np.floor(onset + 0.5).astype(np.int64)
+    out[ks[ok]] = placed[ok]
+    return _collapse_brief(s, idx, out, kind, min_pause)
+
+
+def _collapse_brief(
+    s: np.ndarray, crossing: np.ndarray, placed: np.ndarray, kind: np.ndarray, min_pause: float
+) -> np.ndarray:
+    """Collapse brief stops into one boundary at their lowest speed.
+
+    A stop whose placed arrival and departure are less than ``min_pause`` samples apart
+    (or crossed) becomes one boundary, at the lowest speed between the two crossings.
+    """
+    out = placed.copy()
+    pairs = np.flatnonzero(
+        (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)
+    )
+    for k in pairs:
+        if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
+            lo, hi = int(crossing[k]), int(crossing[k + 1])
+            out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
+    return out
+
+
+def _mj_phase(fraction: float) -> float:
+    """Phase t/T at which a minimum-jerk speed profile reaches ``fraction`` of its peak."""
+    return 0.5 * (1.0 - np.sqrt(1.0 - np.sqrt(fraction)))
+
+
+def _crossing(flank: np.ndarray, level: float) -> float:
+    """Fractional sample (from the flank's start) where it first reaches ``level``."""
+    i = int(np.argmax(flank >= level))  # flank[0] < level <= flank[i]
+    lo, hi = flank[i - 1], flank[i]
+    return i - 1 + (level - lo) / (hi - lo) if hi > lo else float(i)
+
+
+def _is_auto(value: object) -> bool:
+    return isinstance(value, str) and value == "auto"
+
+
+def _choice(value: object, name: str, choices: tuple[str, ...]) -> None:
+    if not isinstance(value, str) or value not in choices:
+        raise KinelabError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
 
 
 def _empty() -> pd.DataFrame:
@@ -222,14 +569,30 @@ def _non_negative(value: float, name: str, unit: str) -> float:
 
 
 def _joint_extrema(
-    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float
+    s: np.ndarray,
+    t: np.ndarray,
+    rest: float,
+    min_dist: float,
+    prominence: float = 0.0,
+    floor: bool | str = False,
+    min_pause: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order."""
     starts, stops = valid_runs(np.isfinite(s))
     out_idx: list[np.ndarray] = []
     out_kind: list[np.ndarray] = []
     for a, b in zip(starts, stops, strict=True):
-        idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist)
+        idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist, prominence)
+        dt = float(t[a + 1] - t[a]) if b - a > 1 else 1.0
+        if floor == "onset":
+            placed = _onset_indices(s[a:b], idx, kind)
+        elif floor:
+            placed = _floor_indices(s[a:b], idx, kind)
+        else:
+            placed = idx
+        if min_pause > 0 or floor:
+            placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt)
+        idx = placed
         out_idx.append(idx + a)
         out_kind.append(kind)
     if not out_idx:
@@ -238,7 +601,7 @@ def _joint_extrema(
 
 
 def _run_extrema(
-    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float
+    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float, prominence: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidates of one finite run (rules 1-3), then merging (rules 4-5)."""
     n = s.size
@@ -278,15 +641,20 @@ def _run_extrema(
     order = np.lexsort((tie, idx))
     idx, kind = idx[order].astype(np.int64), kind[order].astype(np.int64)
 
-    if min_dist > 0 and idx.size > 2:
+    if (min_dist > 0 or prominence > 0) and idx.size > 2:
         cum = np.concatenate(([0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(t))))
-        alive = _merge(idx, kind, s, cum, min_dist)
+        alive = _merge(idx, kind, s, cum, min_dist, prominence)
         idx, kind = idx[alive], kind[alive]
     return idx, kind
 
 
 def _merge(
-    idx: np.ndarray, kind: np.ndarray, s: np.ndarray, cum: np.ndarray, min_dist: float
+    idx: np.ndarray,
+    kind: np.ndarray,
+    s: np.ndarray,
+    cum: np.ndarray,
+    min_dist: float,
+    prominence: float = 0.0,
 ) -> np.ndarray:
     """Rules 4 and 5 on one run's candidates; return the mask of survivors."""
     n = idx.size
@@ -312,8 +680,15 @@ def _merge(
         _, k = heapq.heappop(heap)
         a, b = prev[k], nxt[k]
         flanks = [f for f in (a, b) if f >= 0 and kind[f] == _MAX]
-        if not flanks or min(abs(pos[k] - pos[f]) for f in flanks) >= min_dist:
-            continue  # never violates later: flanking peaks only move away
+        if not flanks:
+            continue
+        near = min(abs(pos[k] - pos[f]) for f in flanks) < min_dist
+        if not near and prominence > 0:
+            sides = [val[f] for f in (a, b) if f >= 0 and kind[f] in (_MAX, _EDGE)]
+            lower = min(sides)
+            near = len(sides) == 2 and lower - val[k] < prominence * lower
+        if not near:
+            continue  # never violates later: flanking peaks only move away and grow
         if len(flanks) == 2:
             unlink(k)
             unlink(a if val[a] < val[b] else b)

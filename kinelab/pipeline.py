@@ -28,6 +28,9 @@ from kinelab.settings import DEFAULTS
 
 __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_COLUMNS"]
 
+#: What :func:`segment` can prune (``level``).
+LEVELS = ("bells", "submovement")
+
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
 CSV_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on")
 
@@ -51,6 +54,10 @@ class Segmentation:
         ``dependent_on`` (str, ``""`` when kept).
     params : dict
         Every parameter used, JSON-serialisable (see :func:`segment`).
+    submovements : pandas.DataFrame or None
+        With ``level="submovement"``: the :func:`kinelab.decompose` table with the pruning
+        verdict (``kept``, ``dependent_on``); then :attr:`bells` holds the same
+        submovements as bells (``middle`` = peak, ``distance`` = amplitude). None otherwise.
     """
 
     joints: xr.Dataset
@@ -59,6 +66,7 @@ class Segmentation:
     extrema: pd.DataFrame
     bells: pd.DataFrame
     params: dict[str, Any] = field(default_factory=dict)
+    submovements: pd.DataFrame | None = None
 
     # ------------------------------------------------------------------ views
     @property
@@ -215,6 +223,8 @@ def segment(
     rest_speed: float | None = None,
     min_distance: float | None = None,
     edges: bool = DEFAULTS.edges,
+    extrema: str | dict[str, Any] = DEFAULTS.extrema,
+    level: str = DEFAULTS.level,
     **rule_params: Any,
 ) -> Segmentation:
     """Segment a recording into attention points: bells of joint speed, pruned.
@@ -226,20 +236,35 @@ def segment(
         Not modified.
     model : str, path or dict, default "auto"
         Joint model for :func:`kinelab.joint_centres.joint_centres`.
-    rule : str or callable, default "paper"
-        Pruning rule (see :func:`kinelab.pruning.rules`) or a rule function.
+    rule : str or callable, default "lineage"
+        Pruning rule (see :func:`kinelab.pruning.rules`) or a rule function. ``"lineage"``
+        was chosen by ``benchmarks/bench_accuracy.py``: it keeps head nods and the other
+        hand, which the paper's rule (``"paper"``, selectable) removes.
     cutoff : float, default 6.0
         Low-pass cut-off of the speed filter in Hz.
     max_gap : float, default 0.1
         Longest gap bridged before differentiation, in s.
-    rest_speed : float, optional
-        Speed below which a joint is at rest, in m/s; default: the stage default of
-        :func:`kinelab.extrema.find_extrema`.
-    min_distance : float, optional
-        Distance below which a sub-movement is merged away, in m; default: the stage
-        default of :func:`kinelab.extrema.find_extrema`.
+    rest_speed : float or "auto", optional
+        Speed below which a joint is at rest, in m/s; default: that of ``extrema``
+        (``"auto"``: calibrated per joint, :func:`kinelab.extrema.calibrate_rest`).
+    min_distance : float or "auto", optional
+        Distance below which a sub-movement is merged away, in m; default: that of
+        ``extrema``.
     edges : bool, default True
         Let the first/last valid samples bound bells (movements cut by the recording).
+    extrema : "auto", "paper" or dict, default "auto"
+        Settings of :func:`kinelab.extrema.find_extrema`: ``"auto"`` its defaults
+        (self-calibrated thresholds, boundaries at the speed floor, prominence merging);
+        ``"paper"`` the published method (:data:`kinelab.extrema.PAPER`: 0.05 m/s,
+        0.02 m, boundaries at the threshold crossing, Osaki's spatial criterion); a dict
+        of its keywords (``placement``, ``merge``, ``min_prominence``, ...). An explicit
+        ``rest_speed`` or ``min_distance`` overrides either.
+    level : {"bells", "submovement"}, default "bells"
+        What is pruned: the paper's bells, or the minimum-jerk submovements of
+        :func:`kinelab.decompose` (same ``cutoff``, ``max_gap``, ``rest_speed`` and
+        ``min_distance``; overlapping movements get their own onsets). With
+        ``"submovement"`` the result's ``submovements`` holds the decomposition and
+        ``params`` records ``level`` and the ``decompose`` settings.
     **rule_params
         Parameters of the pruning rule, e.g. ``min_overlap`` (fraction) or ``max_links``.
 
@@ -248,7 +273,9 @@ def segment(
     Segmentation
         With ``params`` = {``kinelab_version``, ``source``, ``rate`` (Hz), ``units``,
         ``model`` (as given), ``joint_model`` (as resolved), ``cutoff`` (Hz), ``max_gap``
-        (s), ``rest_speed`` (m/s), ``min_distance`` (m), ``edges``, ``rule`` (name),
+        (s), ``rest_speed`` (m/s or ``"auto"``), ``min_distance`` (m or ``"auto"``),
+        ``rest_speed_by_joint``, ``min_distance_by_joint`` (values used), ``extrema``
+        (the other extrema settings), ``edges``, ``rule`` (name),
         ``rule_params`` (all, defaults included)}, JSON-serialisable.
 
     Raises
@@ -276,7 +303,7 @@ def segment(
     >>> seg.attention_at(1.0), seg.attention_at(2.4), seg.attention_at(1.8)
     (['RHand'], ['LHand'], [])
     >>> seg.params["rule"], seg.params["rule_params"]
-    ('paper', {'min_overlap': 0.5})
+    ('lineage', {'min_overlap': 0.5})
 
     Notes
     -----
@@ -305,7 +332,16 @@ def segment(
 
     validate_positions(ds)  # for dask data, ±inf is checked as the chunks are computed
     request = _Request.check(
-        model, rule, cutoff, max_gap, rest_speed, min_distance, edges, rule_params
+        model,
+        rule,
+        cutoff,
+        max_gap,
+        rest_speed,
+        min_distance,
+        edges,
+        rule_params,
+        level=level,
+        extrema=extrema,
     )
     if is_dask(ds["position"]):
         return _segment_dask(
@@ -439,6 +475,8 @@ class _Request:
     rule_params: dict[str, Any]
     rule_name: str
     used_rule_params: dict[str, Any]
+    extrema_kw: dict[str, Any] = field(default_factory=dict)
+    level: str = DEFAULTS.level
 
     @classmethod
     def check(
@@ -452,15 +490,44 @@ class _Request:
         edges: bool,
         rule_params: dict[str, Any],
         /,
+        *,
+        extrema: str | dict[str, Any] = DEFAULTS.extrema,
+        level: str = DEFAULTS.level,
     ) -> _Request:
         """Check the rule and its parameters (before any computation: fail fast).
 
         The arguments are :func:`segment`'s settings, in its order.
         """
+        from kinelab.extrema import PAPER
+
+        if level not in LEVELS:
+            raise KinelabError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")
         rule_func, rule_name = resolve_rule(rule)
         used = bind_rule_params(rule_func, rule_name, rule_params)
+        if isinstance(extrema, str) and extrema == "auto":
+            extrema_kw: dict[str, Any] = {}
+        elif isinstance(extrema, str) and extrema == "paper":
+            extrema_kw = dict(PAPER)
+        elif isinstance(extrema, dict):
+            allowed = {
+                "rest_speed",
+                "min_distance",
+                "placement",
+                "merge",
+                "min_prominence",
+                "min_pause",
+            }
+            unknown = sorted(set(map(str, extrema)) - allowed)
+            if unknown:
+                raise KinelabError(
+                    f"extrema has unknown setting(s) {', '.join(unknown)}; "
+                    f"known: {', '.join(sorted(allowed))}"
+                )
+            extrema_kw = dict(extrema)
+        else:
+            raise KinelabError(f'extrema must be "auto", "paper" or a dict, got {extrema!r}')
         settings = (model, rule, cutoff, max_gap, rest_speed, min_distance, edges)
-        return cls(*settings, dict(rule_params), rule_name, used)
+        return cls(*settings, dict(rule_params), rule_name, used, extrema_kw, level)
 
     def finish(self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray) -> Segmentation:
         """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record."""
@@ -470,13 +537,29 @@ class _Request:
         from kinelab.joint_centres import skeleton
 
         sk = skeleton(joints)
-        extrema_kw: dict[str, Any] = {"edges": bool(self.edges)}
+        extrema_kw: dict[str, Any] = dict(self.extrema_kw, edges=bool(self.edges))
         if self.rest_speed is not None:
             extrema_kw["rest_speed"] = self.rest_speed
         if self.min_distance is not None:
             extrema_kw["min_distance"] = self.min_distance
         extrema = find_extrema(v, **extrema_kw)
-        bells = find_bells(extrema, v)
+        subs = None
+        if self.level == "submovement":
+            from kinelab.decompose import decompose, submovement_bells
+            from kinelab.extrema import PAPER
+
+            # decompose takes one number per setting: "auto" falls back to the paper's
+            rs, md = extrema.attrs["rest_speed"], extrema.attrs["min_distance"]
+            subs = decompose(
+                joints,
+                cutoff=self.cutoff,
+                max_gap=self.max_gap,
+                rest_speed=PAPER["rest_speed"] if isinstance(rs, str) else rs,
+                min_distance=PAPER["min_distance"] if isinstance(md, str) else md,
+            )
+            bells = submovement_bells(subs, v)
+        else:
+            bells = find_bells(extrema, v)
         pruned = prune(bells, v, rule=self.rule, skeleton=sk, **self.rule_params)
 
         params: dict[str, Any] = {
@@ -490,13 +573,33 @@ class _Request:
             "max_gap": _jsonable(v.attrs.get("max_gap", self.max_gap)),
             "rest_speed": _jsonable(extrema.attrs.get("rest_speed", self.rest_speed)),
             "min_distance": _jsonable(extrema.attrs.get("min_distance", self.min_distance)),
+            "rest_speed_by_joint": _jsonable(extrema.attrs.get("rest_speed_by_joint", {})),
+            "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
+            "extrema": {
+                k: _jsonable(extrema.attrs.get(k))
+                for k in ("placement", "merge", "min_prominence", "min_pause")
+            },
             "edges": bool(self.edges),
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
         }
+        if subs is not None:  # the default (bells) record is unchanged
+            params["level"] = self.level
+            params["decompose"] = _jsonable(dict(subs.attrs))
+            verdict = pruned.set_index("submovement")
+            subs = subs.assign(
+                kept=verdict["kept"].reindex(subs.index).to_numpy(dtype=bool),
+                dependent_on=verdict["dependent_on"].reindex(subs.index).to_numpy(),
+            )
         json.dumps(params)  # guarantee: raises here rather than in a user's save step
         return Segmentation(
-            joints=joints, skeleton=sk, speed=v, extrema=extrema, bells=pruned, params=params
+            joints=joints,
+            skeleton=sk,
+            speed=v,
+            extrema=extrema,
+            bells=pruned,
+            params=params,
+            submovements=subs,
         )
 
 

@@ -102,9 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Further sub-commands (segment, ...) live in their own modules; each has a register(sub).
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from kinelab.cli import animate, batch, segment
+    from kinelab.cli import animate, batch, segment, stream
 
-    return [segment.register, animate.register, batch.register]
+    return [segment.register, animate.register, batch.register, stream.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -202,9 +202,9 @@ class AttentionAnimator:
         Frames per second of the animation; frame *i* shows time ``start + i / fps`` s.
     view : str or (float, float), default "front"
         ``"front"``, ``"back"``, ``"side"``, ``"left"``, ``"top"`` or ``(azimuth,
-        elevation)`` in degrees; see :func:`kinelab.viz.figures.view_angles` (the front is
+        elevation)`` in degrees; see :func:`kinelab.viz.scene.view_angles` (the front is
         inferred from left/right shoulder or hip joints, with
-        :data:`kinelab.viz.figures.DEFAULT_VIEW` as the fallback).
+        :data:`kinelab.viz.scene.DEFAULT_VIEW` as the fallback).
     trail : float, default 0.3
         Length in s of the path drawn behind each active joint (0 for none).
     start, stop : float, optional
@@ -222,7 +222,7 @@ class AttentionAnimator:
         Write each highlighted joint's name beside it, in its joint colour.
     key : bool, default True
         Draw, top right, the recording and rule (:func:`kinelab.viz.figures.describe`) and the
-        key of the highlight's size and colour (:func:`kinelab.viz.figures.progress_key`).
+        key of the highlight's size and colour (:func:`kinelab.viz.style.progress_key`).
     figsize : (float, float), default (6.4, 7.2)
         Figure size in inches (ignored when ``figure`` is given).
     dpi : float, default 100
@@ -251,7 +251,7 @@ class AttentionAnimator:
         (n_frames, joint, 4).
     joint_colours : dict
         ``{joint: RGBA}`` of trails, labels and timeline bars
-        (:func:`kinelab.viz.figures.joint_colours` of the full joint list).
+        (:func:`kinelab.viz.style.joint_colours` of the full joint list).
     artists : dict
         ``"skeleton"`` (Line3D), ``"points"`` (Path3DCollection), ``"trails"`` {joint:
         Line3D}, ``"labels"`` {joint: Text3D}, ``"time_text"``, ``"active_text"``,
