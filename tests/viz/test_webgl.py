@@ -195,7 +195,7 @@ def test_the_bundle_is_package_data_and_ignored_by_git():
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         tomllib = pytest.importorskip("tomli")
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     data = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert "viz/static/viewer.js" in data["package-data"]["kinelab"]
     assert webgl.bundle_path() == root / "kinelab" / "viz" / "static" / "viewer.js"
