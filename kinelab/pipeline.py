@@ -32,7 +32,18 @@ __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_CO
 LEVELS = ("bells", "submovement")
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
-CSV_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance", "kept", "dependent_on")
+CSV_COLUMNS = (
+    "joint",
+    "start",
+    "middle",
+    "end",
+    "peak_speed",
+    "distance",
+    "kept",
+    "dependent_on",
+    "start_frame",
+    "end_frame",
+)
 
 
 @dataclass(frozen=True, repr=False)
@@ -151,8 +162,10 @@ class Segmentation:
         ----------
         path : str or os.PathLike
             Output file. Columns, exactly: ``joint,start,middle,end,peak_speed,distance,
-            kept,dependent_on`` (times in s, peak speed in m/s, distance in m; ``kept`` is
-            ``True``/``False``; ``dependent_on`` empty for kept bells).
+            kept,dependent_on,start_frame,end_frame`` (times in s from the first frame, peak
+            speed in m/s, distance in m; ``kept`` is ``True``/``False``; ``dependent_on``
+            empty for kept bells; ``start_frame``/``end_frame`` the file's own frame numbers
+            of ``start``/``end``: ``params["first_frame"] + round(t * rate)``).
 
         Returns
         -------
@@ -171,7 +184,12 @@ class Segmentation:
         if source and Path(source).exists() and path.exists():
             if Path(source).resolve() == path.resolve():
                 raise OutputError(f"{str(path)!r}: refusing to overwrite the input recording")
-        table = self.bells.loc[:, list(CSV_COLUMNS)]
+        table = self.bells.loc[:, list(CSV_COLUMNS[:-2])].copy()
+        first = int(self.params.get("first_frame", 0))
+        rate = float(self.params.get("rate", 1.0))
+        for name, column in (("start_frame", "start"), ("end_frame", "end")):
+            seconds = table[column].to_numpy(dtype=float)
+            table[name] = first + np.rint(seconds * rate).astype(np.int64)
         with atomic_path(path) as tmp:
             table.to_csv(tmp, index=False, float_format="%.9g", lineterminator="\n")
         return path
@@ -537,6 +555,11 @@ class _Request:
         from kinelab.joint_centres import skeleton
 
         sk = skeleton(joints)
+        if self.rule_name == "chain" and not sk.edges and joints.sizes["marker"] > 1:
+            from kinelab.pruning import NO_SKELETON
+
+            source = str(ds.attrs.get("source") or "")
+            raise KinelabError((f"{source!r}: " if source else "") + NO_SKELETON)
         extrema_kw: dict[str, Any] = dict(self.extrema_kw, edges=bool(self.edges))
         if self.rest_speed is not None:
             extrema_kw["rest_speed"] = self.rest_speed
@@ -560,13 +583,14 @@ class _Request:
             bells = submovement_bells(subs, v)
         else:
             bells = find_bells(extrema, v)
-        pruned = prune(bells, v, rule=self.rule, skeleton=sk, **self.rule_params)
+        pruned = _prune_per_subject(bells, v, joints, self.rule, sk, self.rule_params)
 
         params: dict[str, Any] = {
             "kinelab_version": str(__version__),
             "source": str(ds.attrs.get("source", "")),
             "rate": float(ds.attrs["rate"]),
             "units": str(ds.attrs["units"]),
+            "first_frame": int(ds.attrs.get("first_frame", 0)),
             "model": _jsonable(self.model),
             "joint_model": str(joints.attrs.get("joint_model", "")),
             "cutoff": _jsonable(v.attrs.get("cutoff", self.cutoff)),
@@ -583,6 +607,14 @@ class _Request:
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),
         }
+        from kinelab.reproduce import rule_record
+
+        params.update(rule_record(self.rule))  # a rule function: its import path and hash
+        if _is_mapping_model(self.model):  # the mapping's content, not only its file name
+            params["mapping"] = _mapping_content(joints)
+        if "excluded_markers" in joints.attrs:  # props left out (joint_centres.props)
+            excluded = np.atleast_1d(joints.attrs["excluded_markers"]).tolist()
+            params["excluded_markers"] = [str(x) for x in excluded]
         if subs is not None:  # the default (bells) record is unchanged
             params["level"] = self.level
             params["decompose"] = _jsonable(dict(subs.attrs))
@@ -601,6 +633,50 @@ class _Request:
             params=params,
             submovements=subs,
         )
+
+
+def _is_mapping_model(model: Any) -> bool:
+    if isinstance(model, dict):
+        return True
+    if isinstance(model, (str, os.PathLike)):
+        return str(model) not in ("auto", "markers", "plug-in-gait")
+    return False
+
+
+def _mapping_content(joints: xr.Dataset) -> dict[str, Any]:
+    """The mapping a joints dataset was made with: name, joints (data labels) and edges."""
+    out: dict[str, Any] = {"name": str(joints.attrs.get("joint_model", "custom")), "joints": {}}
+    for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
+        joint, _, markers = str(item).partition("=")
+        out["joints"][joint] = markers.split("+")
+    edges = np.atleast_1d(joints.attrs.get("skeleton_edges", [])).tolist()
+    out["edges"] = [str(e).split(">", 1) for e in edges if ">" in str(e)]
+    return out
+
+
+def _prune_per_subject(
+    bells: pd.DataFrame,
+    v: xr.DataArray,
+    joints: xr.Dataset,
+    rule: Any,
+    sk: Skeleton,
+    rule_params: dict[str, Any],
+) -> pd.DataFrame:
+    """:func:`prune` within each subject's joints (:mod:`kinelab.joint_centres.subjects`)."""
+    from kinelab.joint_centres.subjects import joint_groups
+
+    groups = joint_groups(joints)
+    if len(groups) < 2:
+        return prune(bells, v, rule=rule, skeleton=sk, **rule_params)
+    parts = []
+    for names in groups:
+        mine = bells.loc[bells["joint"].isin(names)]
+        parts.append(
+            prune(mine, v.sel(marker=names), rule=rule, skeleton=sk.restrict(names), **rule_params)
+        )
+    out = pd.concat(parts).loc[bells.index]
+    out.attrs = dict(parts[0].attrs, skeleton_edges=sk.to_attr())
+    return out
 
 
 def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: str | None = None):
@@ -626,6 +702,22 @@ def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: st
     from kinelab.outputs import write_result
 
     ds = load(path, **({"format": read_format} if read_format else {}))
+    options = dict(options)
+    subject = options.pop("subject", None)
+    exclude, include = options.pop("exclude", []), options.pop("include", [])
+    if subject is not None:
+        from kinelab.joint_centres.subjects import select_subject
+
+        ds = select_subject(ds, subject)
+    if exclude:
+        from kinelab.joint_centres.props import exclude_markers
+
+        ds = exclude_markers(ds, exclude)
+    if include:
+        ds = ds.assign_attrs(include=list(include))  # read by the props detection
     result = segment(ds, **options)
-    write_result(result, out, input=path)
+    extra: dict[str, Any] = {"subject": subject} if subject is not None else {}
+    if exclude or include:
+        extra.update(exclude=list(exclude), include=list(include))
+    write_result(result, out, input=path, **extra)
     return result

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from kinelab.cli.segment import add_segment_options, segment_options
+from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 
 __all__ = ["register", "EXIT_FAILED"]
 
@@ -54,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument(
         "--workers",
         type=int,
-        default=2,
+        default=DEFAULTS.workers,
         metavar="N",
         help="worker processes of the local dask cluster, one thread each (default 2)",
     )
@@ -78,7 +79,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         args.out,
         workers=args.workers,
         scheduler=args.scheduler,
-        progress=not args.no_progress,
+        progress=show_progress(args),
         read_format=args.format,
         **segment_options(args),
     )

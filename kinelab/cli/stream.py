@@ -17,6 +17,7 @@ from typing import Any
 from kinelab._atomic import atomic_path
 from kinelab.cli.segment import parse_rule_params
 from kinelab.errors import KinelabError, OutputError
+from kinelab.settings import DEFAULTS, PAPER
 
 __all__ = ["register", "online_options"]
 
@@ -74,11 +75,11 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
     """The segmenter's options (those of ``kinelab segment`` that apply online)."""
     p.add_argument(
         "--joints",
-        default="auto",
+        default=DEFAULTS.model,
         metavar="MODEL_OR_MAPPING",
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
-    p.add_argument("--rule", default="paper", help="online pruning rule (paper, none)")
+    p.add_argument("--rule", default=PAPER.rule, help="online pruning rule (paper, none)")
     p.add_argument(
         "--rule-param",
         action="append",
@@ -92,7 +93,7 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-distance", type=float, metavar="M", help="smallest movement kept, m")
     p.add_argument(
         "--placement",
-        default="onset",
+        default=DEFAULTS.placement,
         choices=("onset", "crossing"),
         help="boundaries at the fitted onset/end (default) or at the rest-speed crossing",
     )
