@@ -51,6 +51,7 @@ from kinelab._atomic import atomic_path
 from kinelab._params import jsonable
 from kinelab.errors import FileReadError, KinelabError, KinelabWarning, OutputError
 from kinelab.outputs import check_output_folder
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "run_batch",
@@ -487,7 +488,7 @@ def _absolute_model(options: dict[str, Any]) -> dict[str, Any]:
     """Make a JSON mapping path absolute, so that workers elsewhere find the same file."""
     from kinelab.joint_centres import joint_models
 
-    model = options.get("model", "auto")
+    model = options.get("model", DEFAULTS.model)
     if isinstance(model, (str, os.PathLike)) and str(model) not in ("auto", *joint_models()):
         if Path(model).is_file():
             return {**options, "model": os.path.abspath(model)}
@@ -558,7 +559,7 @@ def run_batch(
     inputs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
     out: str | os.PathLike[str],
     *,
-    workers: int = 2,
+    workers: int = DEFAULTS.workers,
     scheduler: Any = None,
     progress: bool = True,
     read_format: str | None = None,
@@ -620,6 +621,28 @@ def run_batch(
     Each file is one task (:func:`process_file`); tasks are independent, so the batch
     scales with the number of workers until the disk saturates. See the module
     documentation for the output layout and the up-to-date rule.
+
+    Examples
+    --------
+    Two recordings on an in-process dask cluster (one thread); the second run finds the
+    outputs up to date:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from distributed import Client
+    >>> import kinelab
+    >>> with tempfile.TemporaryDirectory() as tmp, Client(
+    ...     processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0"
+    ... ) as client:
+    ...     src = Path(tmp) / "in"
+    ...     src.mkdir()
+    ...     for seed in (1, 2):
+    ...         rec = kinelab.synthetic_dancer(duration=3.0, rate=50.0, seed=seed)
+    ...         _ = kinelab.save(rec.positions, src / f"trial{seed}.nc")
+    ...     first = run_batch(src, Path(tmp) / "out", scheduler=client, progress=False)
+    ...     again = run_batch(src, Path(tmp) / "out", scheduler=client, progress=False)
+    >>> first["status"].tolist(), again["status"].tolist()
+    (['ok', 'ok'], ['skipped', 'skipped'])
     """
     started = time.perf_counter()
     items, roots = _find(inputs)

@@ -1,6 +1,6 @@
-"""The whole pipeline in one call: positions → attention segments labelled by joint.
+"""Step 6 of the method: attention segments labelled by joint, the whole pipeline in one call.
 
-:func:`segment` chains the stages (joint centres → speed → extrema → bells → pruning) and
+:func:`segment` chains steps 1-5 (joint centres → speed → extrema → bells → pruning) and
 returns a :class:`Segmentation` holding every intermediate result, the parameters used and
 helpers to ask "which joints draw attention at time *t*?".
 """
@@ -24,6 +24,7 @@ from kinelab.errors import KinelabError, OutputError
 from kinelab.model.contracts import is_dask, validate_positions
 from kinelab.model.skeleton import Skeleton
 from kinelab.pruning import bind_rule_params, prune, resolve_rule
+from kinelab.settings import DEFAULTS
 
 __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_COLUMNS"]
 
@@ -233,15 +234,15 @@ def segment(
     ds: xr.Dataset,
     /,
     *,
-    model: Any = "auto",
-    rule: Any = "lineage",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
+    model: Any = DEFAULTS.model,
+    rule: Any = DEFAULTS.rule,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
     rest_speed: float | None = None,
     min_distance: float | None = None,
-    edges: bool = True,
-    extrema: str | dict[str, Any] = "auto",
-    level: str = "bells",
+    edges: bool = DEFAULTS.edges,
+    extrema: str | dict[str, Any] = DEFAULTS.extrema,
+    level: str = DEFAULTS.level,
     **rule_params: Any,
 ) -> Segmentation:
     """Segment a recording into attention points: bells of joint speed, pruned.
@@ -361,7 +362,9 @@ def segment(
         extrema=extrema,
     )
     if is_dask(ds["position"]):
-        return _segment_dask(ds, request, joints_per_chunk=4, scheduler=None)
+        return _segment_dask(
+            ds, request, joints_per_chunk=DEFAULTS.joints_per_chunk, scheduler=None
+        )
     joints = joint_centres_unchecked(
         ds, model=model
     )  # ds validated above; joints by make_positions
@@ -372,14 +375,14 @@ def segment_chunked(
     ds: xr.Dataset,
     /,
     *,
-    model: Any = "auto",
-    rule: Any = "lineage",
-    cutoff: float = 6.0,
-    max_gap: float = 0.1,
+    model: Any = DEFAULTS.model,
+    rule: Any = DEFAULTS.rule,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
     rest_speed: float | None = None,
     min_distance: float | None = None,
-    edges: bool = True,
-    joints_per_chunk: int = 4,
+    edges: bool = DEFAULTS.edges,
+    joints_per_chunk: int = DEFAULTS.joints_per_chunk,
     scheduler: Any = None,
     **rule_params: Any,
 ) -> Any:
@@ -491,7 +494,7 @@ class _Request:
     rule_name: str
     used_rule_params: dict[str, Any]
     extrema_kw: dict[str, Any] = field(default_factory=dict)
-    level: str = "bells"
+    level: str = DEFAULTS.level
 
     @classmethod
     def check(
@@ -506,8 +509,8 @@ class _Request:
         rule_params: dict[str, Any],
         /,
         *,
-        extrema: str | dict[str, Any] = "auto",
-        level: str = "bells",
+        extrema: str | dict[str, Any] = DEFAULTS.extrema,
+        level: str = DEFAULTS.level,
     ) -> _Request:
         """Check the rule and its parameters (before any computation: fail fast).
 

@@ -7,6 +7,7 @@ import sys
 
 from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 
 __all__ = ["register", "EXIT_FAILED"]
 
@@ -56,7 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument(
         "--workers",
         type=int,
-        default=2,
+        default=DEFAULTS.workers,
         metavar="N",
         help="worker processes of the local dask cluster, one thread each (default 2)",
     )

@@ -1,4 +1,4 @@
-r"""Dependency pruning: drop bells that are one movement seen on two joints.
+r"""Step 5 of the method: dependency pruning, dropping bells of one movement seen on two joints.
 
 When the hand reaches, the wrist, elbow and shoulder move too; each shows a bell of its
 own at about the same time. The pruning step keeps the bell of the joint that *drives* the
@@ -83,6 +83,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError
 from kinelab.model.skeleton import Skeleton
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "prune",
@@ -98,7 +99,7 @@ __all__ = [
 BELL_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance")
 
 #: Default fraction of the shorter bell the overlap must cover (see module Notes).
-DEFAULT_MIN_OVERLAP = 0.5
+DEFAULT_MIN_OVERLAP = DEFAULTS.min_overlap
 
 Rule = Callable[..., pd.DataFrame]
 _RULES: dict[str, Rule] = {}
@@ -327,7 +328,7 @@ def prune(
     speed: xr.DataArray,
     /,
     *,
-    rule: str | Rule = "paper",
+    rule: str | Rule = DEFAULTS.prune_rule,
     skeleton: Skeleton | None = None,
     **params: Any,
 ) -> pd.DataFrame:

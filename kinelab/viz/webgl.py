@@ -11,7 +11,7 @@ joints, the skeleton and the attention points, in two hosts:
 - the notebook (:class:`kinelab.viz.widgets.AttentionPlayer`): the same module as an anywidget.
 
 :func:`viewer_payload` builds the data: joint positions in the display frame (metres, z up,
-:func:`kinelab.plot.display_frame`) quantised to int16 per coordinate channel with an offset
+:func:`kinelab.viz.scene.display_frame`) quantised to int16 per coordinate channel with an offset
 and a step (:data:`POSITION_STEP`, 0.5 mm: the rounding error is at most 0.25 mm), delta
 coded along time and deflated (zlib, base64); the browser inflates it with its native
 ``DecompressionStream``. Speeds (1 mm/s steps), skeleton edges, every bell (kept and
@@ -327,7 +327,7 @@ def viewer_payload(
         First and last time sent, in s; default: the whole recording.
     view : {"front", "side", "top", "back", "left"} or (float, float), default "front"
         Initial camera: a named view (the front is inferred from left/right joint pairs as
-        in :func:`kinelab.plot.view_angles`) or ``(azimuth, elevation)`` in degrees (kept
+        in :func:`kinelab.viz.scene.view_angles`) or ``(azimuth, elevation)`` in degrees (kept
         as the view named ``"custom"``).
     trail : float, default 0.3
         Length in s of the path drawn behind each active joint (0 for none).
@@ -363,8 +363,8 @@ def viewer_payload(
     -----
     Sizes of a highlighted point follow the bell's weight (0 at its start and end, 1 at
     its middle) and its colour the progress through the bell, as
-    :func:`kinelab.plot.bell_state` and :func:`kinelab.plot.point_style` do; the browser
-    computes them from the bells at each frame. Positions are those of the recording's
+    :func:`kinelab.viz.scene.bell_state` and :func:`kinelab.viz.style.point_style` do; the
+    browser computes them from the bells at each frame. Positions are those of the recording's
     frames (no resampling); the viewer shows the frame nearest the playback time.
 
     Examples
@@ -375,7 +375,8 @@ def viewer_payload(
     >>> p["n"], len(p["joints"]), p["positions"]["shape"]
     (200, 20, [60, 200])
     """
-    from kinelab.viz.figures import display_frame, joint_colours, point_style, view_angles
+    from kinelab.viz.scene import display_frame, view_angles
+    from kinelab.viz.style import joint_colours, point_style
 
     _check(result)
     named = ("front", "side", "top", "back", "left")

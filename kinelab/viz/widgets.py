@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS, PAPER
 
 __all__ = ["AttentionPlayer", "viewer_widget_class"]
 
@@ -190,7 +191,7 @@ class AttentionPlayer:
         params = result.params
         rate = float(params.get("rate") or result.joints.attrs.get("rate", 100.0))
         names = sorted(rules())
-        current_rule = str(params.get("rule", "paper"))
+        current_rule = str(params.get("rule", PAPER.rule))
         if current_rule not in names:
             names.insert(0, current_rule)
         self.rule = widgets.Dropdown(
@@ -205,18 +206,19 @@ class AttentionPlayer:
         }
         top_cutoff = max(1.0, math.floor(0.45 * rate * 2) / 2)
         self.cutoff = _slider(
-            widgets, "cutoff (Hz)", self._settings["cutoff"], 6.0, 1.0, min(20.0, top_cutoff),
-            0.5, ".1f", style,
+            widgets, "cutoff (Hz)", self._settings["cutoff"], DEFAULTS.cutoff, 1.0,
+            min(20.0, top_cutoff), 0.5, ".1f", style,
         )  # fmt: skip
         # the thresholds: a slider (m/s, m) and an "auto" box; "auto" shows the median of the
         # values calibrated per joint, greyed
         self.rest_speed = _slider(
             widgets, "rest speed (m/s)", _shown(self._settings["rest_speed"], params,
-            "rest_speed", 0.05), 0.05, 0.0, 0.2, 0.005, ".3f", style,
+            "rest_speed", PAPER.rest_speed), PAPER.rest_speed, 0.0, 0.2, 0.005, ".3f", style,
         )  # fmt: skip
         self.min_distance = _slider(
             widgets, "min distance (m)", _shown(self._settings["min_distance"], params,
-            "min_distance", 0.02), 0.02, 0.0, 0.1, 0.005, ".3f", style,
+            "min_distance", PAPER.min_distance), PAPER.min_distance, 0.0, 0.1, 0.005, ".3f",
+            style,
         )  # fmt: skip
         self.rest_speed_auto = _auto_box(widgets, "rest speed")
         self.min_distance_auto = _auto_box(widgets, "min distance")

@@ -11,7 +11,7 @@ import pytest
 import kinelab
 from kinelab.errors import KinelabError
 from kinelab.viz import webgl
-from kinelab.viz.figures import display_frame
+from kinelab.viz.scene import display_frame
 from kinelab.viz.webgl import (
     POSITION_STEP,
     bells_payload,
@@ -134,7 +134,7 @@ def test_views_subjects_props_and_colours():
 
 
 def test_front_view_is_the_inferred_front(markers):
-    from kinelab.viz.figures import view_angles
+    from kinelab.viz.scene import view_angles
 
     p = viewer_payload(markers)
     display = _display_m(markers)
@@ -195,7 +195,7 @@ def test_the_bundle_is_package_data_and_ignored_by_git():
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         tomllib = pytest.importorskip("tomli")
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     data = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert "viz/static/viewer.js" in data["package-data"]["kinelab"]
     assert webgl.bundle_path() == root / "kinelab" / "viz" / "static" / "viewer.js"
