@@ -62,7 +62,7 @@ def test_animate_refuses_unknown_suffix_and_its_own_input(short_recording, tmp_p
 def test_animate_html_draws_the_props_left_out_of_the_joints(tmp_path, capsys):
     import json
 
-    from tests import markerset_files as mf
+    from tests.joint_centres import markerset_files as mf
 
     path = kinelab.save(
         mf.with_props(mf.dancer(seed=7, duration=3.0).positions), tmp_path / "p.c3d"

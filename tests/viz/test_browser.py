@@ -258,7 +258,7 @@ def test_a_second_subject_in_its_colour_and_props_faint(browser, tmp_path):
 
     from PIL import Image
 
-    from tests import markerset_files as mf
+    from tests.joint_centres import markerset_files as mf
 
     a, b = mf.dancer(seed=5, duration=6.0), mf.dancer(seed=6, duration=6.0)
     ds = mf.with_props(mf.two_subjects(a, b, sync=False), sync=None)

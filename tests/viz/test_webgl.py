@@ -207,7 +207,7 @@ def test_the_bundle_is_package_data_and_ignored_by_git():
 def test_markers_left_out_of_the_joints_are_shown_as_props():
     import warnings
 
-    from tests import markerset_files as mf
+    from tests.joint_centres import markerset_files as mf
 
     a, b = mf.dancer(seed=5, duration=4.0), mf.dancer(seed=6, duration=4.0)
     one = mf.with_props(a.positions)
