@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kinelab.settings import DEFAULTS
 from kinelab.viz.webgl import bundle_path
 from tests.viz.test_browser import CHROMIUM, FLAGS
 
@@ -244,7 +245,7 @@ def test_notebook_05_runs_plays_and_resegments_in_jupyterlab(lab, browser):
     assert (np.abs(during - before) > 30).sum() > 50
     assert set(statuses) == {"idle"}, statuses  # no kernel work per frame
     assert executed_after_play == executed
-    assert old_rule == "chain"  # as the notebook's cell left it
+    assert old_rule == DEFAULTS.rule  # the notebook drives other players, not the shown one
     assert after["mark"] == "first" and after["viewers"] == 1  # the same viewer and canvas
     assert after["every"] and after["kept"] > old_kept  # rule "none" keeps every bell
     assert errors == [], errors
