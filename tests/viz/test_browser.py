@@ -95,6 +95,14 @@ class Page:
     def snapshot(self):
         return self.page.evaluate(SNAPSHOT)
 
+    def drawn(self, action):
+        """Do ``action()`` and wait until the viewer has drawn the picture it asked for."""
+        before = self.snapshot()["renders"]
+        action()
+        self.page.wait_for_function(
+            f"window.kinelabViewer.stats.renders > {before} && !window.kinelabViewer.dirty"
+        )
+
     def canvas(self) -> np.ndarray:
         return _pixels(self.page.locator(".klv-stage canvas").screenshot())
 
@@ -222,21 +230,18 @@ def test_removed_bells_are_drawn_in_the_scene_on_demand(browser, two_minutes):
               return null;
             }"""
         )
-        page.evaluate(f"window.kinelabViewer.seek({moment['t']})")
-        page.wait_for_timeout(150)
+        p.drawn(lambda: page.evaluate(f"window.kinelabViewer.seek({moment['t']})"))
         hidden = p.snapshot()
         off = p.canvas()
         box = page.locator(".klv-side input[type=checkbox] >> nth=1")
-        box.check()
-        page.wait_for_timeout(150)
+        p.drawn(box.check)
         shown = p.snapshot()
         on = p.canvas()
         grey_labels = page.evaluate(
             "[...document.querySelectorAll('.klv-label.klv-removed')]"
             ".filter(e => e.style.display !== 'none').map(e => e.textContent)"
         )
-        box.uncheck()
-        page.wait_for_timeout(150)
+        p.drawn(box.uncheck)
         again = p.snapshot()
         off_again = p.canvas()
     finally:
