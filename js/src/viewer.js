@@ -18,10 +18,9 @@ import {
   MeshLambertMaterial,
   PerspectiveCamera,
   Quaternion,
-  Raycaster,
+  Points,
   Scene,
-  SphereGeometry,
-  Vector2,
+  ShaderMaterial,
   Vector3,
   WebGLRenderer,
 } from "three";
@@ -70,6 +69,73 @@ const LABEL_COLUMN = 72; // px of joint names left of the timeline and speed pan
 const SPEED_WINDOW = 10; // s shown by the speed panel
 const CHROME_HZ = 30; // updates per second of the texts, slider and cursors while playing
 const REMOVED_COLOUR = 0x8a8a8a; // removed (dependent) bells drawn in the scene on demand
+
+// Joints are drawn as sphere impostors: one point each, shaded as a sphere in the fragment
+// shader. One vertex per joint instead of hundreds per sphere: with WebGL drawn on the CPU
+// (SwiftShader, no GPU) the spheres' vertices were most of a frame's cost.
+const BALL_VERTEX = `
+attribute float size;
+attribute vec3 color;
+uniform float scale;
+varying vec3 vColor;
+void main() {
+  vColor = color;
+  vec4 mv = modelViewMatrix * vec4(position, 1.0);
+  gl_Position = projectionMatrix * mv;
+  gl_PointSize = size > 0.0 ? max(2.0, 2.0 * size * scale / -mv.z) : 0.0;
+}`;
+const BALL_FRAGMENT = `
+uniform float opacity;
+varying vec3 vColor;
+void main() {
+  vec2 p = gl_PointCoord * 2.0 - 1.0;
+  float d = dot(p, p);
+  if (d > 1.0) discard;
+  vec3 n = vec3(p.x, -p.y, sqrt(1.0 - d));
+  float light = 0.62 + 0.38 * max(dot(n, normalize(vec3(-0.35, 0.55, 0.76))), 0.0);
+  gl_FragColor = vec4(vColor * light, opacity);
+  #include <colorspace_fragment>
+}`;
+
+/** Points drawn as shaded balls: `size` (world radius) and `color` per point. */
+function balls(count, opacity) {
+  const geometry = new BufferGeometry();
+  geometry.setAttribute("position", new BufferAttribute(new Float32Array(3 * count), 3));
+  geometry.setAttribute("color", new BufferAttribute(new Float32Array(3 * count), 3));
+  geometry.setAttribute("size", new BufferAttribute(new Float32Array(count), 1));
+  const material = new ShaderMaterial({
+    uniforms: { scale: { value: 1 }, opacity: { value: opacity } },
+    vertexShader: BALL_VERTEX,
+    fragmentShader: BALL_FRAGMENT,
+    transparent: opacity < 1,
+    depthWrite: opacity >= 1,
+  });
+  const points = new Points(geometry, material);
+  points.frustumCulled = false;
+  return points;
+}
+
+/** Set point k of `balls` at (x, y, z) with world radius r and colour c. */
+function setBall(points, k, x, y, z, r, c) {
+  const a = points.geometry.attributes;
+  a.position.array[3 * k] = x;
+  a.position.array[3 * k + 1] = y;
+  a.position.array[3 * k + 2] = z;
+  a.size.array[k] = r;
+  if (c) {
+    a.color.array[3 * k] = c.r;
+    a.color.array[3 * k + 1] = c.g;
+    a.color.array[3 * k + 2] = c.b;
+  }
+}
+
+function ballsChanged(points, count) {
+  const a = points.geometry.attributes;
+  a.position.needsUpdate = true;
+  a.size.needsUpdate = true;
+  a.color.needsUpdate = true;
+  points.geometry.setDrawRange(0, count);
+}
 
 function setText(node, text) {
   if (node.textContent !== text) node.textContent = text;
@@ -254,22 +320,14 @@ export class Viewer {
       this.dirty = true;
     });
 
-    this.jointMesh = new InstancedMesh(
-      new SphereGeometry(1, 14, 10),
-      new MeshLambertMaterial({ color: 0xffffff }),
-      this.J,
-    );
-    this.jointMesh.frustumCulled = false;
-    scene.add(this.jointMesh);
+    this.jointBalls = balls(this.J, 1);
+    scene.add(this.jointBalls);
     // joints in a removed (dependent) bell, when asked: translucent grey, sized by the bell
-    this.removedMesh = new InstancedMesh(
-      this.jointMesh.geometry,
-      new MeshLambertMaterial({ color: REMOVED_COLOUR, transparent: true, opacity: 0.45, depthWrite: false }),
-      this.J,
-    );
-    this.removedMesh.frustumCulled = false;
-    this.removedMesh.count = 0;
-    scene.add(this.removedMesh);
+    this.removedBalls = balls(this.J, 0.45);
+    this.removedBalls.renderOrder = 1; // after the opaque scene
+    this.removedBalls.geometry.setDrawRange(0, 0);
+    scene.add(this.removedBalls);
+    this.removedColour = new Color(REMOVED_COLOUR);
     this.E = d.edges.length;
     this.boneMesh = new InstancedMesh(
       new CylinderGeometry(1, 1, 1, 8, 1, true),
@@ -309,7 +367,6 @@ export class Viewer {
     this._w = new Vector3();
     this._s = new Vector3();
     this._yAxis = new Vector3(0, 1, 0);
-    this.raycaster = new Raycaster();
   }
 
   _computeBounds() {
@@ -506,11 +563,28 @@ export class Viewer {
 
   _hover(e) {
     const r = this.canvas.getBoundingClientRect();
-    const p = new Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
-    this.raycaster.setFromCamera(p, this.camera);
-    this.jointMesh.computeBoundingSphere();
-    const hit = this.raycaster.intersectObject(this.jointMesh, false)[0];
-    this.hovered = hit ? hit.instanceId : -1;
+    const x = e.clientX - r.left;
+    const y = e.clientY - r.top;
+    // the nearest drawn joint whose ball (plus 3 px) is under the pointer
+    const a = this.jointBalls.geometry.attributes;
+    const pixels = r.height / (2 * Math.tan((this.camera.fov * Math.PI) / 360));
+    let best = -1;
+    let bestDepth = Infinity;
+    for (let j = 0; j < this.J; j++) {
+      const size = a.size.array[j];
+      if (!(size > 0)) continue;
+      const v = this._w.set(a.position.array[3 * j], a.position.array[3 * j + 1], a.position.array[3 * j + 2]);
+      const depth = v.distanceTo(this.camera.position);
+      v.project(this.camera);
+      const px = ((v.x + 1) / 2) * r.width;
+      const py = ((1 - v.y) / 2) * r.height;
+      const reach = Math.max(1, (size * pixels) / depth) + 3;
+      if (Math.hypot(px - x, py - y) <= reach && depth < bestDepth) {
+        best = j;
+        bestDepth = depth;
+      }
+    }
+    this.hovered = best;
     this._tipAt = [e.clientX - r.left, e.clientY - r.top];
     this.dirty = true;
   }
@@ -556,6 +630,10 @@ export class Viewer {
     this.canvas.style.height = `${this.stageHeight}px`;
     this.camera.aspect = stageWidth / this.stageHeight;
     this.camera.updateProjectionMatrix();
+    // ball radius in drawing-buffer pixels = world radius * scale / depth
+    const scale = (this.stageHeight * ratio) / (2 * Math.tan((this.camera.fov * Math.PI) / 360));
+    this.jointBalls.material.uniforms.scale.value = scale;
+    this.removedBalls.material.uniforms.scale.value = scale;
     this._rows = timelineRows(this.bells, this.J, this.showRemoved);
     this._rowHeight = this._rows.length > 12 ? Math.max(6, Math.floor(132 / this._rows.length)) : 11;
     const th = Math.max(40, this._rows.length * this._rowHeight + 20);
@@ -794,8 +872,7 @@ export class Viewer {
       const w = state.weight[j];
       let r = this.radius;
       if (!(Number.isFinite(x) && Number.isFinite(y) && Number.isFinite(z))) {
-        m.makeScale(0, 0, 0);
-        this.jointMesh.setMatrixAt(j, m);
+        setBall(this.jointBalls, j, 0, 0, 0, 0, null);
         continue;
       }
       if (w >= 0) {
@@ -809,13 +886,9 @@ export class Viewer {
         c.copy(this.subjectGrey[d.subject[j]]);
       }
       if (j === this.hovered) r *= 1.3;
-      m.makeScale(r, r, r);
-      m.setPosition(x, y, z);
-      this.jointMesh.setMatrixAt(j, m);
-      this.jointMesh.setColorAt(j, c);
+      setBall(this.jointBalls, j, x, y, z, r, c);
     }
-    this.jointMesh.instanceMatrix.needsUpdate = true;
-    if (this.jointMesh.instanceColor) this.jointMesh.instanceColor.needsUpdate = true;
+    ballsChanged(this.jointBalls, J);
 
     // removed (dependent) bells, on demand: joints in one and in no kept bell
     const removed = [];
@@ -828,14 +901,11 @@ export class Viewer {
         const z = P[(3 * j + 2) * n + i];
         if (!(Number.isFinite(x) && Number.isFinite(y) && Number.isFinite(z))) continue;
         const r = this.radius * (2.2 + 2.6 * gone.weight[j]);
-        m.makeScale(r, r, r);
-        m.setPosition(x, y, z);
-        this.removedMesh.setMatrixAt(removed.length, m);
+        setBall(this.removedBalls, removed.length, x, y, z, r, this.removedColour);
         removed.push(j);
       }
-      this.removedMesh.instanceMatrix.needsUpdate = true;
     }
-    this.removedMesh.count = removed.length;
+    ballsChanged(this.removedBalls, removed.length);
 
     // bones: cylinders from joint a to joint b
     const a3 = this._v;

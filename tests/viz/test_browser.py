@@ -280,9 +280,9 @@ def test_a_second_subject_in_its_colour_and_props_faint(browser, tmp_path):
         rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
         state = page.evaluate(
             """() => {
-              const v = window.kinelabViewer, d = v.data, m = v.jointMesh;
-              const c = m.instanceColor.array, e = m.instanceMatrix.array;
-              const scale = (j) => Math.hypot(e[16 * j], e[16 * j + 1], e[16 * j + 2]);
+              const v = window.kinelabViewer, d = v.data, a = v.jointBalls.geometry.attributes;
+              const c = a.color.array;
+              const scale = (j) => a.size.array[j];
               const colour = (j) => [c[3 * j], c[3 * j + 1], c[3 * j + 2]];
               const bones = v.boneMesh.instanceColor.array;
               const bone = (k) => Array.from(bones.slice(3 * k, 3 * k + 3));
@@ -303,10 +303,23 @@ def test_a_second_subject_in_its_colour_and_props_faint(browser, tmp_path):
                       onScreen};
             }"""
         )
+        # hovering one of Anna's joints names it, with its subject and speed
+        spot = page.evaluate(
+            """() => {
+              const v = window.kinelabViewer, d = v.data, r = v.canvas.getBoundingClientRect();
+              const j = d.joints.indexOf("Anna:Head"), n = v.n, P = v.positions, i = v.frame();
+              const q = v._v.set(P[3 * j * n + i], P[(3 * j + 1) * n + i], P[(3 * j + 2) * n + i])
+                .project(v.camera);
+              return [r.left + ((q.x + 1) / 2) * r.width, r.top + ((1 - q.y) / 2) * r.height];
+            }"""
+        )
+        p.drawn(lambda: page.mouse.move(*spot))
+        tip = page.locator(".klv-tip").text_content()
+        page.mouse.move(1, 1)
         # hide the props (the last joints) and look at the same picture again
         page.evaluate(
             "(() => { const v = window.kinelabViewer; v.draw(); "
-            "v.jointMesh.count = v.J - v.data.prop.filter(Boolean).length; "
+            "v.jointBalls.geometry.setDrawRange(0, v.J - v.data.prop.filter(Boolean).length); "
             "v.renderer.render(v.scene, v.camera); })()"
         )
         without = p.canvas()
@@ -314,6 +327,7 @@ def test_a_second_subject_in_its_colour_and_props_faint(browser, tmp_path):
         p.close()
     assert state["subjects"] == ["Derrick", "Anna"]
     assert state["props"] == ["Stick1", "Stick2"]
+    assert tip.startswith("Anna:Head (Anna) · ") and tip.endswith(" m/s"), tip
     srgb = np.array([0x17, 0x64, 0xAB]) / 255.0
     blue = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)  # three.js
     assert np.allclose(state["second"], blue, atol=0.01)  # Anna's bones in her colour
