@@ -95,6 +95,10 @@ def test_events_already_in_the_file_are_kept_and_bad_events_refused(tmp_path):
         write_c3d_events(src, first.assign(frame=2.5), tmp_path / "x.c3d")
     with pytest.raises(kinelab.KinelabError, match="column"):
         write_c3d_events(src, first.drop(columns="frame"), tmp_path / "x.c3d")
+    with pytest.raises(kinelab.KinelabError, match="at most 255 bytes"):
+        write_c3d_events(src, first.assign(label="x" * 300), tmp_path / "x.c3d")
+    unicode = write_c3d_events(src, first.assign(subject="Zoë", label="<b>"), tmp_path / "u.c3d")
+    assert read_c3d_events(unicode)[["subject", "label"]].values.tolist() == [["Zoë", "<b>"]]
     with pytest.raises(kinelab.OutputError, match="overwrite the input"):
         write_c3d_events(src, first, src)
     assert not (tmp_path / "x.c3d").exists()

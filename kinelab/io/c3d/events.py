@@ -163,7 +163,8 @@ def write_c3d_events(
     Raises
     ------
     kinelab.KinelabError
-        If a column is missing or a context or frame is invalid.
+        If a column is missing, a context or frame is invalid, or a text is longer than
+        C3D stores (255 bytes).
     kinelab.FileReadError
         If ezc3d cannot read ``source``.
     kinelab.OutputError
@@ -198,6 +199,13 @@ def write_c3d_events(
     wrong = sorted(set(contexts) - set(_CONTEXTS))
     if wrong:
         raise KinelabError(f"event contexts must be Left, Right or General, got {wrong[0]!r}")
+    for name in ("label", "description", "subject"):
+        if name in events.columns:
+            long = [str(v) for v in events[name] if len(str(v).encode("utf-8")) > 255]
+            if long:
+                raise KinelabError(
+                    f"event {name}s hold at most 255 bytes in C3D; {long[0][:40]!r}... is longer"
+                )
     frames = pd.to_numeric(events["frame"], errors="coerce").to_numpy(dtype=np.float64)
     if not np.isfinite(frames).all() or (frames != np.rint(frames)).any() or (frames < 1).any():
         raise KinelabError("event frames must be whole frame numbers >= 1")
