@@ -33,7 +33,7 @@ if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab
 
 from benchmarks._common import RESULTS, timed  # noqa: E402
 from kinelab import segment, synthetic_dancer  # noqa: E402
-from kinelab.viz.figures import display_frame  # noqa: E402
+from kinelab.viz.scene import display_frame  # noqa: E402
 from kinelab.viz.webgl import bundle_path, decode_channels, viewer_payload  # noqa: E402
 
 

@@ -20,6 +20,8 @@ from kinelab.bells import find_bells
 from kinelab.errors import KinelabError
 from kinelab.extrema import PAPER, find_extrema
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.settings import DEFAULTS
+from kinelab.settings import PAPER as PAPER_SETTINGS
 from kinelab.speed import speed as joint_speed
 from kinelab.speed import valid_runs
 
@@ -291,13 +293,13 @@ def decompose(
     joints: xr.Dataset,
     /,
     *,
-    cutoff: float | None = 6.0,
-    order: int = 2,
-    max_gap: float = 0.1,
+    cutoff: float | None = DEFAULTS.cutoff,
+    order: int = DEFAULTS.order,
+    max_gap: float = DEFAULTS.max_gap,
     fit_cutoff: float | None = 10.0,
     fit_rate: float = 40.0,
-    rest_speed: float = 0.05,
-    min_distance: float = 0.02,
+    rest_speed: float = PAPER_SETTINGS.rest_speed,
+    min_distance: float = PAPER_SETTINGS.min_distance,
     durations: tuple[float, float] = (0.1, 2.0),
     max_bells: int = 4,
     max_extra: int = 3,

@@ -1,4 +1,4 @@
-"""Velocity-based extrema of joint speed (Osaki et al. 2000), stage 3 of the pipeline.
+"""Step 3 of the method: velocity-based extrema of joint speed (Osaki et al. 2000).
 
 :func:`find_extrema` marks, per joint, the speed maxima, the minima between them, the
 arrivals at and departures from rest, and the edges of the recording; consecutive
@@ -16,6 +16,8 @@ import xarray as xr
 
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import validate_speed
+from kinelab.settings import DEFAULTS
+from kinelab.settings import PAPER as PAPER_SETTINGS
 from kinelab.speed import valid_runs
 
 __all__ = [
@@ -44,23 +46,13 @@ END_KINDS = ("min", "rest-start", "edge")
 PLACEMENTS = ("onset", "floor", "crossing")
 #: Over-detection criteria of the dip merging (see :func:`find_extrema`).
 MERGES = ("prominence", "osaki")
-#: Default relative dip depth below which ``merge="prominence"`` merges a dip.
-DEFAULT_MIN_PROMINENCE = 0.15
 #: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
 ONSET_LEVELS = (0.2, 0.5)
-#: Default ``min_pause`` (s): a shorter stop gives one boundary, at its minimum.
-DEFAULT_MIN_PAUSE = 0.1
 #: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
 MIN_DISTANCE_TIME = 0.4
 #: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
-#: ``find_extrema(speed, **PAPER)``.
-PAPER = {
-    "rest_speed": 0.05,
-    "min_distance": 0.02,
-    "placement": "crossing",
-    "merge": "osaki",
-    "min_pause": 0.0,
-}
+#: ``find_extrema(speed, **PAPER)`` (from :data:`kinelab.settings.PAPER`).
+PAPER = PAPER_SETTINGS.extrema_settings()
 
 # calibrate_rest: noise factor, movement fraction, lowest rest speed (m/s), window (samples).
 _NOISE_FACTOR = 3.0
@@ -82,13 +74,13 @@ def find_extrema(
     speed: xr.DataArray,
     /,
     *,
-    rest_speed: float | str = "auto",
-    min_distance: float | str = "auto",
-    edges: bool = True,
-    placement: str = "onset",
-    merge: str = "prominence",
-    min_prominence: float = DEFAULT_MIN_PROMINENCE,
-    min_pause: float = DEFAULT_MIN_PAUSE,
+    rest_speed: float | str = DEFAULTS.rest_speed,
+    min_distance: float | str = DEFAULTS.min_distance,
+    edges: bool = DEFAULTS.edges,
+    placement: str = DEFAULTS.placement,
+    merge: str = DEFAULTS.merge,
+    min_prominence: float = DEFAULTS.min_prominence,
+    min_pause: float = DEFAULTS.min_pause,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 

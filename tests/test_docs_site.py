@@ -5,7 +5,7 @@ lists every subcommand. The built-site tests need ``docs/_build/html`` (``make d
 then runs this file with ``KINELAB_DOCS_BUILT=1``, which turns a missing site into a failure):
 every local link and image points to a file that exists, the notebooks are rendered with their
 figures, every public function has its page, and the home page opens offline in headless
-Chromium (as in ``tests/test_browser.py``).
+Chromium (as in ``tests/viz/test_browser.py``).
 """
 
 from __future__ import annotations

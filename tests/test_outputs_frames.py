@@ -8,7 +8,7 @@ import pandas as pd
 import kinelab
 from kinelab.cli import main
 from kinelab.pipeline import CSV_COLUMNS
-from tests import markerset_files as mf
+from tests.joint_centres import markerset_files as mf
 
 
 def test_segments_csv_gains_the_files_frame_numbers(tmp_path):

@@ -9,6 +9,7 @@ from typing import Any
 
 from kinelab.errors import KinelabError
 from kinelab.outputs import OUTPUT_FILES, check_output_folder
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "register",
@@ -75,13 +76,13 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
     """The method's options, shared by ``segment`` and ``batch``."""
     p.add_argument(
         "--joints",
-        default="auto",
+        default=DEFAULTS.model,
         metavar="MODEL_OR_MAPPING",
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
     p.add_argument(
         "--rule",
-        default="lineage",
+        default=DEFAULTS.rule,
         help=(
             "pruning rule: lineage, paper, chain, peak_speed, none, or your own as "
             "package.module:function"
@@ -94,9 +95,15 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="a parameter of the rule, e.g. --rule-param min_overlap=0.3 (repeatable)",
     )
-    p.add_argument("--cutoff", type=float, default=6.0, metavar="HZ", help="low-pass cut-off, Hz")
     p.add_argument(
-        "--max-gap", type=float, default=0.1, metavar="S", help="longest gap interpolated, s"
+        "--cutoff", type=float, default=DEFAULTS.cutoff, metavar="HZ", help="low-pass cut-off, Hz"
+    )
+    p.add_argument(
+        "--max-gap",
+        type=float,
+        default=DEFAULTS.max_gap,
+        metavar="S",
+        help="longest gap interpolated, s",
     )
     p.add_argument("--rest-speed", type=float, metavar="M_S", help="speed counted as rest, m/s")
     p.add_argument(

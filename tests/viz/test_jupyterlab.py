@@ -2,7 +2,7 @@
 
 Starts JupyterLab on 127.0.0.1 (a random free port, a random token, its own config, data
 and runtime folders, no update checks or news feed), opens a copy of
-``notebooks/05_animation.ipynb`` in the Chromium of ``tests/test_browser.py`` (Debian's
+``notebooks/05_animation.ipynb`` in the Chromium of ``tests/viz/test_browser.py`` (Debian's
 chromium driven by Playwright, WebGL by SwiftShader; every request not to the server is
 refused and recorded), runs all cells, and checks that
 
@@ -33,9 +33,9 @@ import numpy as np
 import pytest
 
 from kinelab.viz.webgl import bundle_path
-from tests.test_browser import CHROMIUM, FLAGS
+from tests.viz.test_browser import CHROMIUM, FLAGS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOK = ROOT / "notebooks" / "05_animation.ipynb"
 SAMPLE = ROOT / "data_samples" / "dancer_30s.c3d"
 

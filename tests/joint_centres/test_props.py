@@ -12,7 +12,7 @@ import pytest
 import kinelab
 from kinelab.cli import main
 from kinelab.joint_centres.props import NonBodyWarning, find_props
-from tests import markerset_files as mf
+from tests.joint_centres import markerset_files as mf
 
 
 @pytest.fixture(scope="module")
