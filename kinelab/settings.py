@@ -66,6 +66,18 @@ class Settings:
         Joints per task of the dask-backed steps 1-2.
     workers : int
         Worker processes of :func:`kinelab.run_batch`.
+    prop_static_range : float
+        Step 1 (``model="auto"``): a marker whose position spans less than this on every
+        axis over the trial is static (a sync or reference marker, an object on a table)
+        and left out of the joints, mm (:func:`kinelab.joint_centres.props.find_props`).
+    prop_rigid_std : float
+        Step 1: a marker whose distance to every body marker varies more than this
+        (standard deviation over the trial) moves with no body segment: a prop, mm.
+    playback_speed : float
+        GIF/MP4 animations: recording seconds per second of video (1 = real time,
+        0.25 = slow motion).
+    speed_bells_joints : int
+        Most joints drawn in ``speed_bells.png`` (``--figures``): beyond, the busiest.
 
     Examples
     --------
@@ -95,6 +107,10 @@ class Settings:
     min_overlap: float = 0.5
     joints_per_chunk: int = 4
     workers: int = 2
+    prop_static_range: float = 5.0
+    prop_rigid_std: float = 15.0
+    playback_speed: float = 1.0
+    speed_bells_joints: int = 8
 
     def as_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (field name → value).

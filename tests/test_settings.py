@@ -11,11 +11,14 @@ from kinelab.cli.main import build_parser
 from kinelab.decompose import decompose
 from kinelab.extrema import PAPER as EXTREMA_PAPER
 from kinelab.extrema import find_extrema
+from kinelab.joint_centres.props import find_props
 from kinelab.online import OnlineSegmenter, online_defaults
 from kinelab.pipeline import segment, segment_chunked
 from kinelab.pruning import prune, rule_parameters
 from kinelab.settings import DEFAULTS, PAPER, Settings
 from kinelab.speed import speed
+from kinelab.viz.animation import AttentionAnimator
+from kinelab.viz.export import busiest_joints
 
 #: (function, {parameter: Settings field}) of the public functions that read a default.
 READERS = [
@@ -56,6 +59,9 @@ READERS = [
         },
     ),
     (prune, {"rule": "prune_rule"}),
+    (find_props, {"static_range": "prop_static_range", "rigid_std": "prop_rigid_std"}),
+    (AttentionAnimator, {"speed": "playback_speed"}),
+    (busiest_joints, {"n": "speed_bells_joints"}),
     (decompose, {"cutoff": "cutoff", "order": "order", "max_gap": "max_gap"}),
 ]
 

@@ -32,6 +32,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError, KinelabWarning
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "NonBodyWarning",
@@ -47,10 +48,11 @@ class NonBodyWarning(KinelabWarning):
     """Markers that are not the body (props, sync, reference) were left out of the joints."""
 
 
-#: A marker whose position spans less than this on every axis over the trial is static, mm.
-STATIC_RANGE_MM = 5.0
+#: A marker whose position spans less than this on every axis over the trial is static, mm
+#: (:attr:`kinelab.settings.Settings.prop_static_range`).
+STATIC_RANGE_MM = DEFAULTS.prop_static_range
 #: A marker is rigid with a body marker when their distance varies less than this (SD), mm.
-RIGID_STD_MM = 15.0
+RIGID_STD_MM = DEFAULTS.prop_rigid_std
 #: Frames looked at for the motion tests (evenly spaced), at most.
 _MAX_FRAMES = 2000
 
@@ -143,6 +145,8 @@ def find_props(
     candidates: Sequence[str] | None = None,
     body: Sequence[str] = (),
     include: Sequence[str] = (),
+    static_range: float = DEFAULTS.prop_static_range,
+    rigid_std: float = DEFAULTS.prop_rigid_std,
 ) -> dict[str, str]:
     """The markers that are not the body, each with the reason.
 
@@ -157,11 +161,17 @@ def find_props(
         them (distance SD above :data:`RIGID_STD_MM`) is a prop.
     include : sequence of str, optional
         Patterns of labels never called props (``--include``).
+    static_range : float, default 5
+        A marker spanning less than this on every axis is ``"static"``, mm.
+    rigid_std : float, default 15
+        With ``body``: a marker whose distance to every body marker has a larger standard
+        deviation ``"moves alone"``, mm.
 
     Returns
     -------
     dict
         Label → ``"label 'WORD'"``, ``"static"`` or ``"moves alone"``, in label order.
+        Dask-backed data and single frames are judged by their labels only.
 
     Examples
     --------
@@ -178,6 +188,9 @@ def find_props(
     validate_positions(ds)
     from kinelab.joint_centres.markersets import recognise
 
+    for name, value in (("static_range", static_range), ("rigid_std", rigid_std)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise KinelabError(f"{name} must be a positive number of mm, got {value!r}")
     labels = [str(m) for m in ds["marker"].values]
     known = {m.label for m in recognise(list(labels)).matches}  # body landmarks: never props
     if candidates is None:
@@ -193,7 +206,9 @@ def find_props(
         if word is not None:
             out[label] = f"label {word!r}"
     rest = [c for c in candidates if c not in out]
-    if not rest or not isinstance(ds["position"].data, np.ndarray):
+    # motion needs data: dask-backed positions (and the one-frame probe of the chunked
+    # pipeline, kinelab.chunked) are judged by their labels alone
+    if not rest or not isinstance(ds["position"].data, np.ndarray) or ds.sizes["time"] < 2:
         return {label: out[label] for label in labels if label in out}
     n = ds.sizes["time"]
     frames = np.unique(np.linspace(0, n - 1, min(n, _MAX_FRAMES)).astype(int))
@@ -213,9 +228,9 @@ def find_props(
             spread = np.nanstd(dist, axis=0)  # (rest, body)
             closest = np.nanmin(np.where(np.isfinite(spread), spread, np.inf), axis=1)
     for k, label in enumerate(rest):
-        if span is not None and np.isfinite(span[k]).all() and (span[k] < STATIC_RANGE_MM).all():
+        if span is not None and np.isfinite(span[k]).all() and (span[k] < static_range).all():
             out[label] = "static"
-        elif body_cols and np.isfinite(closest[k]) and closest[k] > RIGID_STD_MM:
+        elif body_cols and np.isfinite(closest[k]) and closest[k] > rigid_std:
             out[label] = "moves alone"
     return {label: out[label] for label in labels if label in out}
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 from kinelab.viz.figures import (
     _kept_ranges,
     _listed,
@@ -291,7 +292,7 @@ class AttentionAnimator:
         result: Any,
         *,
         fps: float = 25.0,
-        speed: float = 1.0,
+        speed: float = DEFAULTS.playback_speed,
         view: str | Sequence[float] = "front",
         trail: float = 0.3,
         start: float | None = None,

@@ -24,6 +24,7 @@ from typing import Any
 
 from kinelab._atomic import atomic_path
 from kinelab.errors import KinelabError, OutputError
+from kinelab.settings import DEFAULTS as SETTINGS
 
 __all__ = [
     "export_animation",
@@ -38,7 +39,7 @@ __all__ = [
 #: Most joints drawn in ``speed_bells.png`` by :func:`write_figures`: beyond this many
 #: curves the figure is unreadable (and the legend outgrows the axes), so only the
 #: :func:`busiest_joints` are drawn, as its title says.
-SPEED_BELLS_JOINTS = 8
+SPEED_BELLS_JOINTS = SETTINGS.speed_bells_joints
 
 #: The files :func:`write_figures` writes (``kinelab segment --figures``), in this order.
 FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
@@ -155,7 +156,7 @@ def export_animation(
 
     from kinelab.viz.animation import AttentionAnimator
 
-    speed = 1.0 if speed is None else speed
+    speed = SETTINGS.playback_speed if speed is None else speed
     animator = AttentionAnimator(result, fps=fps, dpi=dpi, speed=speed, **kwargs)
     with atomic_path(path) as tmp:
         if kind == "gif":

@@ -101,3 +101,15 @@ def test_exclude_everything_is_an_error(rec):
     with pytest.raises(kinelab.KinelabError, match="leaves no marker"):
         exclude_markers(mf.anonymous(rec), ["*"])
     assert np.all(exclude_markers(mf.anonymous(rec), [])["marker"] == mf.anonymous(rec)["marker"])
+
+
+def test_one_frame_or_dask_data_are_judged_by_labels_only(rec):
+    ds = mf.with_props(mf.descriptive(rec), sync="Sync")
+    labels = ["Stick1", "Stick2", "Sync", "Knee-L"]
+    assert find_props(ds.isel(time=slice(0, 1)), candidates=labels) == {
+        "Stick1": "label 'stick'", "Stick2": "label 'stick'", "Sync": "label 'sync'"
+    }  # fmt: skip
+    lazy = ds.chunk({"marker": 8})
+    assert find_props(lazy, candidates=labels) == find_props(ds.isel(time=[0]), candidates=labels)
+    with pytest.raises(kinelab.KinelabError, match="static_range must be a positive"):
+        find_props(ds, static_range=0)
