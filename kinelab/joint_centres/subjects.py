@@ -86,7 +86,7 @@ def select_subject(ds: xr.Dataset, name: str, /) -> xr.Dataset:
     ds : xarray.Dataset
         A position dataset with ``SUBJECT:MARKER`` labels.
     name : str
-        The subject (see :func:`subjects`).
+        The subject (see :func:`subject_names`).
 
     Returns
     -------
