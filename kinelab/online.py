@@ -20,7 +20,6 @@ viewer, a widget or a network bridge (:mod:`kinelab.lsl`) can use them as they c
 
 from __future__ import annotations
 
-import inspect
 import math
 import warnings
 from collections.abc import Sequence
@@ -30,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS, PAPER
 
 __all__ = [
     "EVENT_TYPES",
@@ -56,11 +56,13 @@ _FRAMEWISE = "markers"
 
 
 def online_defaults() -> dict[str, Any]:
-    """The offline pipeline's defaults, read from its public functions' signatures.
+    """The offline pipeline's defaults (:data:`kinelab.settings.DEFAULTS`), as used live.
 
     The online segmenter uses the settings of :func:`kinelab.segment`,
     :func:`kinelab.find_extrema` and the ``"paper"`` pruning rule, so that a change of an
-    offline default is a change of the online one.
+    offline default is a change of the online one. The offline thresholds calibrate
+    themselves from the whole recording (``"auto"``), which a live stream does not have
+    yet: online, the paper's fixed numbers (:data:`kinelab.settings.PAPER`) stand in.
 
     Returns
     -------
@@ -72,26 +74,21 @@ def online_defaults() -> dict[str, Any]:
     --------
     >>> sorted(online_defaults())
     ['cutoff', 'max_gap', 'min_distance', 'min_overlap', 'rest_speed']
+    >>> online_defaults()["rest_speed"]
+    0.05
     """
-    from kinelab.extrema import PAPER, find_extrema
-    from kinelab.pipeline import segment
     from kinelab.pruning import rule_parameters
 
-    seg = inspect.signature(segment).parameters
-    ext = inspect.signature(find_extrema).parameters
-
     def fixed(name: str) -> float:
-        # The offline thresholds calibrate themselves from the whole recording ("auto"),
-        # which a live stream does not have yet: online, the paper's fixed numbers stand in.
-        value = ext[name].default
-        return float(PAPER[name] if isinstance(value, str) else value)
+        value = getattr(DEFAULTS, name)
+        return float(getattr(PAPER, name) if isinstance(value, str) else value)
 
     return {
-        "cutoff": float(seg["cutoff"].default),
-        "max_gap": float(seg["max_gap"].default),
+        "cutoff": float(DEFAULTS.cutoff),
+        "max_gap": float(DEFAULTS.max_gap),
         "rest_speed": fixed("rest_speed"),
         "min_distance": fixed("min_distance"),
-        "min_overlap": float(rule_parameters("paper").get("min_overlap", 0.5)),
+        "min_overlap": float(rule_parameters(PAPER.rule).get("min_overlap", DEFAULTS.min_overlap)),
     }
 
 
@@ -359,14 +356,14 @@ class OnlineSegmenter:
         *,
         rate: float,
         units: str = "mm",
-        model: Any = "auto",
+        model: Any = DEFAULTS.model,
         cutoff: float | None = None,
         max_gap: float | None = None,
         rest_speed: float | None = None,
         min_distance: float | None = None,
-        rule: str = "paper",
+        rule: str = PAPER.rule,
         min_overlap: float | None = None,
-        placement: str = "onset",
+        placement: str = DEFAULTS.placement,
         history: float = 4.0,
         t0: float = 0.0,
         kind: str | None = None,

@@ -10,8 +10,8 @@ import kinelab
 from kinelab.cli import main
 from kinelab.io.c3d.events import read_c3d_events, write_c3d_events
 from kinelab.outputs import EVENT_CSV_COLUMNS, joint_side
-from tests import markerset_files as mf
 from tests.conftest import shared_file
+from tests.joint_centres import markerset_files as mf
 
 
 def _ezc3d_events(path):

@@ -22,30 +22,34 @@ import numpy as np
 
 from kinelab.errors import KinelabError
 from kinelab.viz.figures import (
-    BAR_HALF_HEIGHT,
-    BONE_COLOUR,
-    OVERLAP_COLOUR,
+    _kept_ranges,
+    _listed,
+    _overlap_spans,
+    _rectangles,
+    _result_colours,
+    _timeline_rows,
+    describe,
+    plot_timeline,
+)
+from kinelab.viz.scene import (
     _bone_polyline,
     _check_result,
     _edges,
     _joint_names,
-    _kept_ranges,
     _limits,
-    _listed,
-    _overlap_spans,
     _positions_m,
     _quiet_nan,
-    _rectangles,
-    _result_colours,
     _setup_3d,
-    _timeline_rows,
     bell_state,
-    describe,
     display_frame,
-    plot_timeline,
+    view_angles,
+)
+from kinelab.viz.style import (
+    BAR_HALF_HEIGHT,
+    BONE_COLOUR,
+    OVERLAP_COLOUR,
     point_style,
     progress_key,
-    view_angles,
 )
 
 __all__ = ["AttentionAnimator", "animate"]
@@ -203,9 +207,9 @@ class AttentionAnimator:
         The frame's time text says so (``t = 0.50 s  ×0.25``).
     view : str or (float, float), default "front"
         ``"front"``, ``"back"``, ``"side"``, ``"left"``, ``"top"`` or ``(azimuth,
-        elevation)`` in degrees; see :func:`kinelab.viz.figures.view_angles` (the front is
+        elevation)`` in degrees; see :func:`kinelab.viz.scene.view_angles` (the front is
         inferred from left/right shoulder or hip joints, with
-        :data:`kinelab.viz.figures.DEFAULT_VIEW` as the fallback).
+        :data:`kinelab.viz.scene.DEFAULT_VIEW` as the fallback).
     trail : float, default 0.3
         Length in s of the path drawn behind each active joint (0 for none).
     start, stop : float, optional
@@ -223,7 +227,7 @@ class AttentionAnimator:
         Write each highlighted joint's name beside it, in its joint colour.
     key : bool, default True
         Draw, top right, the recording and rule (:func:`kinelab.viz.figures.describe`) and the
-        key of the highlight's size and colour (:func:`kinelab.viz.figures.progress_key`).
+        key of the highlight's size and colour (:func:`kinelab.viz.style.progress_key`).
     figsize : (float, float), default (6.4, 7.2)
         Figure size in inches (ignored when ``figure`` is given).
     dpi : float, default 100
@@ -252,7 +256,7 @@ class AttentionAnimator:
         (n_frames, joint, 4).
     joint_colours : dict
         ``{joint: RGBA}`` of trails, labels and timeline bars
-        (:func:`kinelab.viz.figures.joint_colours` of the full joint list).
+        (:func:`kinelab.viz.style.joint_colours` of the full joint list).
     artists : dict
         ``"skeleton"`` (Line3D), ``"points"`` (Path3DCollection), ``"trails"`` {joint:
         Line3D}, ``"labels"`` {joint: Text3D}, ``"time_text"``, ``"active_text"``,
@@ -718,6 +722,16 @@ def animate(
     matplotlib.animation.FuncAnimation
         With ``.animator`` (the :class:`AttentionAnimator`). Keep a reference to it while
         it plays.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> seg = segment(reach_positions([Reach(0.2, 0.6, (0.2, 0.0, 0.0))], joints=["RHand"]))
+    >>> anim = animate(seg, fps=5.0, figure=Figure())
+    >>> type(anim).__name__, anim.animator.n_frames >= 5
+    ('FuncAnimation', True)
     """
     from matplotlib.animation import FuncAnimation
 

@@ -11,7 +11,7 @@ import pytest
 import kinelab
 from kinelab.cli import main
 from kinelab.joint_centres.subjects import select_subject, subject_names, subject_of
-from tests import markerset_files as mf
+from tests.joint_centres import markerset_files as mf
 
 
 @pytest.fixture(scope="module")

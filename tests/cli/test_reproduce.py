@@ -10,7 +10,7 @@ import pytest
 
 import kinelab
 from kinelab.cli import main
-from tests import markerset_files as mf
+from tests.joint_centres import markerset_files as mf
 
 RULE = textwrap.dedent(
     """

@@ -1,0 +1,145 @@
+"""The one home of every default setting of the method (the pipeline, CLI, widget and batch).
+
+:data:`DEFAULTS` is a :class:`Settings`; the steps' signatures (``speed(cutoff=...)``,
+``find_extrema(rest_speed=...)``, ``segment(...)``), the ``kinelab segment``/``batch``
+options and the notebook player's sliders all read their defaults from it, so a default
+changes in one place. :data:`PAPER` holds the published method's settings (Osaki et al.
+2000 with fixed thresholds and the paper's pruning rule), which ``extrema="paper"``,
+:data:`kinelab.extrema.PAPER`, the online segmenter and the player's fallbacks read.
+Imports nothing from kinelab.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+__all__ = ["Settings", "DEFAULTS", "PAPER", "EXTREMA_FIELDS"]
+
+#: The fields of :class:`Settings` that are keywords of :func:`kinelab.find_extrema`
+#: besides ``edges``, in the order the pipeline records them.
+EXTREMA_FIELDS = ("rest_speed", "min_distance", "placement", "merge", "min_pause")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Default settings of the method, with their units.
+
+    Attributes
+    ----------
+    model : str
+        Joint model of step 1 (``"auto"``: chosen from the marker labels).
+    cutoff : float
+        Low-pass cut-off of step 2, Hz.
+    order : int
+        Butterworth order of step 2 (applied forwards and backwards).
+    max_gap : float
+        Longest gap bridged before differentiation in step 2, s.
+    rest_speed : float or "auto"
+        Speed below which a joint is at rest in step 3, m/s (``"auto"``: calibrated per
+        joint, :func:`kinelab.extrema.calibrate_rest`).
+    min_distance : float or "auto"
+        Smallest movement kept by the spatial criterion of step 3, m (``"auto"``: the
+        distance covered at the rest speed in 0.4 s).
+    edges : bool
+        Let the first/last valid samples bound bells (steps 3-4).
+    placement : str
+        Where step 3 places a rest boundary (``"onset"``, ``"floor"``, ``"crossing"``).
+    merge : str
+        Over-detection criterion of step 3 (``"prominence"`` or ``"osaki"``).
+    min_prominence : float
+        Relative dip depth below which ``merge="prominence"`` merges a dip (fraction).
+    min_pause : float
+        A shorter stop gives one boundary, at its minimum, s.
+    extrema : str
+        Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
+        :data:`PAPER`'s).
+    level : str
+        What :func:`kinelab.segment` prunes (``"bells"`` or ``"submovement"``).
+    rule : str
+        Pruning rule of :func:`kinelab.segment` (step 5).
+    prune_rule : str
+        Pruning rule of :func:`kinelab.prune` called on its own (the paper's).
+    min_overlap : float
+        Overlap guard of the pairing rules of step 5 (fraction of the shorter bell).
+    joints_per_chunk : int
+        Joints per task of the dask-backed steps 1-2.
+    workers : int
+        Worker processes of :func:`kinelab.run_batch`.
+
+    Examples
+    --------
+    >>> DEFAULTS.cutoff, DEFAULTS.max_gap, DEFAULTS.rest_speed, DEFAULTS.rule
+    (6.0, 0.1, 'auto', 'lineage')
+    >>> PAPER.rest_speed, PAPER.min_distance, PAPER.placement, PAPER.rule
+    (0.05, 0.02, 'crossing', 'paper')
+    >>> Settings(cutoff=4.0).as_dict()["cutoff"]
+    4.0
+    """
+
+    model: str = "auto"
+    cutoff: float = 6.0
+    order: int = 2
+    max_gap: float = 0.1
+    rest_speed: float | str = "auto"
+    min_distance: float | str = "auto"
+    edges: bool = True
+    placement: str = "onset"
+    merge: str = "prominence"
+    min_prominence: float = 0.15
+    min_pause: float = 0.1
+    extrema: str = "auto"
+    level: str = "bells"
+    rule: str = "lineage"
+    prune_rule: str = "paper"
+    min_overlap: float = 0.5
+    joints_per_chunk: int = 4
+    workers: int = 2
+
+    def as_dict(self) -> dict[str, Any]:
+        """The settings as a plain dict (field name → value).
+
+        Returns
+        -------
+        dict
+            A new dict.
+
+        Examples
+        --------
+        >>> sorted(DEFAULTS.as_dict())[:3]
+        ['cutoff', 'edges', 'extrema']
+        """
+        return asdict(self)
+
+    def extrema_settings(self) -> dict[str, Any]:
+        """The keywords of :func:`kinelab.find_extrema` named in :data:`EXTREMA_FIELDS`.
+
+        Returns
+        -------
+        dict
+            A new dict, in the order of :data:`EXTREMA_FIELDS`.
+
+        Examples
+        --------
+        >>> PAPER.extrema_settings()
+        {'rest_speed': 0.05, 'min_distance': 0.02, 'placement': 'crossing', 'merge': 'osaki', 'min_pause': 0.0}
+        """  # noqa: E501
+        return {name: getattr(self, name) for name in EXTREMA_FIELDS}
+
+
+#: The defaults every unit reads.
+DEFAULTS = Settings()
+
+#: The settings of the paper's method: Osaki et al. (2000) with fixed thresholds
+#: (0.05 m/s, 0.02 m), boundaries at the threshold crossing, no pause merging, and the
+#: paper's dependency-pruning rule.
+PAPER = replace(
+    DEFAULTS,
+    rest_speed=0.05,
+    min_distance=0.02,
+    placement="crossing",
+    merge="osaki",
+    min_pause=0.0,
+    extrema="paper",
+    rule="paper",
+)
