@@ -55,8 +55,8 @@ from kinelab.errors import (
     ValidationError,
 )
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
-from kinelab.model.positions import make_positions
-from kinelab.model.skeleton import Skeleton
+from kinelab.model.positions import derived_positions
+from kinelab.model.skeleton import Skeleton, bridge_edges
 
 __all__ = [
     "joint_centres",
@@ -705,7 +705,7 @@ def _apply_mapping(ds: xr.Dataset, resolve: _Resolver, mapping: dict[str, Any]) 
         for j, index in enumerate(indices):
             data[frames, j, :] = block[:, index, :].mean(axis=1)
         _nan_for_non_finite(data[frames])
-    edges = _bridge(mapping["edges"], set(names))
+    edges = bridge_edges(mapping["edges"], set(names))
     return _result(ds, names, data, mapping["name"], edges, {"joint_markers": sources})
 
 
@@ -720,7 +720,7 @@ def _markers_model(ds: xr.Dataset) -> xr.Dataset:
     for frames, block in _frame_blocks(ds):
         data[frames] = block
         _nan_for_non_finite(data[frames])
-    edges = _bridge(skeleton(ds).edges, set(names))
+    edges = bridge_edges(skeleton(ds).edges, set(names))
     name = MARKERS_NAME
     extra: dict[str, Any] = {"joint_markers": [f"{n}={n}" for n in names]}
     if ds.attrs.get("kind") == "joints" and "joint_model" in ds.attrs:
@@ -786,7 +786,7 @@ def _plug_in_gait(
         if f"{s}Elbow" in used and upa is not None:
             used[f"{s}Elbow"].append(labels[upa])
     sources = [f"{j}={'+'.join(used[j])}" for j in names]
-    edges = _bridge(PIG_EDGES, set(names))
+    edges = bridge_edges(PIG_EDGES, set(names))
     extra = {
         "joint_markers": sources,
         "joint_measurements": [f"{k}={v:g} mm" for k, v in params.items()],
@@ -1108,29 +1108,6 @@ def _report(
         )
 
 
-def _bridge(edges: Sequence[tuple[str, str]], keep: set[str]) -> list[tuple[str, str]]:
-    """Edges among ``keep``; a skipped joint's parent adopts its present descendants."""
-    children: dict[str, list[str]] = {}
-    for parent, child in edges:
-        children.setdefault(parent, []).append(child)
-    out: list[tuple[str, str]] = []
-    for parent, first in edges:  # the original order is kept
-        if parent not in keep:
-            continue
-        queue = [first]
-        seen = {parent}
-        while queue:
-            child = queue.pop(0)
-            if child in seen:
-                continue
-            seen.add(child)
-            if child in keep:
-                out.append((parent, child))
-            else:
-                queue[0:0] = children.get(child, [])
-    return list(dict.fromkeys(out))
-
-
 def _result(
     ds: xr.Dataset,
     names: list[str],
@@ -1147,15 +1124,4 @@ def _result(
         skeleton_edges=Skeleton(edges).to_attr(),
         **extra,
     )
-    out = make_positions(  # validates
-        data,
-        names,
-        float(ds.attrs["rate"]),
-        units=str(ds.attrs["units"]),
-        source=str(ds.attrs.get("source", "")),
-        format=str(ds.attrs.get("format", "array")),
-        attrs=attrs,
-    )
-    out = out.assign_coords(time=ds["time"].copy(deep=True))  # validated with ds
-    out["position"].attrs = dict(ds["position"].attrs)
-    return out
+    return derived_positions(ds, data, names, attrs=attrs)

@@ -54,7 +54,8 @@ from kinelab.joint_centres import (
     joint_models,
     skipped_joints_unreported,
 )
-from kinelab.model.positions import make_positions
+from kinelab.model.positions import derived_positions, make_positions
+from kinelab.model.skeleton import bridge_edges
 
 __all__ = ["recognise", "Recognition", "LabelMatch", "aliases", "describe_recognition"]
 
@@ -615,18 +616,7 @@ def recognised_joint_centres(ds: xr.Dataset, recognition: Recognition, /) -> xr.
     )
     if measurements:
         attrs["joint_measurements"] = measurements
-    out = make_positions(
-        data,
-        names,
-        float(ds.attrs["rate"]),
-        units=str(ds.attrs["units"]),
-        source=str(ds.attrs.get("source", "")),
-        format=str(ds.attrs.get("format", "array")),
-        attrs=attrs,
-    )
-    out = out.assign_coords(time=ds["time"].copy(deep=True))
-    out["position"].attrs = dict(ds["position"].attrs)
-    return out
+    return derived_positions(ds, data, names, attrs=attrs)
 
 
 def _virtual_point(values: np.ndarray, columns: list[int], labels: list[str]) -> np.ndarray:
@@ -647,47 +637,6 @@ def _virtual_point(values: np.ndarray, columns: list[int], labels: list[str]) ->
         np.divide(total, count, out=out, where=count > 0)  # frames with no piece: NaN
         return out
     return block.mean(axis=1)
-
-
-def bridge_edges(edges: Sequence[tuple[str, str]], keep: set[str]) -> list[tuple[str, str]]:
-    """Edges among ``keep``; an absent joint's present parent adopts its present descendants.
-
-    Parameters
-    ----------
-    edges : sequence of (str, str)
-        Parent → child pairs (a forest).
-    keep : set of str
-        The joints present.
-
-    Returns
-    -------
-    list of (str, str)
-        In the order of ``edges``.
-
-    Examples
-    --------
-    >>> bridge_edges([("A", "B"), ("B", "C"), ("C", "D")], {"A", "D"})
-    [('A', 'D')]
-    """
-    children: dict[str, list[str]] = {}
-    for parent, child in edges:
-        children.setdefault(parent, []).append(child)
-    out: list[tuple[str, str]] = []
-    for parent, first in edges:
-        if parent not in keep:
-            continue
-        queue, seen = [first], {parent}
-        while queue:
-            child = queue.pop(0)
-            if child in seen:
-                continue
-            seen.add(child)
-            if child in keep:
-                out.append((parent, child))
-            else:
-                queue[0:0] = children.get(child, [])
-    # roots whose parent chain is absent: attach to the nearest present ancestor's parent
-    return list(dict.fromkeys(out))
 
 
 # --------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError, KinelabWarning
 from kinelab.model.contracts import validate_positions
-from kinelab.model.positions import make_positions
+from kinelab.model.positions import derived_positions
 
 __all__ = ["subject_names", "select_subject", "subject_of"]
 
@@ -200,18 +200,7 @@ def _combine(ds: xr.Dataset, parts: list[tuple[str, xr.Dataset]]) -> xr.Dataset:
         attrs["joint_rules"] = rules
     if measurements:
         attrs["joint_measurements"] = measurements
-    out = make_positions(
-        np.concatenate(blocks, axis=1),
-        names,
-        float(ds.attrs["rate"]),
-        units=str(ds.attrs["units"]),
-        source=str(ds.attrs.get("source", "")),
-        format=str(ds.attrs.get("format", "array")),
-        attrs=attrs,
-    )
-    out = out.assign_coords(time=ds["time"].copy(deep=True))
-    out["position"].attrs = dict(ds["position"].attrs)
-    return out
+    return derived_positions(ds, np.concatenate(blocks, axis=1), names, attrs=attrs)
 
 
 def joint_groups(joints: xr.Dataset, /) -> list[list[str]]:

@@ -24,7 +24,7 @@ import xarray as xr
 
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 
-__all__ = ["make_positions", "to_units", "AXES"]
+__all__ = ["make_positions", "derived_positions", "to_units", "AXES"]
 
 AXES = ("x", "y", "z")
 
@@ -115,6 +115,73 @@ def make_positions(
         attrs=all_attrs,
     )
     return validate_positions(ds)
+
+
+def derived_positions(
+    ds: xr.Dataset,
+    data: Any,
+    names: Sequence[str],
+    /,
+    *,
+    attrs: dict[str, Any],
+) -> xr.Dataset:
+    """Positions computed from ``ds`` (its joint centres, one subject's joints, ...).
+
+    The result has ``ds``'s times, rate, units, source, format and ``position`` attributes;
+    ``attrs`` are its other attributes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The position dataset the points were computed from (already validated; only its
+        attributes and times are read).
+    data : array_like, shape (n_frames of ``ds``, len(names), 3)
+        The points, in ``ds``'s units; NaN marks a missing sample.
+    names : sequence of str
+        One unique label per point.
+    attrs : dict
+        Further attributes (netCDF-compatible values).
+
+    Returns
+    -------
+    xarray.Dataset
+        A validated position dataset (:func:`make_positions`).
+
+    Raises
+    ------
+    kinelab.ValidationError
+        If ``data`` has another number of frames than ``ds`` or the result would not
+        follow the data model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ds = make_positions(np.ones((3, 2, 3)), ["A", "B"], rate=100.0, source="trial.c3d")
+    >>> mid = derived_positions(ds, ds.position.values.mean(axis=1, keepdims=True), ["AB"],
+    ...                         attrs={"kind": "joints"})
+    >>> list(mid.marker.values), mid.attrs["source"], mid.attrs["kind"]
+    (['AB'], 'trial.c3d', 'joints')
+    """
+    array = np.asarray(data, dtype=np.float64)
+    if array.ndim != 3 or array.shape[0] != ds.sizes["time"]:
+        from kinelab.errors import ValidationError
+
+        raise ValidationError(
+            [f"{array.shape} points for {ds.sizes['time']} frames"],
+            what=f"derived positions{_from(str(ds.attrs.get('source', '')))}",
+        )
+    out = make_positions(  # validates
+        array,
+        names,
+        float(ds.attrs["rate"]),
+        units=str(ds.attrs["units"]),
+        source=str(ds.attrs.get("source", "")),
+        format=str(ds.attrs.get("format", "array")),
+        attrs=attrs,
+    )
+    out = out.assign_coords(time=ds["time"].copy(deep=True))  # validated with ds
+    out["position"].attrs = dict(ds["position"].attrs)
+    return out
 
 
 def _from(source: str) -> str:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Skeleton"]
+__all__ = ["Skeleton", "bridge_edges"]
 
 
 @dataclass(frozen=True)
@@ -76,17 +76,48 @@ class Skeleton:
             return 0
         if a not in self._adjacent or b not in self._adjacent:
             return None
-        frontier = deque([(a, 0)])
-        seen = {a}
-        while frontier:
-            node, depth = frontier.popleft()
-            for nxt in self._adjacent[node]:
-                if nxt == b:
-                    return depth + 1
-                if nxt not in seen:
-                    seen.add(nxt)
-                    frontier.append((nxt, depth + 1))
-        return None
+        return self.link_distances(a).get(b)
+
+    def link_distances(self, source: str, /, *, present: set[str] | None = None) -> dict[str, int]:
+        """Links from ``source`` to every joint it is connected to.
+
+        Parameters
+        ----------
+        source : str
+            A joint name.
+        present : set of str, optional
+            The joints that count: stepping onto a joint outside it costs no link (an
+            absent joint is bridged), so RElbow–RHand counts 1 link when the RWrist between
+            them was never observed. Default: every joint counts.
+
+        Returns
+        -------
+        dict
+            Joint → links (``source`` → 0); joints not connected to ``source`` are absent.
+
+        Examples
+        --------
+        >>> sk = Skeleton([("RShoulder", "RElbow"), ("RElbow", "RWrist"), ("RWrist", "RHand")])
+        >>> sk.link_distances("RElbow")
+        {'RElbow': 0, 'RShoulder': 1, 'RWrist': 1, 'RHand': 2}
+        >>> sk.link_distances("RElbow", present={"RElbow", "RHand"})["RHand"]
+        1
+        """
+        # a 0-1 breadth-first search: a present joint costs one link, an absent one none
+        best = {source: 0}
+        queue = deque([source])
+        while queue:
+            node = queue.popleft()
+            for nxt in self._adjacent.get(node, ()):
+                counts = present is None or nxt in present
+                cost = best[node] + (1 if counts else 0)
+                if cost < best.get(nxt, cost + 1):
+                    best[nxt] = cost
+                    if counts:
+                        queue.append(nxt)
+                    else:
+                        queue.appendleft(nxt)
+        return best
 
     def restrict(self, joints: Iterable[str]) -> Skeleton:
         """The edges whose two ends are both in ``joints``."""
@@ -102,3 +133,43 @@ class Skeleton:
         """Inverse of :meth:`to_attr`."""
         items = [value] if isinstance(value, str) else list(value)
         return cls(tuple(item.split(">", 1)) for item in items if ">" in item)  # type: ignore[misc]
+
+
+def bridge_edges(edges: Sequence[tuple[str, str]], keep: set[str]) -> list[tuple[str, str]]:
+    """Edges among ``keep``; an absent joint's present parent adopts its present descendants.
+
+    Parameters
+    ----------
+    edges : sequence of (str, str)
+        Parent → child pairs (a forest).
+    keep : set of str
+        The joints present.
+
+    Returns
+    -------
+    list of (str, str)
+        In the order of ``edges``, each edge once.
+
+    Examples
+    --------
+    >>> bridge_edges([("A", "B"), ("B", "C"), ("C", "D")], {"A", "D"})
+    [('A', 'D')]
+    """
+    children: dict[str, list[str]] = {}
+    for parent, child in edges:
+        children.setdefault(parent, []).append(child)
+    out: list[tuple[str, str]] = []
+    for parent, first in edges:  # the original order is kept
+        if parent not in keep:
+            continue
+        queue, seen = [first], {parent}
+        while queue:
+            child = queue.pop(0)
+            if child in seen:
+                continue
+            seen.add(child)
+            if child in keep:
+                out.append((parent, child))
+            else:
+                queue[0:0] = children.get(child, [])
+    return list(dict.fromkeys(out))

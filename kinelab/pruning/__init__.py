@@ -72,7 +72,6 @@ it, as only parent/child (``max_links=1``) or near relatives can drag each other
 from __future__ import annotations
 
 import inspect
-from collections import deque
 from collections.abc import Callable, Iterable
 from itertools import combinations
 from typing import Any
@@ -515,32 +514,6 @@ def _observed(speed: xr.DataArray) -> set[str]:
     return {str(m) for m, ok in zip(speed["marker"].values, finite, strict=True) if ok}
 
 
-def _chain_links(skeleton: Skeleton, source: str, present: set[str]) -> dict[str, int]:
-    """Links from ``source`` to every reachable joint, absent joints bridged (cost 0).
-
-    A 0-1 breadth-first search on the skeleton graph: stepping onto a present joint costs
-    one link, onto an absent one (no finite speed) none, so RElbow–RHand counts 1 link
-    when the RWrist between them was never observed.
-    """
-    adjacent: dict[str, list[str]] = {}
-    for parent, child in skeleton.edges:
-        adjacent.setdefault(parent, []).append(child)
-        adjacent.setdefault(child, []).append(parent)
-    best = {source: 0}
-    queue = deque([source])
-    while queue:
-        node = queue.popleft()
-        for nxt in adjacent.get(node, ()):
-            cost = best[node] + (1 if nxt in present else 0)
-            if cost < best.get(nxt, cost + 1):
-                best[nxt] = cost
-                if nxt in present:
-                    queue.append(nxt)
-                else:
-                    queue.appendleft(nxt)
-    return best
-
-
 #: The error of the chain rule on joints without a skeleton (the "markers" model, a mapping
 #: without "edges"): it would otherwise keep every bell, silently.
 NO_SKELETON = (
@@ -563,7 +536,7 @@ def _chain_pairs(
     present = _observed(speed) & set(skeleton.joints)
     pairs = []
     for i, a in enumerate(joints):
-        links = _chain_links(skeleton, a, present)
+        links = skeleton.link_distances(a, present=present)
         for b in joints[i + 1 :]:
             n = links.get(b)
             if n is not None and 1 <= n <= max_links:
