@@ -544,6 +544,61 @@ def _chain_pairs(
     return pairs
 
 
+def _travelled(speed: xr.DataArray, joints: list[str]) -> Callable[..., np.ndarray]:
+    """``travelled(joint, t0, t1)``: the distance (m) each joint covers from t0 to t1 (s).
+
+    The speed integrated by the trapezoid rule as scipy.integrate.cumulative_trapezoid
+    computes it (same operations, same order: bit-identical), without importing
+    scipy.integrate (~0.5 s); missing speed counts as 0.
+    """
+    time = np.asarray(speed["time"].values, dtype=float)
+    values = np.nan_to_num(np.asarray(speed.sel(marker=joints).values, dtype=float), nan=0.0)
+    if time.size > 1:
+        steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
+        cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
+    else:
+        cumulative = np.zeros_like(values)
+    column = {j: i for i, j in enumerate(joints)}
+
+    def travelled(joint: str, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
+        c = cumulative[:, column[joint]]
+        return np.interp(t1, time, c) - np.interp(t0, time, c)
+
+    return travelled
+
+
+def _verdicts(
+    index: pd.Index,
+    losers: list[np.ndarray],
+    winners: list[np.ndarray],
+    strength: list[np.ndarray],
+) -> pd.DataFrame:
+    """``kept``/``dependent_on`` of the bells: each loser depends on its strongest winner.
+
+    ``losers`` are row positions, ``winners`` joint names, ``strength`` the winner's score
+    (ties: the first winner by name).
+    """
+    n = len(index)
+    kept = np.ones(n, dtype=bool)
+    dependent_on = np.full(n, "", dtype=object)
+    if losers:
+        table = pd.DataFrame(
+            {
+                "loser": np.concatenate(losers),
+                "winner": np.concatenate(winners),
+                "strength": np.concatenate(strength),
+            }
+        )
+        if len(table):
+            best = table.sort_values(
+                ["loser", "strength", "winner"], ascending=[True, False, True], kind="mergesort"
+            ).drop_duplicates("loser", keep="first")
+            pos = best["loser"].to_numpy(dtype=int)
+            kept[pos] = False
+            dependent_on[pos] = best["winner"].to_numpy(dtype=object)
+    return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=index)
+
+
 def _mutual_overlap(
     bells: pd.DataFrame,
     speed: xr.DataArray,
@@ -553,11 +608,8 @@ def _mutual_overlap(
     min_overlap: float,
 ) -> pd.DataFrame:
     """Judge mutual-nearest-start pairs of bells; remove every loser at once."""
-    n = len(bells)
-    kept = np.ones(n, dtype=bool)
-    dependent_on = np.full(n, "", dtype=object)
-    if n == 0 or not pairs:
-        return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)
+    if len(bells) == 0 or not pairs:
+        return _verdicts(bells.index, [], [], [])
 
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
@@ -571,21 +623,7 @@ def _mutual_overlap(
         per_joint[joint] = rows[np.lexsort((ends[rows], starts[rows]))]
 
     if score == "distance":
-        involved = sorted(j for j in per_joint if per_joint[j].size)
-        time = np.asarray(speed["time"].values, dtype=float)
-        values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
-        if time.size > 1:
-            # The trapezoid rule as scipy.integrate.cumulative_trapezoid computes it (same
-            # operations, same order: bit-identical), without importing scipy.integrate (~0.5 s).
-            steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
-            cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
-        else:
-            cumulative = np.zeros_like(values)
-        column = {j: i for i, j in enumerate(involved)}
-
-        def travelled(joint: str, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
-            c = cumulative[:, column[joint]]
-            return np.interp(t1, time, c) - np.interp(t0, time, c)
+        travelled = _travelled(speed, sorted(j for j in per_joint if per_joint[j].size))
 
     losers: list[np.ndarray] = []
     winners: list[np.ndarray] = []
@@ -621,22 +659,7 @@ def _mutual_overlap(
         ]
         strength += [vb[a_loses], va[b_loses]]
 
-    if losers:
-        table = pd.DataFrame(
-            {
-                "loser": np.concatenate(losers),
-                "winner": np.concatenate(winners),
-                "strength": np.concatenate(strength),
-            }
-        )
-        if len(table):
-            best = table.sort_values(
-                ["loser", "strength", "winner"], ascending=[True, False, True], kind="mergesort"
-            ).drop_duplicates("loser", keep="first")
-            pos = best["loser"].to_numpy(dtype=int)
-            kept[pos] = False
-            dependent_on[pos] = best["winner"].to_numpy(dtype=object)
-    return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)
+    return _verdicts(bells.index, losers, winners, strength)
 
 
 def _joints(bells: pd.DataFrame) -> list[str]:
@@ -901,32 +924,17 @@ def lineage_rule(
     [False, True, True]
     """
     min_overlap = _check_fraction(min_overlap, "min_overlap")
-    n = len(bells)
-    kept = np.ones(n, dtype=bool)
-    dependent_on = np.full(n, "", dtype=object)
     pairs = _lineage_pairs(_joints(bells), skeleton)
-    if n == 0 or not pairs:
-        return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)
+    if len(bells) == 0 or not pairs:
+        return _verdicts(bells.index, [], [], [])
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
     ends = bells["end"].to_numpy(dtype=float)
     involved = sorted({j for p in pairs for j in p})
-    time = np.asarray(speed["time"].values, dtype=float)
-    values = np.nan_to_num(np.asarray(speed.sel(marker=involved).values, dtype=float), nan=0.0)
-    if time.size > 1:
-        # the trapezoid rule, as in _mutual_overlap (no scipy.integrate import)
-        steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
-        cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
-    else:
-        cumulative = np.zeros_like(values)
-    column = {j: i for i, j in enumerate(involved)}
+    travelled = _travelled(speed, involved)
     rows = {j: np.flatnonzero(joint_col == j) for j in involved}
     for j in rows:
         rows[j] = rows[j][np.argsort(starts[rows[j]], kind="mergesort")]
-
-    def travelled(joint: str, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
-        c = cumulative[:, column[joint]]
-        return np.interp(t1, time, c) - np.interp(t0, time, c)
 
     losers, winners, strength = [], [], []
     for a, b in pairs:
@@ -945,19 +953,4 @@ def lineage_rule(
             losers.append(m[lose])
             winners.append(np.full(int(lose.sum()), other, dtype=object))
             strength.append(d_other[lose])
-    if losers:
-        table = pd.DataFrame(
-            {
-                "loser": np.concatenate(losers),
-                "winner": np.concatenate(winners),
-                "strength": np.concatenate(strength),
-            }
-        )
-        if len(table):
-            best = table.sort_values(
-                ["loser", "strength", "winner"], ascending=[True, False, True], kind="mergesort"
-            ).drop_duplicates("loser", keep="first")
-            pos = best["loser"].to_numpy(dtype=int)
-            kept[pos] = False
-            dependent_on[pos] = best["winner"].to_numpy(dtype=object)
-    return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=bells.index)
+    return _verdicts(bells.index, losers, winners, strength)
