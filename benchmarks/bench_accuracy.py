@@ -523,6 +523,16 @@ TRAIN = (("still", "dense"), range(0, 4))
 #: ... and those they are scored on (never used to choose; seeds disjoint from TRAIN's).
 HELD_OUT = (("still", "dense", "creep", "small", "large", "noisy"), range(100, 104))
 PROTOCOL_TOLS = (0.05, 0.1, 0.2)
+#: Real reaches only: the bells read as a tiling, a stop shorter than this many seconds
+#: being one boundary at its middle (``segment_boundaries(join=...)``), as labels that tile
+#: a recording mark a brief stop; for these placements. Chosen like the candidates, on the
+#: other subject (leave-one-subject-out) or the other runs (leave-one-run-out).
+JOINS = (0.2, 0.3, 0.4, 0.5)
+JOIN_BASES = ("onset", "crossing")
+
+
+def join_name(base: str, join: float) -> str:
+    return f"{base}, stops < {join:g} s one boundary"
 
 
 def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
@@ -577,7 +587,9 @@ def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict
     return out
 
 
-def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) -> list[Any]:
+def real_found_all(
+    runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any], *, join: float = 0.0
+) -> list[Any]:
     from kinelab import segment
     from kinelab.evaluation import segment_boundaries
 
@@ -588,7 +600,7 @@ def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) ->
         hand = kept[kept["joint"] == "RHand"]
         out.append(
             (
-                segment_boundaries(seg.bells, joints=["RHand"]),
+                segment_boundaries(seg.bells, joints=["RHand"], join=join),
                 hand[["start", "end"]].to_numpy(float),
             )
         )
@@ -613,6 +625,9 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
     """Leave-one-subject-out and leave-one-run-out on the labelled reaches."""
     subjects = sorted({s for s, *_ in runs})
     found = {name: real_found_all(runs, kw) for name, kw in CANDIDATES.items()}
+    joined = {join_name(b, j): (b, j) for b in JOIN_BASES for j in JOINS}
+    found.update({n: real_found_all(runs, CANDIDATES[b], join=j) for n, (b, j) in joined.items()})
+    names = [*CANDIDATES, *joined]
     found["speed minima"] = minima_all(runs)
 
     def pick(idx: list[int], name: str) -> Any:
@@ -623,12 +638,12 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
     for held in subjects:
         train = [i for i, r in enumerate(runs) if r[0] != held]
         test = [i for i, r in enumerate(runs) if r[0] == held]
-        train_scores = {n: real_scores(*pick(train, n)) for n in CANDIDATES}
-        chosen = max(CANDIDATES, key=lambda n: (train_scores[n]["f1@200"], n == "onset"))
-        test_scores = {n: real_scores(*pick(test, n)) for n in (*CANDIDATES, "speed minima")}
+        train_scores = {n: real_scores(*pick(train, n)) for n in names}
+        chosen = max(names, key=lambda n: (train_scores[n]["f1@200"], n == "onset"))
+        test_scores = {n: real_scores(*pick(test, n)) for n in (*names, "speed minima")}
         report["loso"][held] = {"chosen": chosen, "scores": test_scores[chosen]}
         report["per_subject"][held] = test_scores
-        for n in (*CANDIDATES, "speed minima"):
+        for n in (*names, "speed minima"):
             sc = test_scores[n]
             tag = "chosen on the others -> " if n == chosen else ""
             rows.append(
@@ -648,9 +663,7 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
     chosen_found, counts = [], {}
     for i in range(len(runs)):
         others = [k for k in range(len(runs)) if k != i]
-        best = max(
-            CANDIDATES, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset")
-        )
+        best = max(names, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset"))
         counts[best] = counts.get(best, 0) + 1
         chosen_found.append(found[best][i])
     loro = real_scores(runs, chosen_found)

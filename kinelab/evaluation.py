@@ -343,7 +343,12 @@ def _as_segment_table(segments: Any) -> pd.DataFrame:
 
 # ------------------------------------------------------------------------------ found boundaries
 def segment_boundaries(
-    bells: pd.DataFrame, /, *, joints: Sequence[str] | None = None, kept_only: bool = True
+    bells: pd.DataFrame,
+    /,
+    *,
+    joints: Sequence[str] | None = None,
+    kept_only: bool = True,
+    join: float = 0.0,
 ) -> np.ndarray:
     """Sorted unique start and end times (s) of the (kept) bells of some joints.
 
@@ -356,6 +361,11 @@ def segment_boundaries(
         Joints whose bells count; default all.
     kept_only : bool, default True
         Only the bells kept by pruning.
+    join : float, default 0.0
+        Pauses shorter than this (s) are one boundary: when a joint's bell ends less than
+        ``join`` before its next bell starts, the two times are replaced by their midpoint,
+        where a segmentation that tiles the recording (as human labels do) puts the one
+        boundary of a brief stop. 0 keeps every start and end.
 
     Returns
     -------
@@ -363,22 +373,50 @@ def segment_boundaries(
         Times in s. A boundary shared by two consecutive bells of a joint (the end of one is
         the start of the next) appears once; the same time on two joints also appears once.
 
+    Raises
+    ------
+    kinelab.KinelabError
+        If a column is missing or ``join`` is negative or not finite.
+
     Examples
     --------
     >>> b = pd.DataFrame({"joint": ["RHand", "RHand", "RElbow"], "start": [0.5, 1.2, 0.5],
     ...                   "end": [1.2, 2.0, 1.1], "kept": [True, True, False]})
     >>> segment_boundaries(b, joints=["RHand", "RElbow"]).tolist()
     [0.5, 1.2, 2.0]
+    >>> b = pd.DataFrame({"joint": ["RHand", "RHand"], "start": [0.5, 1.4],
+    ...                   "end": [1.2, 2.0], "kept": [True, True]})
+    >>> segment_boundaries(b, join=0.3).round(3).tolist()  # a 0.2 s stop: one boundary at 1.3 s
+    [0.5, 1.3, 2.0]
     """
     cols = ("joint", "start", "end") + (("kept",) if kept_only else ())
     _need_columns(bells, cols, "bells table")
+    try:
+        join = float(join)
+    except (TypeError, ValueError):
+        join = float("nan")
+    if not (np.isfinite(join) and join >= 0):
+        raise KinelabError(f"join must be a finite number of seconds >= 0, got {join!r}")
     mask = np.ones(len(bells), dtype=bool)
     if kept_only:
         mask = mask & bells["kept"].to_numpy(dtype=bool)
     if joints is not None:
         mask = mask & bells["joint"].astype(str).isin([str(j) for j in joints]).to_numpy()
     rows = bells.loc[mask]
-    times = np.concatenate([rows["start"].to_numpy(float), rows["end"].to_numpy(float)])
+    if join > 0 and len(rows):
+        rows = rows[np.isfinite(rows["start"].to_numpy(float))]
+        rows = rows.sort_values(["joint", "start"], kind="stable")
+        start = rows["start"].to_numpy(float).copy()
+        end = rows["end"].to_numpy(float).copy()
+        joint = rows["joint"].astype(str).to_numpy()
+        gap = start[1:] - end[:-1]
+        brief = (joint[1:] == joint[:-1]) & (gap >= 0) & (gap < join)
+        middle = 0.5 * (end[:-1] + start[1:])
+        end[:-1] = np.where(brief, middle, end[:-1])
+        start[1:] = np.where(brief, middle, start[1:])
+        times = np.concatenate([start, end])
+    else:
+        times = np.concatenate([rows["start"].to_numpy(float), rows["end"].to_numpy(float)])
     return np.unique(times[np.isfinite(times)])
 
 

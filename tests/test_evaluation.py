@@ -294,6 +294,48 @@ def test_kinelab_beats_the_published_segmenters_on_the_labelled_reaches(vmci_run
     assert ours[0.2]["f1"] - base[0.2]["f1"] >= 0.2
 
 
+def test_brief_stops_read_as_one_boundary():
+    bells = pd.DataFrame(
+        {
+            "joint": ["RHand", "RHand", "RHand", "RElbow"],
+            "start": [1.0, 2.2, 4.0, 3.1],
+            "end": [2.0, 3.0, 5.0, 3.9],
+            "kept": [True, True, True, True],
+        }
+    )
+    # a 0.2 s stop of the hand is one boundary at its middle; a 1 s stop stays two; the
+    # elbow's bell starting 0.1 s after the hand's end is another joint's: not joined
+    np.testing.assert_allclose(segment_boundaries(bells, join=0.3), [1, 2.1, 3, 3.1, 3.9, 4, 5])
+    np.testing.assert_allclose(
+        segment_boundaries(bells, join=1.5, joints=["RHand"]), [1, 2.1, 3.5, 5]
+    )
+    assert segment_boundaries(bells, join=0.0).tolist() == [1, 2, 2.2, 3, 3.1, 3.9, 4, 5]
+    with pytest.raises(KinelabError, match="join must be"):
+        segment_boundaries(bells, join=-0.1)
+
+
+def test_joining_brief_stops_matches_the_labels_of_subject_2():
+    """Subject 2's labels put one boundary in each brief stop: read as one boundary, the
+    default bells' F1 at +-200 ms rises above the speed-minima baseline's (0.887)."""
+    runs = []
+    for r in range(1, 7):
+        path = shared_file(f"vMCI_segmentation/subject2_run{r}.tsv")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", KinelabWarning)
+            ds = kinelab.load(path)
+        labels = read_labelled_segments(path.with_name(f"subject2_run{r}_manually_segmented.json"))
+        runs.append((ds, labels))
+    segs = [kinelab.segment(ds) for ds, _ in runs]
+    f1 = {
+        join: vmci_pooled(
+            runs, [segment_boundaries(s.bells, joints=["RHand"], join=join) for s in segs]
+        )[0.2]["f1"]
+        for join in (0.0, 0.4)
+    }
+    assert f1[0.4] >= f1[0.0] + 0.05
+    assert f1[0.4] > 0.887
+
+
 def test_vmci_threshold_fails_without_the_filter(vmci_runs):
     found = [
         segment_boundaries(
