@@ -100,10 +100,14 @@ def browser_cpu_s() -> float:
 
 
 def page_file() -> Path:
-    """The exported viewer page of the 2-minute, 39-marker recording (made once)."""
+    """The exported viewer page of the 2-minute, 39-marker recording.
+
+    Made once and again whenever the bundle is newer than it (the page inlines the bundle:
+    a page kept from an older build would measure the older viewer).
+    """
     DATA.mkdir(parents=True, exist_ok=True)
     path = DATA / "viewer_fps_2min_39markers.html"
-    if not path.exists():
+    if not path.exists() or path.stat().st_mtime < bundle_path().stat().st_mtime:
         rec = synthetic_dancer(duration=120.0, seed=3, gaps=4)
         export_animation(segment(rec.positions, model="markers"), path, autoplay=False)
     return path
