@@ -67,7 +67,10 @@ const SPEEDS = [0.1, 0.25, 0.5, 1, 1.5, 2, 4];
 const BACKGROUND = 0xffffff;
 const LABEL_COLUMN = 72; // px of joint names left of the timeline and speed panel
 const SPEED_WINDOW = 10; // s shown by the speed panel
-const CHROME_HZ = 30; // updates per second of the texts, slider and cursors while playing
+// Updates per second of the texts, slider and panel cursors while playing. They change in the
+// same frames: the compositor redraws the union of what changed, so a cursor moved in every
+// frame would widen each frame's redrawn area from the scene to the whole viewer.
+const CHROME_HZ = 15;
 const REMOVED_COLOUR = 0x8a8a8a; // removed (dependent) bells drawn in the scene on demand
 
 // Joints are drawn as sphere impostors: one point each, shaded as a sphere in the fragment
@@ -367,6 +370,11 @@ export class Viewer {
     this._w = new Vector3();
     this._s = new Vector3();
     this._yAxis = new Vector3(0, 1, 0);
+    this._c = new Color();
+    this._bg = new Color(BACKGROUND);
+    this._mid = new Vector3();
+    this._dir = new Vector3();
+    this._delta = new Vector3();
   }
 
   _computeBounds() {
@@ -421,8 +429,8 @@ export class Viewer {
     this.scene.add(grid);
   }
 
-  _target(frame) {
-    if (!this.follow) return this.centre.clone();
+  _target(frame, out = new Vector3()) {
+    if (!this.follow) return out.copy(this.centre);
     const P = this.positions;
     const n = this.n;
     let sx = 0;
@@ -438,8 +446,8 @@ export class Viewer {
         count++;
       }
     }
-    if (!count) return this.controls.target.clone();
-    return new Vector3(sx / count, sy / count, this.centre.z);
+    if (!count) return out.copy(this.controls.target);
+    return out.set(sx / count, sy / count, this.centre.z);
   }
 
   /** Put the camera on a named view ("front", "side", "top", ...) of the payload. */
@@ -506,6 +514,7 @@ export class Viewer {
   _bind() {
     this.playButton.addEventListener("click", () => this.setPlaying(!this.playing));
     this.slider.addEventListener("input", () => {
+      this._sliderAt = null; // moved by hand: set it again when the time next changes
       this.setPlaying(false);
       this.seek(Number(this.slider.value));
     });
@@ -835,13 +844,14 @@ export class Viewer {
         this.time = t;
       }
       this._lastNow = now;
-      this.dirty = true;
+      // a new picture only when the shown frame changes (playing slower than the data rate)
+      if (this.frame() !== this._drawnFrame) this.dirty = true;
     }
     if (this.dirty) {
       const start = performance.now();
       this.draw();
       this.stats.drawMs += performance.now() - start;
-    }
+    } else if (this._chromePending) this._drawChrome(performance.now());
     this._raf = requestAnimationFrame((t) => this._tick(t));
   }
 
@@ -852,10 +862,10 @@ export class Viewer {
     const { n, J } = this;
     const P = this.positions;
     const i = this.frame();
+    this._drawnFrame = i;
     const state = bellState(this.bells, this.t0 + i / this.rate, J);
     if (this.follow) {
-      const target = this._target(i);
-      const delta = target.clone().sub(this.controls.target);
+      const delta = this._target(i, this._delta).sub(this.controls.target);
       if (delta.lengthSq() > 0) {
         this.controls.target.add(delta);
         this.camera.position.add(delta);
@@ -863,7 +873,7 @@ export class Viewer {
       }
     }
     const m = this._m;
-    const c = new Color();
+    const c = this._c;
     const active = [];
     for (let j = 0; j < J; j++) {
       const x = P[3 * j * n + i];
@@ -918,8 +928,8 @@ export class Viewer {
       if (!Number.isFinite(len) || len === 0) {
         m.makeScale(0, 0, 0);
       } else {
-        const mid = a3.clone().add(b3).multiplyScalar(0.5);
-        const dir = b3.clone().sub(a3).divideScalar(len);
+        const mid = this._mid.addVectors(a3, b3).multiplyScalar(0.5);
+        const dir = this._dir.subVectors(b3, a3).divideScalar(len);
         this._q.setFromUnitVectors(this._yAxis, dir);
         this._s.set(this.radius * 0.45, len, this.radius * 0.45);
         m.compose(mid, this._q, this._s);
@@ -933,17 +943,16 @@ export class Viewer {
     const col = this.trail.geometry.attributes.color.array;
     let v = 0;
     if (d.trail > 0) {
-      const bg = new Color(BACKGROUND);
+      const bg = this._bg;
       for (const j of active) {
         let prev = -1;
         for (let s = this.trailPoints - 1; s >= 0; s--) {
           const f = i - s * this.trailStride;
           if (f < 0) continue;
           if (prev >= 0 && Number.isFinite(P[3 * j * n + f]) && Number.isFinite(P[3 * j * n + prev])) {
-            for (const [q, fade] of [
-              [prev, (s + 1) / this.trailPoints],
-              [f, s / this.trailPoints],
-            ]) {
+            for (let end = 0; end < 2; end++) {
+              const q = end ? f : prev;
+              const fade = (s + 1 - end) / this.trailPoints;
               pos[3 * v] = P[3 * j * n + q];
               pos[3 * v + 1] = P[(3 * j + 1) * n + q];
               pos[3 * v + 2] = P[(3 * j + 2) * n + q];
@@ -1009,15 +1018,25 @@ export class Viewer {
       this.tip.style.top = `${this._tipAt[1] + 8}px`;
     } else if (this.tip.style.display !== "none") this.tip.style.display = "none";
     this.activeJoints = active;
-    // texts, slider and panel cursors: at most CHROME_HZ times a second while playing
-    const now = performance.now();
+    this._chromePending = true;
+    this._drawChrome(performance.now());
+  }
+
+  /** Texts, slider and panel cursors of the drawn frame: at most CHROME_HZ a second while playing. */
+  _drawChrome(now) {
     if (this.playing && now - (this._chromeAt || 0) < 1000 / CHROME_HZ) return;
     this._chromeAt = now;
-    const t = this.t0 + i / this.rate;
+    this._chromePending = false;
+    const d = this.data;
+    const active = this.activeJoints;
+    const t = this.t0 + this._drawnFrame / this.rate;
     setText(this.nowText, `t = ${formatTime(t)}`);
     setText(this.activeText, active.length ? `attention: ${active.map((j) => d.joints[j]).join(", ")}` : "");
     setText(this.clock, `${formatTime(t)} / ${formatTime(this.t1)}`);
-    if (document.activeElement !== this.slider) this.slider.value = String(t);
+    if (document.activeElement !== this.slider && this._sliderAt !== t) {
+      this.slider.value = String(t);
+      this._sliderAt = t;
+    }
     this._drawPanels(active);
   }
 

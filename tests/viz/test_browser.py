@@ -205,7 +205,8 @@ def test_playing_draws_frames_continuously(browser, two_minutes, record_property
     record_property("frames_per_second", round(fps, 1))
     print(f"viewer playing 2 min x 39 markers: {fps:.1f} frames/s")
     assert b["time"] > a["time"] and p.errors == []
-    assert b["renders"] - a["renders"] >= frames - 1  # every frame while playing is drawn
+    # a picture is drawn when the shown frame changes: at 100 Hz data, in every callback
+    assert b["renders"] - a["renders"] >= frames - 1
     assert frames >= 5, f"{frames} frames drawn in 2 s of playback ({fps:.1f} frames/s)"
 
 
