@@ -12,26 +12,9 @@ import xarray as xr
 
 from kinelab.errors import MissingMarkersError, ValidationError
 from kinelab.extrema import END_KINDS, EXTREMA_COLUMNS, START_KINDS
-from kinelab.model.contracts import validate_speed
+from kinelab.model.contracts import BELL_COLUMNS, validate_speed
 
 __all__ = ["find_bells", "BELL_COLUMNS"]
-
-#: Columns of the table returned by :func:`find_bells` (the pipeline contract), followed by
-#: the kinds of the two boundaries.
-BELL_COLUMNS = (
-    "joint",
-    "start",
-    "middle",
-    "end",
-    "peak_speed",
-    "distance",
-    "duration",
-    "start_index",
-    "middle_index",
-    "end_index",
-    "start_kind",
-    "end_kind",
-)
 
 
 def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:

@@ -627,7 +627,7 @@ def test_bad_inputs_are_reported():
         prune(bells, speed.sel(marker=["RHand", "RWrist", "LHand"]))
     with pytest.raises(KinelabError, match="dims"):
         prune(bells, speed.T)
-    with pytest.raises(KinelabError, match="must be a pandas.DataFrame"):
+    with pytest.raises(KinelabError, match="bells table.*expected a pandas.DataFrame"):
         prune(bells.to_dict(), speed)
 
 

@@ -1,21 +1,29 @@
-"""Validation of the position data model at the door of every public function.
+"""The data contracts: validators at the door of every public function, and table schemas.
 
 :func:`validate_positions` collects *every* problem it finds and raises one
-:class:`kinelab.ValidationError` that lists them all, so a user fixes a dataset in one go.
+:class:`kinelab.ValidationError` that lists them all, so a user fixes a dataset in one go;
+:func:`validate_speed` checks a speed array (steps 3-5), :func:`validate_bells` a bells
+table (step 5). :data:`BELL_COLUMNS` is the schema of the bells table.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
 
 from kinelab.errors import ValidationError
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
     "validate_positions",
     "validate_speed",
+    "validate_bells",
+    "BELL_COLUMNS",
+    "PRUNE_COLUMNS",
     "is_dask",
     "raise_if_inf",
     "UNITS_TO_METRES",
@@ -24,6 +32,27 @@ __all__ = [
 
 #: Length units of the data model and their size in metres.
 UNITS_TO_METRES: dict[str, float] = {"mm": 1e-3, "m": 1.0}
+
+#: Columns of the bells table of :func:`kinelab.find_bells` (the pipeline contract),
+#: followed by the kinds of the two boundaries.
+BELL_COLUMNS = (
+    "joint",
+    "start",
+    "middle",
+    "end",
+    "peak_speed",
+    "distance",
+    "duration",
+    "start_index",
+    "middle_index",
+    "end_index",
+    "start_kind",
+    "end_kind",
+)
+
+#: The columns of a bells table that :func:`kinelab.prune` needs (the first six of
+#: :data:`BELL_COLUMNS`; any others are kept).
+PRUNE_COLUMNS = BELL_COLUMNS[:6]
 
 #: Dimensions of the ``position`` variable, in this order.
 DIMS = ("time", "marker", "axis")
@@ -264,3 +293,64 @@ def validate_speed(speed: xr.DataArray, /) -> tuple[np.ndarray, np.ndarray, list
     if (values < 0).any():
         raise ValidationError(["speed holds negative values (expected m/s >= 0)"], what)
     return values, times, [str(m) for m in speed["marker"].values]
+
+
+def validate_bells(bells: Any, /, *, needs: tuple[str, ...] = PRUNE_COLUMNS) -> pd.DataFrame:
+    """Validate a bells table; return it unchanged.
+
+    The contract of step 5 (:func:`kinelab.prune`): a :class:`pandas.DataFrame` with the
+    columns ``needs``, a unique index, finite ``start``/``end`` times (s) and no bell ending
+    before it starts.
+
+    Parameters
+    ----------
+    bells : pandas.DataFrame
+        The table to check.
+    needs : tuple of str, default :data:`PRUNE_COLUMNS`
+        The columns it must have.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``bells`` itself.
+
+    Raises
+    ------
+    kinelab.ValidationError
+        Naming the first problem found.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> bells = pd.DataFrame({"joint": ["RHand"], "start": [0.5], "middle": [1.0],
+    ...                       "end": [1.5], "peak_speed": [0.6], "distance": [0.38]})
+    >>> validate_bells(bells) is bells
+    True
+    >>> validate_bells(bells.drop(columns="distance"))
+    Traceback (most recent call last):
+    ...
+    kinelab.errors.ValidationError: invalid bells table: 1 problem: it lacks column(s) distance (needs joint, start, middle, end, peak_speed, distance; has joint, start, middle, end, peak_speed)
+    """  # noqa: E501
+    import pandas as pd
+
+    what = "bells table"
+    if not isinstance(bells, pd.DataFrame):
+        raise ValidationError([f"expected a pandas.DataFrame, got {type(bells).__name__}"], what)
+    missing = [c for c in needs if c not in bells.columns]
+    if missing:
+        has = ", ".join(map(str, bells.columns)) or "none"
+        raise ValidationError(
+            [f"it lacks column(s) {', '.join(missing)} (needs {', '.join(needs)}; has {has})"],
+            what,
+        )
+    if not bells.index.is_unique:
+        raise ValidationError(["its index has duplicates; reset it (bells.reset_index())"], what)
+    if len(bells) and {"start", "end"} <= set(bells.columns):
+        starts = bells["start"].to_numpy(dtype=float)
+        ends = bells["end"].to_numpy(dtype=float)
+        if not (np.isfinite(starts).all() and np.isfinite(ends).all()):
+            raise ValidationError(["it has non-finite start or end times"], what)
+        if (ends < starts).any():
+            n = int((ends < starts).sum())
+            raise ValidationError([f"it has {n} bell(s) ending before they start"], what)
+    return bells

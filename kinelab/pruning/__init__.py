@@ -72,7 +72,8 @@ it, as only parent/child (``max_links=1``) or near relatives can drag each other
 from __future__ import annotations
 
 import inspect
-from collections.abc import Callable, Iterable
+import warnings
+from collections.abc import Callable
 from itertools import combinations
 from typing import Any
 
@@ -81,6 +82,7 @@ import pandas as pd
 import xarray as xr
 
 from kinelab.errors import KinelabError
+from kinelab.model.contracts import PRUNE_COLUMNS, validate_bells, validate_speed
 from kinelab.model.skeleton import Skeleton
 from kinelab.settings import DEFAULTS
 
@@ -91,11 +93,21 @@ __all__ = [
     "rule_parameters",
     "resolve_rule",
     "bind_rule_params",
-    "BELL_COLUMNS",
 ]
 
-#: Columns :func:`prune` needs in the bells table (stage 4 gives more; they are kept).
-BELL_COLUMNS = ("joint", "start", "middle", "end", "peak_speed", "distance")
+
+def __getattr__(name: str) -> Any:
+    """``kinelab.pruning.BELL_COLUMNS``: deprecated, see ``kinelab.model.contracts``."""
+    if name == "BELL_COLUMNS":
+        warnings.warn(
+            "kinelab.pruning.BELL_COLUMNS is deprecated: the columns prune needs are "
+            "kinelab.model.contracts.PRUNE_COLUMNS (the bells schema is BELL_COLUMNS there)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return PRUNE_COLUMNS
+    raise AttributeError(f"module 'kinelab.pruning' has no attribute {name!r}")
+
 
 #: Default fraction of the shorter bell the overlap must cover (see module Notes).
 DEFAULT_MIN_OVERLAP = DEFAULTS.min_overlap
@@ -384,9 +396,12 @@ def prune(
     ('paper', {'min_overlap': 0.5})
     """
     func, name = resolve_rule(rule)
-    _check_bells(bells)
+    validate_bells(bells)
+    validate_speed(speed)
     joints = sorted({str(j) for j in bells["joint"]})
-    _check_speed(speed, joints)
+    absent = sorted(set(joints) - {str(m) for m in speed["marker"].values})
+    if absent:
+        raise KinelabError(f"speed has no data for joint(s) named in bells: {', '.join(absent)}")
     if skeleton is not None and not isinstance(skeleton, Skeleton):
         raise KinelabError(
             f"skeleton must be a kinelab.model.skeleton.Skeleton, got {type(skeleton).__name__}"
@@ -408,40 +423,6 @@ def prune(
         skeleton_edges=skeleton.to_attr() if skeleton is not None else [],
     )
     return out
-
-
-def _check_bells(bells: Any) -> None:
-    if not isinstance(bells, pd.DataFrame):
-        raise KinelabError(f"bells must be a pandas.DataFrame, got {type(bells).__name__}")
-    missing = [c for c in BELL_COLUMNS if c not in bells.columns]
-    if missing:
-        raise KinelabError(
-            f"bells table lacks column(s) {', '.join(missing)} "
-            f"(needs {', '.join(BELL_COLUMNS)}; has {', '.join(map(str, bells.columns)) or 'none'})"
-        )
-    if not bells.index.is_unique:
-        raise KinelabError("bells table has a duplicated index; reset it (bells.reset_index())")
-    if len(bells):
-        starts = bells["start"].to_numpy(dtype=float)
-        ends = bells["end"].to_numpy(dtype=float)
-        if not (np.isfinite(starts).all() and np.isfinite(ends).all()):
-            raise KinelabError("bells table has non-finite start or end times")
-        if (ends < starts).any():
-            n = int((ends < starts).sum())
-            raise KinelabError(f"bells table has {n} bell(s) ending before they start")
-
-
-def _check_speed(speed: Any, joints: Iterable[str]) -> None:
-    if not isinstance(speed, xr.DataArray):
-        raise KinelabError(f"speed must be an xarray.DataArray, got {type(speed).__name__}")
-    if tuple(speed.dims) != ("time", "marker"):
-        raise KinelabError(f"speed must have dims ('time', 'marker'), got {tuple(speed.dims)}")
-    if "time" not in speed.coords or "marker" not in speed.coords:
-        raise KinelabError("speed needs 'time' (s) and 'marker' coordinates")
-    have = {str(m) for m in speed["marker"].values}
-    absent = [j for j in joints if j not in have]
-    if absent:
-        raise KinelabError(f"speed has no data for joint(s) named in bells: {', '.join(absent)}")
 
 
 def _check_result(result: Any, bells: pd.DataFrame, name: str) -> tuple[np.ndarray, np.ndarray]:

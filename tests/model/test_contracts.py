@@ -154,3 +154,39 @@ def test_errors_survive_pickling(error):
     back = pickle.loads(pickle.dumps(error))
     assert type(back) is type(error) and str(back) == str(error)
     assert back.__dict__ == error.__dict__
+
+
+# ------------------------------------------------------------------ the bells contract
+def test_one_bells_schema_and_its_validator():
+    import warnings
+
+    import pandas as pd
+
+    import kinelab.bells
+    import kinelab.pruning
+    from kinelab.model.contracts import BELL_COLUMNS, PRUNE_COLUMNS, validate_bells
+
+    assert kinelab.bells.BELL_COLUMNS is BELL_COLUMNS
+    assert PRUNE_COLUMNS == BELL_COLUMNS[:6]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert kinelab.pruning.BELL_COLUMNS == PRUNE_COLUMNS
+    assert [w.category for w in caught] == [DeprecationWarning]
+
+    good = pd.DataFrame(
+        {"joint": ["A", "B"], "start": [0.0, 1.0], "middle": [0.5, 1.5], "end": [1.0, 2.0],
+         "peak_speed": [0.4, 0.5], "distance": [0.2, 0.3]}
+    )  # fmt: skip
+    assert validate_bells(good) is good
+    bad = {
+        r"lacks column\(s\) distance": good.drop(columns="distance"),
+        "index has duplicates": good.set_axis([0, 0]),
+        "non-finite start or end": good.assign(end=[1.0, float("nan")]),
+        r"1 bell\(s\) ending before they start": good.assign(end=[1.0, 0.5]),
+        "expected a pandas.DataFrame": good.to_dict(),
+    }
+    for message, table in bad.items():
+        with pytest.raises(ValidationError, match=message):
+            validate_bells(table)
+        with pytest.raises(ValidationError, match=message):  # prune checks at its door
+            kinelab.prune(table, None)
