@@ -30,6 +30,7 @@ import numpy as np
 
 from kinelab.errors import KinelabError
 from kinelab.settings import DEFAULTS, PAPER
+from kinelab.speed import valid_runs
 
 __all__ = [
     "EVENT_TYPES",
@@ -610,8 +611,7 @@ class OnlineSegmenter:
         events: list[dict[str, Any]],
     ) -> None:
         """One joint whose chunk has missing frames (or that is inside a gap)."""
-        edges = np.diff(np.concatenate(([0], valid.view(np.int8), [0])))
-        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        starts, stops = valid_runs(valid)
         i = 0
         for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
             missing = self._gap[j] + (a - i)  # frames missing before this run

@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 
 from kinelab.errors import KinelabError
+from kinelab.speed import valid_runs
 from kinelab.viz.scene import (
     DEFAULT_VIEW,
     _bone_polyline,
@@ -505,12 +506,6 @@ def _draw_submovements(
     return {"submovements": parts, "submovement_sum": sums}
 
 
-def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """First and last index of each run of True in a 1-D bool array."""
-    edges = np.diff(np.concatenate([[0], flag.astype(np.int8), [0]]))
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-
-
 def _timeline_rows(result: Any, truth: Any, joints: Iterable[str] | str | None) -> list[str]:
     """Rows of :func:`plot_timeline`: given joints, or those with a kept bell + truth's."""
     names = _joint_names(result)
@@ -539,7 +534,8 @@ def _overlap_spans(result: Any, chosen: Sequence[str]) -> list[tuple[float, floa
     if len(chosen) < 2:
         return []
     active, _, _ = bell_state(result, t, chosen)
-    first, last = _runs(active.sum(axis=1) >= 2)
+    first, stop = valid_runs(active.sum(axis=1) >= 2)
+    last = stop - 1
     return [(float(t[a]), float(t[b] - t[a])) for a, b in zip(first, last, strict=True)]
 
 

@@ -437,7 +437,13 @@ def bell_state(
     t = np.atleast_1d(np.asarray(times, dtype=float))
     names = _joint_names(result) if names is None else list(names)
     column = {n: j for j, n in enumerate(names)}
+    # which joints hold attention: the segmentation's own answer (attention_mask)
+    mask = result.attention_mask(t)
+    known = {str(m): k for k, m in enumerate(mask["marker"].values)}
     active = np.zeros((t.size, len(names)), dtype=bool)
+    for j, name in enumerate(names):
+        if name in known:
+            active[:, j] = mask.values[:, known[name]]
     weight = np.full((t.size, len(names)), -1.0)
     progress = np.full((t.size, len(names)), np.nan)
     bells = result.bells
@@ -459,6 +465,5 @@ def bell_state(
         rows = np.flatnonzero(inside)[better]
         weight[rows, j] = w[better]
         progress[rows, j] = p[better]
-        active[inside, j] = True
     weight[~active] = 0.0
     return active, weight, progress

@@ -375,7 +375,7 @@ def viewer_payload(
     >>> p["n"], len(p["joints"]), p["positions"]["shape"]
     (200, 20, [60, 200])
     """
-    from kinelab.viz.scene import display_frame, view_angles
+    from kinelab.viz.scene import _quiet_nan, display_frame, view_angles
     from kinelab.viz.style import joint_colours, point_style
 
     _check(result)
@@ -420,7 +420,7 @@ def viewer_payload(
             raise KinelabError(f"props {unknown} are not joints of this result")
         prop = [n in wanted or n in left_out for n in names]
     body = np.asarray([not p for p in prop]) if not all(prop) else np.ones(len(names), bool)
-    with np.errstate(invalid="ignore"), _quiet():
+    with np.errstate(invalid="ignore"), _quiet_nan():
         centre = np.nanmean(display[:, body], axis=1)
         travel = np.nanmax(centre, axis=0) - np.nanmin(centre, axis=0)
     travelled = float(np.nanmax(travel[:2])) if np.isfinite(travel[:2]).any() else 0.0
@@ -518,20 +518,6 @@ def _left_out(result: Any, markers: Any, n: int) -> dict[str, np.ndarray]:
     values = position.transpose("time", "marker", "axis").sel(marker=chosen).values
     values = np.asarray(values, dtype=float) * _UNITS_TO_METRES[units]
     return {m: values[:, k] for k, m in enumerate(chosen)}
-
-
-class _quiet:
-    """Silence numpy's all-NaN RuntimeWarnings."""
-
-    def __enter__(self) -> None:
-        import warnings
-
-        self._cm = warnings.catch_warnings()
-        self._cm.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc: object) -> None:
-        self._cm.__exit__(*exc)
 
 
 # ----------------------------------------------------------------------------- the page
