@@ -40,11 +40,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--start", type=float, help="first time shown, s")
     p.add_argument("--stop", type=float, help="last time shown, s")
-    p.add_argument(
-        "--no-progress",
-        action="store_true",
-        help="no progress bar (none either when stderr is not a terminal)",
-    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_animate)
 

@@ -76,11 +76,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also write each file's events.csv (and events.c3d for a C3D input)",
     )
-    p.add_argument(
-        "--no-progress",
-        action="store_true",
-        help="no progress bar on stderr (none either when stderr is not a terminal)",
-    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_batch)
 

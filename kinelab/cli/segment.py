@@ -14,6 +14,7 @@ from kinelab.settings import DEFAULTS
 __all__ = [
     "register",
     "add_segment_options",
+    "add_joints_option",
     "parse_rule_params",
     "segment_options",
     "show_progress",
@@ -63,23 +64,28 @@ def register(sub: argparse._SubParsersAction) -> None:
             "file's frame numbers) and, for a C3D input, events.c3d: a copy with these events"
         ),
     )
-    p.add_argument(
-        "--no-progress",
-        action="store_true",
-        help="no progress bar (none either when stderr is not a terminal)",
-    )
     add_segment_options(p)
     p.set_defaults(func=_cmd_segment)
 
 
-def add_segment_options(p: argparse.ArgumentParser) -> None:
-    """The method's options, shared by ``segment`` and ``batch``."""
+def add_joints_option(p: argparse.ArgumentParser) -> None:
+    """``--joints``: the joint model of step 1 (``segment``, ``batch``, ``animate``, ``stream``)."""
     p.add_argument(
         "--joints",
         default=DEFAULTS.model,
         metavar="MODEL_OR_MAPPING",
         help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
     )
+
+
+def add_segment_options(p: argparse.ArgumentParser) -> None:
+    """The method's options, shared by ``segment``, ``batch`` and ``animate``."""
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar on stderr (none either when stderr is not a terminal)",
+    )
+    add_joints_option(p)
     p.add_argument(
         "--rule",
         default=DEFAULTS.rule,

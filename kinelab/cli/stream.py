@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from kinelab._atomic import atomic_path
-from kinelab.cli.segment import parse_rule_params
+from kinelab.cli.segment import add_joints_option, parse_rule_params
 from kinelab.errors import KinelabError, OutputError
 from kinelab.settings import DEFAULTS, PAPER
 
@@ -73,12 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def add_online_options(p: argparse.ArgumentParser) -> None:
     """The segmenter's options (those of ``kinelab segment`` that apply online)."""
-    p.add_argument(
-        "--joints",
-        default=DEFAULTS.model,
-        metavar="MODEL_OR_MAPPING",
-        help="joint model: auto, plug-in-gait, markers, a shipped mapping name, or a JSON file",
-    )
+    add_joints_option(p)
     p.add_argument("--rule", default=PAPER.rule, help="online pruning rule (paper, none)")
     p.add_argument(
         "--rule-param",
