@@ -31,8 +31,15 @@ def _serve() -> None:
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-    import kinelab  # noqa: F401  (import cost paid once, before the first request)
+    import numpy as np
+
+    import kinelab
     from kinelab.io import _builtin  # noqa: F401
+
+    # Import costs paid once, before the first request: `import kinelab` is lazy, so the
+    # first dataset pulls in xarray and pandas (seconds on a loaded machine), which would
+    # otherwise count against the first file's time limit.
+    kinelab.make_positions(np.zeros((2, 1, 3)), ["warm-up"], 100.0, units="mm")
     from tests.robustness._harness import load_outcome
 
     proto.write(json.dumps({"ready": True}) + "\n")
