@@ -633,7 +633,11 @@ export class Viewer {
     const width = Math.max(320, Math.floor(this.box.clientWidth || 900));
     const stageWidth = Math.max(200, width - 156);
     const ratio = Math.min(2, window.devicePixelRatio || 1);
+    this.renderer.setPixelRatio(ratio); // again: a browser zoom changes devicePixelRatio
     this.renderer.setSize(stageWidth, this.stageHeight, false);
+    // One drawing-buffer pixel per screen pixel, so nearest-neighbour compositing shows the same
+    // picture as smoothing; a browser compositing in software (no GPU) copies it much faster.
+    this.canvas.style.imageRendering = ratio === (window.devicePixelRatio || 1) ? "pixelated" : "";
     this.canvas.style.width = `${stageWidth}px`;
     this._stageWidth = stageWidth;
     this.canvas.style.height = `${this.stageHeight}px`;
