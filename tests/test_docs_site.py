@@ -98,6 +98,25 @@ def test_notebook_index_lists_every_numbered_notebook(tmp_path, monkeypatch):
         assert f"../notebooks/{path.stem}\n" in text
 
 
+def test_evaluation_tables_include_the_accuracy_protocol(tmp_path, monkeypatch):
+    gen = _generator()
+    monkeypatch.setattr(gen, "GENERATED", tmp_path)
+    gen.write_evaluation_tables()
+    text = (tmp_path / "evaluation_tables.md").read_text(encoding="utf-8")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    # the speed table, then the accuracy section under a heading of its own
+    assert "| what | result |" in text and "### Accuracy (out of sample)" in text
+    assert text.index("| what | result |") < text.index("### Accuracy (out of sample)")
+    assert "| held-out subject | method |" in text and "Leave-one-run-out" in text
+    # every table row of the README's accuracy section reaches the page, numbers and all
+    accuracy = readme.split("## Accuracy (out of sample)", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in accuracy.splitlines() if line.startswith("| ")]
+    assert len(rows) > 10 and all(row in text for row in rows)
+    # headings nest under the page's "## The measured tables": none at level 2 or 1
+    assert not re.search(r"^#{1,2} ", text, re.M)
+    assert "#### Overlapping movements" in text
+
+
 # --- the built site -------------------------------------------------------------------------
 
 built = pytest.mark.skipif(

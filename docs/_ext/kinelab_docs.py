@@ -6,7 +6,8 @@
   builds (usage, description and a table of every option with its default).
 - ``_generated/notebooks.md``: the notebook index, from ``notebooks/*.ipynb`` (title and "What
   this notebook shows" of each).
-- ``_generated/evaluation_tables.md``: the measured tables, from the README's "Measured" section.
+- ``_generated/evaluation_tables.md``: the measured tables, from the README's "Measured" and
+  "Accuracy (out of sample)" sections.
 
 Files are rewritten only when their text changes, so incremental builds stay incremental.
 """
@@ -255,11 +256,26 @@ def _section(markdown: str, heading: str) -> str:
     return match.group(1).strip() if match else ""
 
 
+#: The README sections the evaluation page includes, in order (speed, then accuracy).
+EVALUATION_SECTIONS = ["Measured", "Accuracy (out of sample)"]
+
+
 def write_evaluation_tables() -> None:
-    """The measured numbers, from the README (the one place they are kept up to date)."""
+    """The measured numbers, from the README (the one place they are kept up to date).
+
+    The first section is included as it is; each further one under a ``###`` heading of its
+    own name, its subsections one level lower, so the page's headings stay nested.
+    """
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    body = _section(readme, "Measured")
-    _write(GENERATED / "evaluation_tables.md", body + "\n")
+    parts = []
+    for k, heading in enumerate(EVALUATION_SECTIONS):
+        body = _section(readme, heading)
+        if not body:
+            raise RuntimeError(f"README.md has no section '## {heading}' for the evaluation page")
+        if k:
+            body = f"### {heading}\n\n" + re.sub(r"^(#{3,5}) ", r"#\1 ", body, flags=re.M)
+        parts.append(body)
+    _write(GENERATED / "evaluation_tables.md", "\n\n".join(parts) + "\n")
 
 
 #: Project pages, in order; those another engineer writes (architecture) appear once they exist.
