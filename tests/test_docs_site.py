@@ -210,6 +210,18 @@ def test_every_public_name_has_its_api_page_with_examples():
 
 
 @built
+def test_parameters_page_lists_every_setting():
+    text = (SITE / "parameters.html").read_text(encoding="utf-8")
+    names = set()
+    for func in (kinelab.speed, kinelab.find_extrema, kinelab.segment):
+        for p in inspect.signature(func).parameters.values():
+            if p.kind is p.KEYWORD_ONLY:
+                names.add(p.name)
+    missing = sorted(n for n in names if f'<span class="pre">{n}</span>' not in text)
+    assert not missing, f"parameters page lacks {missing}"
+
+
+@built
 def test_method_page_reproduces_figures_2_and_3():
     text = (SITE / "method.html").read_text(encoding="utf-8")
     assert "Figure 2 of the paper, reproduced" in text
