@@ -34,7 +34,7 @@ import xarray as xr
 from kinelab.errors import FileReadError, KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 from kinelab.speed import valid_runs
-from kinelab.synthetic.reaches import score_boundaries
+from kinelab.synthetic.reaches import score_boundaries, signed_errors
 
 __all__ = [
     "LEVELS",
@@ -740,44 +740,6 @@ def evaluate_labelled(
 
 
 # ------------------------------------------------------------------------------ protocol helpers
-def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: float) -> np.ndarray:
-    """Signed errors ``found - truth`` (s) of the one-to-one matches within ±tolerance.
-
-    Parameters
-    ----------
-    found, truth : sequence of float
-        Boundary times, s.
-    tolerance : float
-        Largest ``|found - truth|`` for a match, s.
-
-    Returns
-    -------
-    numpy.ndarray
-        One signed error per match (the matching of
-        :func:`kinelab.synthetic.reaches.score_boundaries`), in the order of the true times;
-        positive = found late.
-
-    Examples
-    --------
-    >>> signed_errors([0.98, 2.0, 3.5], [1.0, 2.05, 3.0, 4.0], 0.1).round(2).tolist()
-    [-0.02, -0.05]
-    """
-    f = np.sort(np.asarray(found, dtype=np.float64).ravel())
-    g = np.sort(np.asarray(truth, dtype=np.float64).ravel())
-    f, g = f[np.isfinite(f)], g[np.isfinite(g)]
-    tol = float(tolerance)
-    i = j = 0
-    out: list[float] = []
-    while i < f.size and j < g.size:
-        if f[i] < g[j] - tol:
-            i += 1
-        elif g[j] < f[i] - tol:
-            j += 1
-        else:
-            out.append(f[i] - g[j])
-            i += 1
-            j += 1
-    return np.asarray(out, dtype=np.float64)
 
 
 def interval_iou(

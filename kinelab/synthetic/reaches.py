@@ -29,6 +29,7 @@ __all__ = [
     "with_gaps",
     "boundary_times",
     "score_boundaries",
+    "signed_errors",
 ]
 
 
@@ -330,6 +331,45 @@ def boundary_times(bells: pd.DataFrame, /, joint: str | None = None) -> np.ndarr
     return np.unique(np.concatenate([rows["start"].to_numpy(float), rows["end"].to_numpy(float)]))
 
 
+def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: float) -> np.ndarray:
+    """Signed errors ``found - truth`` (s) of the one-to-one matches within ±tolerance.
+
+    Parameters
+    ----------
+    found, truth : sequence of float
+        Boundary times, s.
+    tolerance : float
+        Largest ``|found - truth|`` for a match, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        One signed error per match (the matching of :func:`score_boundaries`), in the
+        order of the true times; positive = found late.
+
+    Examples
+    --------
+    >>> signed_errors([0.98, 2.0, 3.5], [1.0, 2.05, 3.0, 4.0], 0.1).round(2).tolist()
+    [-0.02, -0.05]
+    """
+    f = np.sort(np.asarray(found, dtype=np.float64).ravel())
+    g = np.sort(np.asarray(truth, dtype=np.float64).ravel())
+    f, g = f[np.isfinite(f)], g[np.isfinite(g)]
+    tol = float(tolerance)
+    i = j = 0
+    out: list[float] = []
+    while i < f.size and j < g.size:
+        if f[i] < g[j] - tol:
+            i += 1
+        elif g[j] < f[i] - tol:
+            j += 1
+        else:
+            out.append(f[i] - g[j])
+            i += 1
+            j += 1
+    return np.asarray(out, dtype=np.float64)
+
+
 def score_boundaries(
     found: Sequence[float], truth: Sequence[float], tolerance: float
 ) -> dict[str, float]:
@@ -366,22 +406,11 @@ def score_boundaries(
     >>> s["n_matched"], s["precision"], s["recall"]
     (2, 0.6666666666666666, 0.5)
     """
-    f = np.sort(np.asarray(found, dtype=np.float64).ravel())
-    g = np.sort(np.asarray(truth, dtype=np.float64).ravel())
+    f = np.asarray(found, dtype=np.float64).ravel()
+    g = np.asarray(truth, dtype=np.float64).ravel()
     f, g = f[np.isfinite(f)], g[np.isfinite(g)]
-    tol = float(tolerance)
-    i = j = 0
-    errors: list[float] = []
-    while i < f.size and j < g.size:
-        if f[i] < g[j] - tol:
-            i += 1
-        elif g[j] < f[i] - tol:
-            j += 1
-        else:
-            errors.append(abs(f[i] - g[j]))
-            i += 1
-            j += 1
-    m = len(errors)
+    errors = np.abs(signed_errors(f, g, tolerance))
+    m = int(errors.size)
     precision = m / f.size if f.size else 1.0
     recall = m / g.size if g.size else 1.0
     f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
@@ -392,5 +421,5 @@ def score_boundaries(
         "n_found": int(f.size),
         "n_truth": int(g.size),
         "n_matched": m,
-        "mean_abs_error": float(np.mean(errors)) if errors else float("nan"),
+        "mean_abs_error": float(np.mean(errors)) if m else float("nan"),
     }
