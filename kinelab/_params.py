@@ -6,11 +6,13 @@ A package-internal helper module: every unit may import it.
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["jsonable"]
+_T = TypeVar("_T")
+
+__all__ = ["jsonable", "record_params"]
 
 
 def jsonable(value: Any) -> Any:
@@ -51,3 +53,34 @@ def jsonable(value: Any) -> Any:
     if callable(value):
         return getattr(value, "__name__", repr(value))
     return repr(value)
+
+
+def record_params(obj: _T, /, **params: Any) -> _T:
+    """Record the parameters a result was computed with in its ``attrs``, JSON-friendly.
+
+    The one way the pure functions record their parameters (in the spirit of movement's
+    ``log_to_attrs``): each value goes through :func:`jsonable`, so ``params.json`` and
+    netCDF attributes can hold them as they are.
+
+    Parameters
+    ----------
+    obj : xarray.DataArray, xarray.Dataset or pandas.DataFrame
+        The result (anything with a dict ``attrs``); changed in place.
+    **params
+        Name → value, added in this order (existing names are replaced).
+
+    Returns
+    -------
+    obj
+        The same object.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> table = record_params(pd.DataFrame(), cutoff=np.float64(6.0), durations=(0.1, 2.0))
+    >>> table.attrs
+    {'cutoff': 6.0, 'durations': [0.1, 2.0]}
+    """
+    attrs = obj.attrs  # type: ignore[attr-defined]
+    attrs.update({name: jsonable(value) for name, value in params.items()})
+    return obj

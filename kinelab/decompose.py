@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._params import record_params
 from kinelab.bells import find_bells
 from kinelab.errors import KinelabError
 from kinelab.extrema import PAPER, find_extrema
@@ -491,33 +492,34 @@ def decompose(
     table = table.astype({c: float for c in SUBMOVEMENT_COLUMNS[2:]} | {"group": np.int64})
     table["joint"] = table["joint"].astype(object)
     table = table.sort_values(["joint", "start"], kind="stable", ignore_index=True)
-    table.attrs = {
-        "rate": rate,
-        "source": str(joints.attrs.get("source", "")),
-        "cutoff": float(cutoff) if cutoff is not None else "none",
-        "order": int(order),
-        "max_gap": float(max_gap),
-        "fit_cutoff": float(fit_cutoff) if fit_cutoff is not None else "none",
-        "fit_rate": float(fit_rate),
-        "rest_speed": float(rest_speed),
-        "min_distance": float(min_distance),
-        "durations": [lo, hi],
-        "max_bells": int(max_bells),
-        "max_extra": int(max_extra),
-        "n_starts": int(n_starts),
-        "penalty": float(penalty),
-        "floor": float(floor),
-        "min_amplitude": float(min_amplitude),
-        "refits": int(refits),
-        "tau": float(tau),
-        "seed": int(seed),
-        "method": (
+    table.attrs = {}
+    return record_params(
+        table,
+        rate=rate,
+        source=str(joints.attrs.get("source", "")),
+        cutoff=float(cutoff) if cutoff is not None else "none",
+        order=int(order),
+        max_gap=float(max_gap),
+        fit_cutoff=float(fit_cutoff) if fit_cutoff is not None else "none",
+        fit_rate=float(fit_rate),
+        rest_speed=float(rest_speed),
+        min_distance=float(min_distance),
+        durations=[lo, hi],
+        max_bells=int(max_bells),
+        max_extra=int(max_extra),
+        n_starts=int(n_starts),
+        penalty=float(penalty),
+        floor=float(floor),
+        min_amplitude=float(min_amplitude),
+        refits=int(refits),
+        tau=float(tau),
+        seed=int(seed),
+        method=(
             "sum of minimum-jerk velocity profiles fitted to the 3-D velocity per bell "
             "group (Levenberg-Marquardt, bounded by a change of variables); number by BIC "
             "with an error floor; confidence from refits on residual-shifted data"
         ),
-    }
-    return table
+    )
 
 
 def _decompose_joints(

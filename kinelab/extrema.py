@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._params import record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import validate_speed
 from kinelab.settings import DEFAULTS
@@ -301,20 +302,21 @@ def find_extrema(
                 )
             )
     table = pd.concat(frames, ignore_index=True) if frames else _empty()
-    table.attrs = {
-        "rest_speed": "auto" if rest_auto else rest,
-        "min_distance": "auto" if dist_auto else min_dist,
-        "rest_speed_by_joint": used_rest,
-        "min_distance_by_joint": used_dist,
-        "edges": bool(edges),
-        "placement": str(placement),
-        "merge": str(merge),
-        "min_prominence": float(min_prominence),
-        "min_pause": float(pause),
-        "rate": float(speed.attrs.get("rate", np.nan)),
-        "source": str(speed.attrs.get("source", "")),
-    }
-    return table
+    table.attrs = {}
+    return record_params(
+        table,
+        rest_speed="auto" if rest_auto else rest,
+        min_distance="auto" if dist_auto else min_dist,
+        rest_speed_by_joint=used_rest,
+        min_distance_by_joint=used_dist,
+        edges=bool(edges),
+        placement=str(placement),
+        merge=str(merge),
+        min_prominence=float(min_prominence),
+        min_pause=float(pause),
+        rate=float(speed.attrs.get("rate", np.nan)),
+        source=str(speed.attrs.get("source", "")),
+    )
 
 
 def calibrate_rest(

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 import xarray as xr
 
+from kinelab._params import record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
 from kinelab.settings import DEFAULTS
@@ -209,24 +210,25 @@ def speed_unchecked(
                     seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
                 _norm_of_gradient(seg, dt, out=dest[s:e])
 
-    return xr.DataArray(
+    v = xr.DataArray(
         out.T,
         dims=("time", "marker"),
         coords={"time": position["time"].copy(), "marker": position["marker"].copy()},
         name="speed",
-        attrs={
-            "units": "m/s",
-            "rate": rate,
-            "cutoff": float(cutoff) if cutoff is not None else "none",
-            "order": int(order),
-            "max_gap": max_gap_f,
-            "min_run": int(min_run),
-            "source": source,
-            "method": (
-                "linear bridging of short gaps; zero-phase Butterworth low-pass "
-                "(sosfiltfilt) per run; central differences; Euclidean norm"
-            ),
-        },
+    )
+    return record_params(
+        v,
+        units="m/s",
+        rate=rate,
+        cutoff=float(cutoff) if cutoff is not None else "none",
+        order=int(order),
+        max_gap=max_gap_f,
+        min_run=int(min_run),
+        source=source,
+        method=(
+            "linear bridging of short gaps; zero-phase Butterworth low-pass "
+            "(sosfiltfilt) per run; central differences; Euclidean norm"
+        ),
     )
 
 

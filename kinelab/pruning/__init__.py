@@ -81,6 +81,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._params import jsonable, record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import PRUNE_COLUMNS, validate_bells, validate_speed
 from kinelab.model.skeleton import Skeleton
@@ -321,16 +322,7 @@ def bind_rule_params(func: Rule, name: str, params: dict[str, Any], /) -> dict[s
         raise KinelabError(f"pruning rule {name!r} needs parameter(s) {', '.join(missing)}")
     used = {p.name: p.default for p in tunable if p.default is not inspect.Parameter.empty}
     used.update(params)
-    return {k: _plain(v) for k, v in used.items()}
-
-
-def _plain(value: Any) -> Any:
-    """Convert numpy scalars to Python scalars, so the recorded parameters serialise to JSON."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
+    return {k: jsonable(v) for k, v in used.items()}
 
 
 # ------------------------------------------------------------------------------- prune
@@ -417,12 +409,12 @@ def prune(
     out["kept"] = kept
     out["dependent_on"] = dependent_on
     out.attrs = dict(bells.attrs)
-    out.attrs.update(
+    return record_params(
+        out,
         rule=name,
         rule_params=used,
         skeleton_edges=skeleton.to_attr() if skeleton is not None else [],
     )
-    return out
 
 
 def _check_result(result: Any, bells: pd.DataFrame, name: str) -> tuple[np.ndarray, np.ndarray]:
