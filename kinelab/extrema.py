@@ -102,12 +102,14 @@ def find_extrema(
         Report the first and last valid samples of every run as ``"edge"`` boundaries, so
         that movements cut by the start or end of the recording, or by a long gap, still
         form bells.
-    placement : {"floor", "crossing"}, default "floor"
+    placement : {"onset", "floor", "crossing"}, default "onset"
         Where a rest boundary goes. ``"crossing"`` (the paper): at the sample where speed
         crosses ``rest_speed`` -- late for departures, early for arrivals, by the time a
-        movement takes to rise through the threshold. ``"floor"``: the threshold only
-        *detects* the rest; the departure is moved back from the crossing, and the arrival
-        forward, to the local speed floor (:func:`place_at_floor`).
+        movement takes to rise through the threshold. ``"onset"`` and ``"floor"``: the
+        threshold only *detects* the rest; the departure is moved back from the crossing,
+        and the arrival forward, to the movement's onset read from its flank
+        (``"onset"``, see Notes) or to the local speed floor (``"floor"``,
+        :func:`place_at_floor`).
     merge : {"prominence", "osaki"}, default "prominence"
         The over-detection criterion of rule 4 (see Notes). ``"osaki"``: the spatial
         criterion of Osaki et al. (a dip/peak pair travelling less than ``min_distance``).

@@ -272,7 +272,8 @@ def segment(
         Let the first/last valid samples bound bells (movements cut by the recording).
     extrema : "auto", "paper" or dict, default "auto"
         Settings of :func:`kinelab.extrema.find_extrema`: ``"auto"`` its defaults
-        (self-calibrated thresholds, boundaries at the speed floor, prominence merging);
+        (self-calibrated thresholds, boundaries at the onset read from the flank, prominence
+        merging);
         ``"paper"`` the published method (:data:`kinelab.extrema.PAPER`: 0.05 m/s,
         0.02 m, boundaries at the threshold crossing, Osaki's spatial criterion); a dict
         of its keywords (``placement``, ``merge``, ``min_prominence``, ...). An explicit
