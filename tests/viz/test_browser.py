@@ -210,6 +210,33 @@ def test_playing_draws_frames_continuously(browser, two_minutes, record_property
     assert frames >= 5, f"{frames} frames drawn in 2 s of playback ({fps:.1f} frames/s)"
 
 
+def test_slow_playback_draws_only_new_frames(browser, two_minutes):
+    # at 0.1x the 100 Hz recording shows 10 new frames a second: the scene is drawn for
+    # those, not in every requestAnimationFrame callback, and the clock still follows
+    _, path = two_minutes
+    p = Page(browser, path.as_uri())
+    try:
+        p.page.select_option(".klv-controls select", "0.1")
+        p.page.keyboard.press("Space")
+        p.page.wait_for_timeout(300)
+        a = p.snapshot()
+        p.page.wait_for_timeout(1500)
+        b = p.snapshot()
+        clock = p.page.locator(".klv-clock").text_content()
+    finally:
+        p.close()
+    frames = b["playingFrames"] - a["playingFrames"]
+    new = b["frame"] - a["frame"]
+    drawn = b["renders"] - a["renders"]
+    assert b["playing"] and p.errors == []
+    elapsed = (b["playingMs"] - a["playingMs"]) / 1000.0
+    assert abs((b["time"] - a["time"]) - 0.1 * elapsed) < 0.01  # 0.1 s played per second
+    assert frames > new + 5, (frames, new)  # more callbacks than new frames, or no test
+    assert new - 1 <= drawn <= new + 1, (drawn, new, frames)
+    shown = float(clock.split(" s /")[0])
+    assert abs(shown - b["time"]) <= 0.05, (clock, b["time"])  # the clock follows
+
+
 def test_removed_bells_are_drawn_in_the_scene_on_demand(browser, two_minutes):
     _, path = two_minutes
     p = Page(browser, path.as_uri())
