@@ -66,6 +66,19 @@ def check_output_folder(out: Path, inputs: list[Path]) -> None:
     ------
     kinelab.OutputError
         If ``out`` is an existing file, an input file, or a folder that holds an input.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     trial = Path(tmp) / "trial.c3d"
+    ...     _ = trial.write_bytes(b"")
+    ...     check_output_folder(Path(tmp) / "out", [trial])      # a new folder beside: fine
+    ...     check_output_folder(Path(tmp), [trial])
+    Traceback (most recent call last):
+    ...
+    kinelab.errors.OutputError: ...
     """
     resolved = out.resolve()
     for path in inputs:

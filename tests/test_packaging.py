@@ -96,6 +96,82 @@ def test_every_public_function_has_a_runnable_example():
     assert not lacking, f"public functions without an Examples section: {lacking}"
 
 
+#: Public functions of the units still without an Examples section (issue 9): this list may
+#: only shrink (the test fails for a name here that has gained one, so it is removed).
+EXAMPLES_TO_WRITE = {
+    "kinelab.batch.process_file",
+    "kinelab.batch.check_batch_output",
+    "kinelab.cli.animate.register",
+    "kinelab.cli.batch.register",
+    "kinelab.cli.main.main",
+    "kinelab.cli.segment.register",
+    "kinelab.cli.segment.add_segment_options",
+    "kinelab.cli.segment.add_joints_option",
+    "kinelab.cli.segment.segment_options",
+    "kinelab.cli.segment.show_progress",
+    "kinelab.cli.stream.register",
+    "kinelab.cli.stream.online_options",
+    "kinelab.evaluation.evaluate_dancer",
+    "kinelab.evaluation.evaluate_family",
+    "kinelab.evaluation.evaluate_labelled",
+    "kinelab.evaluation.read_labelled_segments",
+    "kinelab.io.c3d.decoder.point_layout",
+    "kinelab.io.c3d.decoder.parameter_counts",
+    "kinelab.io.c3d.decoder.point_rate",
+    "kinelab.io.c3d.decoder.get_parameter",
+    "kinelab.io.c3d.decoder.rate_ratio",
+    "kinelab.io.c3d.decoder.parameter_word",
+    "kinelab.io.c3d.decoder.first_frame",
+    "kinelab.io.c3d.decoder.decode",
+    "kinelab.io.mocap_toolbox.mocap_structs",
+    "kinelab.io.netcdf.write_netcdf",
+    "kinelab.io.writers.register_writer",
+    "kinelab.joint_centres.markersets.describe_recognition",
+    "kinelab.lsl.import_pylsl",
+    "kinelab.lsl.publish_recording",
+    "kinelab.lsl.segment_stream",
+    "kinelab.pipeline.segment_file",
+    "kinelab.reproduce.options_from_params",
+    "kinelab.viz.scene.view_angles",
+    "kinelab.viz.scene.bell_state",
+    "kinelab.viz.style.progress_key",
+    "kinelab.viz.webgl.read_bundle",
+    "kinelab.viz.webgl.speed_payload",
+    "kinelab.viz.webgl.viewer_html",
+    "kinelab.viz.webgl.write_viewer_html",
+}
+
+
+def _has_example(obj) -> bool:
+    doc = inspect.getdoc(obj) or ""
+    examples = doc.split("Examples\n--------", 1)
+    return len(examples) == 2 and ">>>" in examples[1]
+
+
+def test_every_public_function_of_every_unit_has_a_runnable_example():
+    """The functions in each public module's ``__all__`` (defined there) have a doctest."""
+    import pkgutil
+
+    lacking, seen = set(), set()
+    for info in pkgutil.walk_packages(kinelab.__path__, "kinelab."):
+        if any(part.startswith("_") for part in info.name.split(".")[1:]):
+            continue
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name, None)
+            if not inspect.isfunction(obj) or obj.__module__ != info.name:
+                continue
+            full = f"{info.name}.{name}"
+            seen.add(full)
+            if not _has_example(obj):
+                lacking.add(full)
+    missing = lacking - EXAMPLES_TO_WRITE
+    assert not missing, f"public functions without an Examples section: {sorted(missing)}"
+    done = EXAMPLES_TO_WRITE - lacking
+    assert not done, f"these now have Examples (or are gone): remove them from the list: {done}"
+    assert len(seen) > 150  # the walk found the package
+
+
 def test_public_modules_import_without_side_effects():
     code = (
         "import sys, warnings; warnings.simplefilter('error');"

@@ -143,7 +143,28 @@ def add_segment_options(p: argparse.ArgumentParser) -> None:
 
 
 def parse_rule_params(items: list[str]) -> dict[str, Any]:
-    """Parse ``NAME=VALUE`` strings; values are read as JSON when they can be (numbers, true)."""
+    """Parse ``NAME=VALUE`` strings; values are read as JSON when they can be (numbers, true).
+
+    Parameters
+    ----------
+    items : list of str
+        The ``--rule-param`` values.
+
+    Returns
+    -------
+    dict
+        Name → value.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        For an item without ``=`` or without a name.
+
+    Examples
+    --------
+    >>> parse_rule_params(["min_overlap=0.3", "note=fast", "strict=true"])
+    {'min_overlap': 0.3, 'note': 'fast', 'strict': True}
+    """
     params: dict[str, Any] = {}
     for item in items:
         name, sep, raw = item.partition("=")

@@ -161,6 +161,11 @@ def find_reader(path: str | os.PathLike[str], format: str | None = None) -> Read
     ------
     kinelab.UnsupportedFormatError
         If no reader fits.
+
+    Examples
+    --------
+    >>> find_reader("trial.c3d").name, find_reader("trial.tsv").name
+    ('c3d', 'qualisys')
     """
     registry = readers()
     path = Path(path)

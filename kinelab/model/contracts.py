@@ -233,6 +233,17 @@ def raise_if_inf(ds: xr.Dataset, values: np.ndarray, /, **where: slice | list[in
     ------
     kinelab.ValidationError
         When ``values`` hold ±inf (the message of :func:`validate_positions`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab.model.positions import make_positions
+    >>> ds = make_positions(np.zeros((4, 2, 3)), ["A", "B"], rate=100.0)
+    >>> raise_if_inf(ds, np.zeros((2, 2, 3)), time=slice(0, 2))     # finite: nothing
+    >>> raise_if_inf(ds, np.full((2, 2, 3), np.inf), time=slice(0, 2))
+    Traceback (most recent call last):
+    ...
+    kinelab.errors.ValidationError: ...
     """
     if np.isinf(values).any():
         part = ds[["position"]].isel(where)

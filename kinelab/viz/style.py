@@ -203,6 +203,14 @@ def point_style(
     Inactive: :data:`BASE_SIZE`, :data:`GREY`. Active: size
     ``HIGHLIGHT_MIN_SIZE + (HIGHLIGHT_MAX_SIZE - HIGHLIGHT_MIN_SIZE) * weight`` and colour
     ``plasma_r(0.05 + 0.8 * progress)`` (yellow → red → purple).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sizes, colours = point_style(np.array([False, True]), np.array([0.0, 1.0]),
+    ...                              np.array([np.nan, 0.5]))
+    >>> sizes.tolist() == [BASE_SIZE, HIGHLIGHT_MAX_SIZE], colours.shape
+    (True, (2, 4))
     """
     from matplotlib import colormaps
 
