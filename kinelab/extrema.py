@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._checks import non_negative
 from kinelab._params import record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import validate_speed
@@ -265,12 +266,12 @@ def find_extrema(
     values, times, joints = validate_speed(speed)
     rest_auto = _is_auto(rest_speed)
     dist_auto = _is_auto(min_distance)
-    rest = None if rest_auto else _non_negative(rest_speed, "rest_speed", "m/s")
-    min_dist = None if dist_auto else _non_negative(min_distance, "min_distance", "m")
+    rest = None if rest_auto else non_negative(rest_speed, "rest_speed", "m/s")
+    min_dist = None if dist_auto else non_negative(min_distance, "min_distance", "m")
     _choice(placement, "placement", PLACEMENTS)
     _choice(merge, "merge", MERGES)
-    prominence = _non_negative(min_prominence, "min_prominence", "(a fraction)")
-    pause = _non_negative(min_pause, "min_pause", "s")
+    prominence = non_negative(min_prominence, "min_prominence", "(a fraction)")
+    pause = non_negative(min_pause, "min_pause", "s")
     if prominence > 1:
         raise KinelabError(
             f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
@@ -560,16 +561,6 @@ def _empty() -> pd.DataFrame:
             "speed": pd.Series([], dtype=np.float64),
         }
     )
-
-
-def _non_negative(value: float, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not (np.isfinite(v) and v >= 0):
-        raise KinelabError(f"{name} must be a finite number >= 0 {unit}, got {value!r}")
-    return v
 
 
 def _joint_extrema(

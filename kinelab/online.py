@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from kinelab._checks import non_negative, positive
 from kinelab.errors import KinelabError
 from kinelab.settings import DEFAULTS, PAPER
 from kinelab.speed import valid_runs
@@ -373,28 +374,28 @@ class OnlineSegmenter:
         self.markers = [str(m) for m in markers]
         if not self.markers or len(set(self.markers)) != len(self.markers):
             raise KinelabError("the stream needs at least one channel label, all different")
-        self.rate = _positive(rate, "rate", "Hz")
+        self.rate = positive(rate, "rate", "Hz")
         if units not in _METRES:
             raise KinelabError(f"units must be 'mm' or 'm', got {units!r}")
         self.units = units
         self._factor = _METRES[units]
-        self.cutoff = _positive(defaults["cutoff"] if cutoff is None else cutoff, "cutoff", "Hz")
+        self.cutoff = positive(defaults["cutoff"] if cutoff is None else cutoff, "cutoff", "Hz")
         if not self.cutoff < self.rate / 2:
             raise KinelabError(
                 f"cutoff must be below the Nyquist frequency {self.rate / 2:g} Hz, "
                 f"got {self.cutoff!r}"
             )
-        self.max_gap = _non_negative(defaults["max_gap"] if max_gap is None else max_gap, "max_gap")
-        self.rest_speed = _non_negative(
+        self.max_gap = non_negative(defaults["max_gap"] if max_gap is None else max_gap, "max_gap")
+        self.rest_speed = non_negative(
             defaults["rest_speed"] if rest_speed is None else rest_speed, "rest_speed"
         )
-        self.min_distance = _non_negative(
+        self.min_distance = non_negative(
             defaults["min_distance"] if min_distance is None else min_distance, "min_distance"
         )
         if rule not in ("paper", "none"):
             raise KinelabError(f"online pruning supports rule 'paper' or 'none', got {rule!r}")
         self.rule = rule
-        self.min_overlap = _non_negative(
+        self.min_overlap = non_negative(
             defaults["min_overlap"] if min_overlap is None else min_overlap, "min_overlap"
         )
 
@@ -1152,26 +1153,6 @@ def _first(mask: np.ndarray) -> int:
         return -1
     k = int(np.argmax(mask))
     return k if mask[k] else -1
-
-
-def _positive(value: Any, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not (np.isfinite(v) and v > 0):
-        raise KinelabError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
-    return v
-
-
-def _non_negative(value: Any, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not (np.isfinite(v) and v >= 0):
-        raise KinelabError(f"{name} must be a finite number >= 0, got {value!r}")
-    return v
 
 
 def stream_dataset(

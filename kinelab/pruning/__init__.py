@@ -81,6 +81,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._checks import fraction
 from kinelab._params import jsonable, record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import PRUNE_COLUMNS, validate_bells, validate_speed
@@ -455,16 +456,6 @@ def _check_result(result: Any, bells: pd.DataFrame, name: str) -> tuple[np.ndarr
 
 
 # ------------------------------------------------------------------------------- engine
-def _check_fraction(value: Any, name: str) -> float:
-    try:
-        f = float(value)
-    except (TypeError, ValueError):
-        f = float("nan")
-    if not (0.0 <= f <= 1.0):
-        raise KinelabError(f"{name} must be a fraction between 0 and 1, got {value!r}")
-    return f
-
-
 def _check_links(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise KinelabError(f"max_links must be an integer >= 1 (skeleton links), got {value!r}")
@@ -673,7 +664,7 @@ def paper_rule(
     See the module documentation: mutual nearest starts, overlap distance by the trapezoid
     rule, simultaneous removal.
     """
-    min_overlap = _check_fraction(min_overlap, "min_overlap")
+    min_overlap = fraction(min_overlap, "min_overlap")
     pairs = list(combinations(_joints(bells), 2))
     return _mutual_overlap(bells, speed, pairs, score="distance", min_overlap=min_overlap)
 
@@ -718,7 +709,7 @@ def chain_rule(
     :func:`kinelab.joint_centres.joint_centres` gives to joints it cannot compute. A
     still joint (finite, small speed) is observed and is not bridged.
     """
-    min_overlap = _check_fraction(min_overlap, "min_overlap")
+    min_overlap = fraction(min_overlap, "min_overlap")
     pairs = _chain_pairs(_joints(bells), skeleton, _check_links(max_links), speed)
     return _mutual_overlap(bells, speed, pairs, score="distance", min_overlap=min_overlap)
 
@@ -757,7 +748,7 @@ def peak_speed_rule(
     pandas.DataFrame
         Columns ``kept``, ``dependent_on``, indexed like ``bells``.
     """
-    min_overlap = _check_fraction(min_overlap, "min_overlap")
+    min_overlap = fraction(min_overlap, "min_overlap")
     joints = _joints(bells)
     if max_links is None:
         pairs = list(combinations(joints, 2))
@@ -896,7 +887,7 @@ def lineage_rule(
     >>> lineage_rule(bells, speed, skeleton=sk)["kept"].tolist()
     [False, True, True]
     """
-    min_overlap = _check_fraction(min_overlap, "min_overlap")
+    min_overlap = fraction(min_overlap, "min_overlap")
     pairs = _lineage_pairs(_joints(bells), skeleton)
     if len(bells) == 0 or not pairs:
         return _verdicts(bells.index, [], [], [])
