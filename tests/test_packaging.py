@@ -132,8 +132,6 @@ EXAMPLES_TO_WRITE = {
     "kinelab.lsl.segment_stream",
     "kinelab.pipeline.segment_file",
     "kinelab.reproduce.options_from_params",
-    "kinelab.viz.scene.view_angles",
-    "kinelab.viz.scene.bell_state",
     "kinelab.viz.style.progress_key",
     "kinelab.viz.webgl.read_bundle",
     "kinelab.viz.webgl.speed_payload",

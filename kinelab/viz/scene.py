@@ -201,6 +201,16 @@ def view_angles(
     ``Right``/``Left`` anywhere, ``_R``/``_L`` suffixes; shoulders and hips preferred).
     Facing = up × right. The camera of ``"front"`` sits on the facing direction.
     Without such pairs, the named views are taken relative to :data:`DEFAULT_VIEW`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> display = np.array([[[0.0, -0.2, 1.4], [0.0, 0.2, 1.4]]])  # right at -y: faces +x
+    >>> view_angles((30, 10), ["RShoulder", "LShoulder"], display)
+    (30.0, 10.0)
+    >>> azim, elev = view_angles("front", ["RShoulder", "LShoulder"], display)
+    >>> round(azim) % 360, elev
+    (0, 10.0)
     """
     if not isinstance(view, str):
         try:
@@ -433,6 +443,16 @@ def bell_state(
     -----
     Where kept bells of one joint overlap (a chained movement shares a frame), the bell
     with the larger weight wins.
+
+    Examples
+    --------
+    >>> from kinelab.pipeline import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> seg = segment(reach_positions([Reach(0.5, 1.0, (0.3, 0.0, 0.0))], joints=["RHand"]))
+    >>> bell = seg.segments.iloc[0]
+    >>> active, weight, progress = bell_state(seg, [0.1, bell["middle"]])
+    >>> active[:, 0].tolist(), weight[:, 0].round(2).tolist(), round(float(progress[1, 0]), 2)
+    ([False, True], [0.0, 1.0], 0.5)
     """
     t = np.atleast_1d(np.asarray(times, dtype=float))
     names = _joint_names(result) if names is None else list(names)
