@@ -132,6 +132,18 @@ def options_from_params(path: str | os.PathLike[str], /) -> tuple[Path, dict[str
     -----
     kinelab.KinelabWarning
         When the rule's source differs from the one recorded.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     params = Path(tmp) / "params.json"
+    ...     _ = params.write_text(json.dumps({"input": "take.c3d", "rule": "paper",
+    ...                                       "mapping": "vicon_pig", "cutoff": 6.0}))
+    ...     source, options = options_from_params(params)
+    >>> source.name, options["model"], options["rule"], options["cutoff"]
+    ('take.c3d', 'vicon_pig', 'paper', 6.0)
     """
     path = Path(path)
     try:

@@ -260,6 +260,17 @@ def write_netcdf(ds: xr.Dataset, path: Path) -> None:
     Values are stored in their own dtype (float64 stays float64, no packing or compression),
     with no ``_FillValue`` (NaN is stored as NaN). Attributes are encoded by
     :func:`encode_attr`. Any ``encoding`` carried over from an earlier read is dropped.
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np, kinelab
+    >>> from pathlib import Path
+    >>> ds = kinelab.make_positions(np.ones((2, 1, 3)), ["Hand"], rate=60.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     write_netcdf(ds, Path(tmp) / "a.nc")
+    ...     back = read_netcdf(Path(tmp) / "a.nc")
+    >>> back.identical(ds), back.attrs["rate"]
+    (True, 60.0)
     """
     path = Path(path)
     _check_strings(ds, path)

@@ -18,7 +18,23 @@ _WRITERS: dict[str, Callable[[xr.Dataset, Path], None]] = {}
 
 
 def register_writer(suffix: str) -> Callable[[Callable[[xr.Dataset, Path], None]], Callable]:
-    """Register ``write(ds, tmp_path)`` for a file suffix such as ``".nc"`` (decorator)."""
+    """Register ``write(ds, tmp_path)`` for a file suffix such as ``".nc"`` (decorator).
+
+    Examples
+    --------
+    >>> import tempfile, kinelab
+    >>> from pathlib import Path
+    >>> @register_writer(".markers")
+    ... def write_markers(ds, path):
+    ...     path.write_text(" ".join(map(str, ds["marker"].values)))
+    >>> ds = kinelab.synthetic_dancer(duration=1.0, rate=50.0, seed=0).positions
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = save(ds, Path(tmp) / "dancer.markers")
+    ...     first = out.read_text().split()[0]
+    >>> out.name, first == str(ds["marker"].values[0])
+    ('dancer.markers', True)
+    >>> del _WRITERS[".markers"]  # leave the registry as it was
+    """
 
     def decorate(func: Callable[[xr.Dataset, Path], None]) -> Callable[[xr.Dataset, Path], None]:
         _WRITERS[suffix.lower()] = func

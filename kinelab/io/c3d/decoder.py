@@ -551,7 +551,16 @@ def _lookup(mapping: Mapping[str, Any], key: str) -> Any:
 
 
 def get_parameter(parameters: Mapping[str, Mapping[str, Any]], group: str, name: str) -> Any:
-    """Value of ``GROUP:NAME`` (names compared ignoring case), or None."""
+    """Value of ``GROUP:NAME`` (names compared ignoring case), or None.
+
+    Examples
+    --------
+    >>> params = {"point": {"Rate": 100.0, "LABELS": ["A", "B"]}}
+    >>> get_parameter(params, "POINT", "RATE"), get_parameter(params, "POINT", "LABELS")
+    (100.0, ['A', 'B'])
+    >>> get_parameter(params, "ANALOG", "RATE") is None
+    True
+    """
     found = _lookup(parameters, group)
     return _lookup(found, name) if isinstance(found, Mapping) else None
 
@@ -565,7 +574,16 @@ def _first_number(value: Any) -> float | None:
 
 
 def parameter_word(value: Any) -> int | None:
-    """A count stored in one 16-bit parameter word, read as unsigned (None if absent)."""
+    """A count stored in one 16-bit parameter word, read as unsigned (None if absent).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> parameter_word(np.array([-1], dtype=np.int16)), parameter_word(np.array([12.0]))
+    (65535, 12)
+    >>> parameter_word(None) is None
+    True
+    """
     number = _first_number(value)
     if number is None or not np.isfinite(number) or abs(number) >= 2**31:
         return None
@@ -622,13 +640,35 @@ def point_labels(parameters: Mapping[str, Mapping[str, Any]], count: int) -> lis
 
 
 def point_rate(c3d: C3DFile) -> float:
-    """POINT:RATE in Hz; the header's rate when the parameter is absent or 0 (may be 0)."""
+    """POINT:RATE in Hz; the header's rate when the parameter is absent or 0 (may be 0).
+
+    Examples
+    --------
+    >>> import os, tempfile, numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "tiny.c3d")
+    >>> _write_float_c3d(path, np.zeros((5, 2, 3)), ["A", "B"], rate=100.0)
+    >>> point_rate(open_c3d(path))
+    100.0
+    >>> tmp.cleanup()
+    """
     rate = _first_number(get_parameter(c3d.parameters, "POINT", "RATE"))
     return float(c3d.header["rate"]) if rate is None or rate == 0 else rate
 
 
 def first_frame(c3d: C3DFile) -> int:
-    """Number of the first frame: TRIAL:ACTUAL_START_FIELD (32-bit) if present, else header."""
+    """Number of the first frame: TRIAL:ACTUAL_START_FIELD (32-bit) if present, else header.
+
+    Examples
+    --------
+    >>> import os, tempfile, numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "tiny.c3d")
+    >>> _write_float_c3d(path, np.zeros((5, 2, 3)), ["A", "B"], rate=100.0)
+    >>> first_frame(open_c3d(path))
+    1
+    >>> tmp.cleanup()
+    """
     start = _long_count(get_parameter(c3d.parameters, "TRIAL", "ACTUAL_START_FIELD"))
     return int(c3d.header["first_frame"]) if start is None else start
 
@@ -639,6 +679,16 @@ def parameter_counts(c3d: C3DFile) -> tuple[int, int]:
     ``POINT:USED``, and ``ANALOG:USED`` x samples per channel per frame, the samples being
     the larger of header word 10 and ``ANALOG:RATE / POINT:RATE`` (the way ezc3d 1.7.2
     sizes a frame record). A parameter that is absent leaves the header's count.
+
+    Examples
+    --------
+    >>> import os, tempfile, numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "tiny.c3d")
+    >>> _write_float_c3d(path, np.zeros((5, 2, 3)), ["A", "B"], rate=100.0)
+    >>> parameter_counts(open_c3d(path))  # 2 points, no analog values
+    (2, 0)
+    >>> tmp.cleanup()
     """
     header, params = c3d.header, c3d.parameters
     points = parameter_word(get_parameter(params, "POINT", "USED"))
@@ -656,7 +706,15 @@ def parameter_counts(c3d: C3DFile) -> tuple[int, int]:
 
 
 def rate_ratio(numerator: float, denominator: float) -> int | None:
-    """``int(numerator / denominator)``, or None unless both are finite, the divisor > 0."""
+    """``int(numerator / denominator)``, or None unless both are finite, the divisor > 0.
+
+    Examples
+    --------
+    >>> rate_ratio(1000.0, 120.0)
+    8
+    >>> rate_ratio(1000.0, 0.0) is None, rate_ratio(float("nan"), 100.0) is None
+    (True, True)
+    """
     with np.errstate(all="ignore"):
         ratio = np.float64(numerator) / np.float64(denominator)
     if not (np.isfinite(ratio) and denominator > 0):
@@ -749,6 +807,17 @@ def point_layout(c3d: C3DFile, *, counts: str = "header") -> PointLayout:
     data end on a frame boundary where the file ends off a 512-byte block boundary (a writer
     that stopped before the count it declared, as NDI Optotrak exports do): the frames
     present are read, with a warning (ezc3d reads them too).
+
+    Examples
+    --------
+    >>> import os, tempfile, numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "tiny.c3d")
+    >>> _write_float_c3d(path, np.zeros((5, 2, 3)), ["A", "B"], rate=100.0)
+    >>> layout = point_layout(open_c3d(path))
+    >>> layout.frames, layout.points, layout.is_float, layout.stride, layout.frame_source
+    (5, 2, True, 32, 'the header')
+    >>> tmp.cleanup()
     """
     path, header, parameters = c3d.path, c3d.header, c3d.parameters
     size = int(header["file_size"])
@@ -1023,6 +1092,18 @@ def decode(
     -------
     positions, residuals : numpy.ndarray
         As :func:`decode_points`.
+
+    Examples
+    --------
+    >>> import os, tempfile, numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "tiny.c3d")
+    >>> xyz = np.arange(5 * 2 * 3, dtype=float).reshape(5, 2, 3)
+    >>> _write_float_c3d(path, xyz, ["A", "B"], rate=100.0)
+    >>> positions, residuals = decode(path, point_layout(open_c3d(path)), residuals=False)
+    >>> positions.shape, float(positions[4, 1, 2]), residuals
+    ((5, 2, 3), 29.0, None)
+    >>> tmp.cleanup()
     """
     path = Path(path)
     frames, points = layout.frames, layout.points
