@@ -115,17 +115,10 @@ EXAMPLES_TO_WRITE = {
     "kinelab.evaluation.evaluate_family",
     "kinelab.evaluation.evaluate_labelled",
     "kinelab.evaluation.read_labelled_segments",
-    "kinelab.io.mocap_toolbox.mocap_structs",
-    "kinelab.joint_centres.markersets.describe_recognition",
     "kinelab.lsl.import_pylsl",
     "kinelab.lsl.publish_recording",
     "kinelab.lsl.segment_stream",
     "kinelab.pipeline.segment_file",
-    "kinelab.viz.style.progress_key",
-    "kinelab.viz.webgl.read_bundle",
-    "kinelab.viz.webgl.speed_payload",
-    "kinelab.viz.webgl.viewer_html",
-    "kinelab.viz.webgl.write_viewer_html",
 }
 
 

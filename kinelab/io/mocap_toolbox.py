@@ -119,6 +119,23 @@ def mocap_structs(contents: dict[str, Any]) -> list[str]:
     list of str
         Variables of ``type == 'MoCap data'`` with ``timederOrder == 0`` (positions, not
         velocities or accelerations) and marker names, in file order.
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np, scipy.io
+    >>> from pathlib import Path
+    >>> walk = {"type": "MoCap data", "filename": "walk.tsv", "nFrames": 2, "nCameras": 8,
+    ...         "nMarkers": 1, "freq": 60, "nAnalog": 0, "anaFreq": 0, "timederOrder": 0,
+    ...         "markerName": np.array(["Head"], dtype=object),
+    ...         "data": np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]),
+    ...         "analogdata": np.zeros((0, 0)), "other": {}}
+    >>> velocity = dict(walk, timederOrder=1)  # mcvelocity's output: not positions
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "walk.mat"
+    ...     scipy.io.savemat(path, {"walk": walk, "walk_v": velocity, "note": "take 1"})
+    ...     contents = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+    >>> mocap_structs(contents)
+    ['walk']
     """
     return [
         key

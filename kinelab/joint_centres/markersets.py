@@ -657,6 +657,21 @@ def describe_recognition(ds: xr.Dataset, /) -> str:
     str
         Several lines: the model, each joint with its markers and rule, the labels
         recognised but unused, unknown and empty, and one line per other model.
+
+    Examples
+    --------
+    >>> import numpy as np, kinelab
+    >>> labels = ["LFWT", "RFWT", "LBWT", "RBWT", "LKNE", "LTHI", "Clap"]
+    >>> ds = kinelab.make_positions(np.ones((3, 7, 3)), labels, rate=100.0)
+    >>> lines = describe_recognition(ds).splitlines()
+    >>> for line in lines[:6]:
+    ...     print(line)
+    joint model: cmu-41 (4 joints)
+      Pelvis  LFWT+RFWT+LBWT+RBWT  (plug-in-gait)
+      RHip    LFWT+RFWT+LBWT+RBWT  (plug-in-gait)
+      LHip    LFWT+RFWT+LBWT+RBWT  (plug-in-gait)
+      LKnee   LFWT+RFWT+LBWT+RBWT+LTHI+LKNE  (plug-in-gait)
+    not body landmarks (unknown labels): Clap
     """
     rec = recognise(ds)
     lines = [f"joint model: {rec.model}" + (f" ({len(rec.joints)} joints)" if rec.joints else "")]

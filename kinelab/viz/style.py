@@ -241,6 +241,13 @@ def progress_key(figure: Any, x: float, y: float, *, fontsize: float = 7.0) -> d
         ``"dots"`` (CircleCollection: five points at 0, ¼, ½, ¾ and 1 of a movement,
         styled by :func:`point_style`) and ``"texts"`` (list of Text: a caption above the
         dots, "start", "peak speed" and "end" under them).
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> key = progress_key(Figure(figsize=(4, 2)), 0.5, 0.1)
+    >>> len(key["dots"].get_sizes()), [t.get_text() for t in key["texts"]][1:]
+    (5, ['start', 'peak speed', 'end'])
     """
     from matplotlib.collections import CircleCollection
 

@@ -94,6 +94,12 @@ def read_bundle() -> str:
     ------
     kinelab.KinelabError
         When the bundle has not been built (run ``make`` in the repository).
+
+    Examples
+    --------
+    >>> source = read_bundle()  # built by ``make``
+    >>> isinstance(source, str), "</script" in source
+    (True, False)
     """
     path = bundle_path()
     if not path.is_file():
@@ -295,6 +301,17 @@ def speed_payload(
     -------
     dict
         A block for :func:`decode_channels` (step :data:`SPEED_STEP`).
+
+    Examples
+    --------
+    >>> import numpy as np, kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=1.0).positions)
+    >>> block = speed_payload(seg, frames=slice(0, 50))
+    >>> block["coding"], block["shape"]  # 20 joints x 50 frames
+    ('delta-zlib-base64', [20, 50])
+    >>> speed = seg.speed.transpose("marker", "time").values[:, :50]
+    >>> bool(np.nanmax(np.abs(decode_channels(block) - speed)) <= SPEED_STEP)
+    True
     """
     _check(result)
     names = _names(result) if names is None else list(names)
@@ -558,6 +575,14 @@ def viewer_html(payload: dict[str, Any], /, *, title: str | None = None) -> str:
     ------
     kinelab.KinelabError
         When the bundle is not built, or would end its script element early.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=1.0).positions)
+    >>> page = viewer_html(viewer_payload(seg), title="<b>take 1</b>")
+    >>> page.startswith("<!DOCTYPE html>"), "<title>&lt;b&gt;take 1&lt;/b&gt;</title>" in page
+    (True, True)
     """
     bundle = read_bundle()
     if _SCRIPT_END.search(bundle):
@@ -595,6 +620,17 @@ def write_viewer_html(result: Any, path: str | Path, /, **kwargs: Any) -> Path:
     -------
     pathlib.Path
         The path written.
+
+    Examples
+    --------
+    >>> import tempfile, kinelab
+    >>> from pathlib import Path
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=1.0).positions)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = write_viewer_html(seg, Path(tmp) / "viewer.html", view="side")
+    ...     page = out.read_text(encoding="utf-8")
+    >>> out.name, page.count('id="kinelab-viewer-data"')
+    ('viewer.html', 1)
     """
     from kinelab._atomic import atomic_path
 
