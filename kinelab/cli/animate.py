@@ -14,7 +14,18 @@ SUFFIXES = (".html", ".htm", ".gif", ".mp4")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``animate`` sub-command to the parser."""
+    """Add the ``animate`` sub-command to the parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="kinelab")
+    >>> sub = parser.add_subparsers(dest="command")
+    >>> register(sub)
+    >>> args = parser.parse_args(["animate", "take.c3d", "--out", "take.html", "--view", "side"])
+    >>> args.command, args.input, args.out, args.view, args.func.__name__
+    ('animate', 'take.c3d', 'take.html', 'side', '_cmd_animate')
+    """
     p = sub.add_parser(
         "animate",
         help="the attention-point viewer as .html (WebGL, any browser), or a .gif/.mp4 animation",

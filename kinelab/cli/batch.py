@@ -38,7 +38,18 @@ exit status:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``batch`` sub-command to the parser."""
+    """Add the ``batch`` sub-command to the parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="kinelab")
+    >>> sub = parser.add_subparsers(dest="command")
+    >>> register(sub)
+    >>> args = parser.parse_args(["batch", "data", "more/*.c3d", "--out", "out", "--workers", "4"])
+    >>> args.inputs, args.out, args.workers, args.scheduler, args.func.__name__
+    (['data', 'more/*.c3d'], 'out', 4, None, '_cmd_batch')
+    """
     p = sub.add_parser(
         "batch",
         help="segment every recording of a folder (or glob) in parallel on dask.distributed",

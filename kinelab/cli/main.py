@@ -118,7 +118,18 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
+    """Run the command line; return the exit status.
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> with contextlib.redirect_stdout(io.StringIO()) as out:
+    ...     status = main(["formats"])
+    >>> status, "c3d" in out.getvalue().split()
+    (0, True)
+    >>> main(["info", "no-such-file.c3d"])  # one line on stderr, exit status 2
+    2
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = _exit_cleanly_on_sigterm()

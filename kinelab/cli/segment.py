@@ -22,7 +22,18 @@ __all__ = [
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``segment`` sub-command to the parser."""
+    """Add the ``segment`` sub-command to the parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="kinelab")
+    >>> sub = parser.add_subparsers(dest="command")
+    >>> register(sub)
+    >>> args = parser.parse_args(["segment", "take.c3d", "--out", "out", "--cutoff", "8"])
+    >>> args.command, args.input, args.out, args.cutoff, args.figures, args.func.__name__
+    ('segment', 'take.c3d', 'out', 8.0, False, '_cmd_segment')
+    """
     p = sub.add_parser(
         "segment",
         help="find attention points (kept bells) in a recording; writes segments.csv, params.json",
@@ -69,7 +80,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def add_joints_option(p: argparse.ArgumentParser) -> None:
-    """``--joints``: the joint model of step 1 (``segment``, ``batch``, ``animate``, ``stream``)."""
+    """``--joints``: the joint model of step 1 (``segment``, ``batch``, ``animate``, ``stream``).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="demo")
+    >>> add_joints_option(parser)
+    >>> parser.parse_args(["--joints", "plug-in-gait"])
+    Namespace(joints='plug-in-gait')
+    >>> parser.parse_args([]).joints == DEFAULTS.model
+    True
+    """
     p.add_argument(
         "--joints",
         default=DEFAULTS.model,
@@ -79,7 +101,17 @@ def add_joints_option(p: argparse.ArgumentParser) -> None:
 
 
 def add_segment_options(p: argparse.ArgumentParser) -> None:
-    """The method's options, shared by ``segment``, ``batch`` and ``animate``."""
+    """The method's options, shared by ``segment``, ``batch`` and ``animate``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="demo")
+    >>> add_segment_options(parser)
+    >>> args = parser.parse_args(["--rule", "paper", "--exclude", "Stick*", "--no-edges"])
+    >>> args.rule, args.exclude, args.no_edges, args.rest_speed
+    ('paper', ['Stick*'], True, None)
+    """
     p.add_argument(
         "--no-progress",
         action="store_true",
@@ -178,7 +210,25 @@ def parse_rule_params(items: list[str]) -> dict[str, Any]:
 
 
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments for :func:`kinelab.segment` from parsed command-line options."""
+    """Keyword arguments for :func:`kinelab.segment` from parsed command-line options.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="demo")
+    >>> add_segment_options(parser)
+    >>> args = parser.parse_args(
+    ...     ["--joints", "markers", "--rule", "paper", "--cutoff", "8",
+    ...      "--rule-param", "min_overlap=0.3", "--no-edges"]
+    ... )
+    >>> options = segment_options(args)
+    >>> sorted(options)
+    ['cutoff', 'edges', 'max_gap', 'min_overlap', 'model', 'rule']
+    >>> options["model"], options["rule"], options["cutoff"], options["edges"]
+    ('markers', 'paper', 8.0, False)
+    >>> options["min_overlap"]
+    0.3
+    """
     rule: Any = args.rule
     if ":" in str(rule):  # a rule of one's own: package.module:function
         from kinelab.reproduce import import_rule
@@ -208,7 +258,14 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def show_progress(args: argparse.Namespace) -> bool:
-    """Progress bars only on a terminal, and not with ``--no-progress`` (logs stay clean)."""
+    """Progress bars only on a terminal, and not with ``--no-progress`` (logs stay clean).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> show_progress(argparse.Namespace(no_progress=True))
+    False
+    """
     import sys
 
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()

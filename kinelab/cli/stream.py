@@ -23,7 +23,21 @@ __all__ = ["register", "online_options"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``stream`` and ``replay`` sub-commands to the parser."""
+    """Add the ``stream`` and ``replay`` sub-commands to the parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="kinelab")
+    >>> sub = parser.add_subparsers(dest="command")
+    >>> register(sub)
+    >>> args = parser.parse_args(["stream", "take.c3d", "--replay", "--out", "events.jsonl"])
+    >>> args.command, args.replay, args.out, args.lsl, args.func.__name__
+    ('stream', True, 'events.jsonl', None, '_cmd_stream')
+    >>> args = parser.parse_args(["replay", "take.c3d", "--lsl", "dancer", "--speed", "2"])
+    >>> args.command, args.lsl, args.speed, args.loop, args.func.__name__
+    ('replay', 'dancer', 2.0, False, '_cmd_replay')
+    """
     p = sub.add_parser(
         "stream",
         help="online segmentation: a file replayed (--replay --out) or a live LSL stream (--lsl)",
@@ -96,7 +110,27 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
 
 
 def online_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments for :class:`kinelab.OnlineSegmenter` from parsed options."""
+    """Keyword arguments for :class:`kinelab.OnlineSegmenter` from parsed options.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="demo")
+    >>> add_online_options(parser)
+    >>> args = parser.parse_args(
+    ...     ["--joints", "markers", "--rule", "paper", "--cutoff", "8",
+    ...      "--rule-param", "min_overlap=0.5"]
+    ... )
+    >>> options = online_options(args)
+    >>> sorted(options)
+    ['cutoff', 'min_overlap', 'model', 'placement', 'rule']
+    >>> options["model"], options["rule"], options["cutoff"], options["min_overlap"]
+    ('markers', 'paper', 8.0, 0.5)
+    >>> online_options(parser.parse_args(["--rule-param", "gap=1"]))
+    Traceback (most recent call last):
+    ...
+    kinelab.errors.KinelabError: unknown online rule parameter(s) gap: min_overlap
+    """
     options: dict[str, Any] = {"model": args.joints, "rule": args.rule, "placement": args.placement}
     for name in ("cutoff", "max_gap", "rest_speed", "min_distance"):
         value = getattr(args, name)
