@@ -258,6 +258,22 @@ def check_batch_output(
     kinelab.OutputError
         If ``out`` is an input, equals or lies inside a folder holding inputs (or an input
         folder), holds an input, or exists and is not a folder.
+
+    Examples
+    --------
+    >>> import tempfile, kinelab
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     src = Path(tmp) / "in"
+    ...     src.mkdir()
+    ...     _ = (src / "take.c3d").write_text("x")
+    ...     inputs = find_inputs(src)
+    ...     check_batch_output(Path(tmp) / "out", inputs)  # beside the inputs: fine
+    ...     try:
+    ...         check_batch_output(src / "out", inputs)
+    ...     except kinelab.OutputError as exc:
+    ...         print("refused:", "is inside the input folder" in str(exc))
+    refused: True
     """
     out = Path(out)
     check_output_folder(out, [i.path for i in inputs])
@@ -412,6 +428,23 @@ def process_file(
         when ok) and ``warnings`` (the file's warnings, one line each). A
         :class:`kinelab.KinelabError` gives its message; an ``OSError`` while writing gives
         ``cannot write outputs``; anything else is an ``internal error``.
+
+    Examples
+    --------
+    >>> import tempfile, kinelab
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     take = kinelab.save(kinelab.synthetic_dancer(duration=2.0).positions,
+    ...                         Path(tmp) / "take.nc")
+    ...     done = process_file(take, Path(tmp) / "out" / "take", {"rule": "paper"})
+    ...     written = sorted(p.name for p in (Path(tmp) / "out" / "take").iterdir())
+    ...     bad = Path(tmp) / "bad.c3d"
+    ...     _ = bad.write_text("not a C3D file")
+    ...     failed = process_file(bad, Path(tmp) / "out" / "bad", {})
+    >>> done["status"], done["joints"], done["bells"], done["bells_kept"], written
+    ('ok', 20, 4, 1, ['params.json', 'segments.csv'])
+    >>> failed["status"], failed["error"].endswith("not a C3D file: it is text")
+    ('error', True)
     """
     from kinelab.pipeline import segment_file
 

@@ -698,6 +698,18 @@ def segment_file(path: Path, out: Path, options: dict[str, Any], read_format: st
     -------
     kinelab.Segmentation
         The result.
+
+    Examples
+    --------
+    >>> import tempfile, kinelab
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     take = kinelab.save(kinelab.synthetic_dancer(duration=2.0).positions,
+    ...                         Path(tmp) / "take.nc")
+    ...     result = segment_file(take, Path(tmp) / "out", {"rule": "paper"})
+    ...     written = sorted(p.name for p in (Path(tmp) / "out").iterdir())
+    >>> written, len(result.bells), int(result.bells["kept"].sum())
+    (['params.json', 'segments.csv'], 4, 1)
     """
     from kinelab.io import load
     from kinelab.outputs import write_result
