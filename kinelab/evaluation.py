@@ -224,6 +224,20 @@ def read_labelled_segments(path: str | os.PathLike[str], /) -> pd.DataFrame:
     ------
     kinelab.FileReadError
         If the file is missing, not JSON, or not a list of segments with those keys.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> segs = [{"start index": 160, "end index": 230, "label": "place"},
+    ...         {"start index": 101, "end index": 160, "label": "reach"},
+    ...         {"start index": 101, "end index": 300, "label": "trial"}]
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "run1_manually_segmented.json"
+    ...     _ = path.write_text(json.dumps(segs))
+    ...     table = read_labelled_segments(path)
+    >>> table.values.tolist()  # by start, the longest first
+    [[101, 300, 'trial'], [101, 160, 'reach'], [160, 230, 'place']]
     """
     path = Path(path)
     try:
@@ -658,6 +672,17 @@ def evaluate_dancer(
     of its own, so two chained reaches (the hand stops for an instant) expect an arrival
     *and* a departure, which is what a rest threshold finds, while two overlapping
     reaches expect the end of one and the start of the other at the same speed minimum.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> recording = kinelab.synthetic_dancer(duration=4.0)
+    >>> scores = evaluate_dancer(recording, kinelab.segment(recording.positions))
+    >>> scores["n_reaches"], scores["spurious"], sorted(scores["scores"])
+    (3, 0, [0.05, 0.1])
+    >>> at_50ms = scores["scores"][0.05]  # kept hand bells' starts and ends, within 50 ms
+    >>> at_50ms["n_matched"], at_50ms["n_truth"], round(at_50ms["f1"], 3)
+    (6, 6, 1.0)
     """
     truth = recording.truth
     bounds = movement_bounds(truth, joint="RHand", joint_centres=recording.joint_centres)
@@ -731,6 +756,16 @@ def evaluate_labelled(
     -------
     dict
         ``{level: {tolerance: score_boundaries(...)}}``.
+
+    Examples
+    --------
+    >>> segs = pd.DataFrame({"start_frame": [101, 101, 160], "end_frame": [300, 160, 230],
+    ...                      "label": ["trial", "reach", "place"]})
+    >>> scores = evaluate_labelled([0.0, 0.6, 1.3], segs, first_frame=101, rate=100.0,
+    ...                            tolerances=(0.05,), levels=("union",))
+    >>> union = scores["union"][0.05]  # truth: 0, 0.59, 1.29 and 1.99 s
+    >>> union["n_matched"], union["n_truth"], round(union["f1"], 3)
+    (3, 4, 0.857)
     """
     out: dict[str, dict[float, dict[str, float]]] = {}
     for level in levels:
@@ -804,6 +839,16 @@ def evaluate_family(
         per recorded minute on joints that never move on their own; ``distractors_kept``:
         fraction of head-nod and left-hand movements whose peak lies in a kept bell of
         their own joint (NaN without distractors); ``n_reaches``; ``minutes``.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> recording = kinelab.synthetic_dancer(duration=4.0)
+    >>> flat = evaluate_family(recording, kinelab.segment(recording.positions))
+    >>> flat["f1@50"], flat["f1@100"], flat["false_per_min"], flat["n_reaches"]
+    (1.0, 1.0, 0.0, 3)
+    >>> round(flat["bias_start"], 3), round(flat["minutes"], 4)
+    (0.005, 0.0667)
     """
     e = evaluate_dancer(recording, segmentation, tolerances=tolerances, hand=hand)
     bounds = movement_bounds(recording.truth, joint="RHand", joint_centres=recording.joint_centres)
