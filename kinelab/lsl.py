@@ -64,6 +64,12 @@ def import_pylsl() -> Any:
     ------
     kinelab.KinelabError
         If pylsl is not installed (``pip install "kinelab[lsl]"``).
+
+    Examples
+    --------
+    >>> pylsl = import_pylsl()  # loads liblsl; no stream is opened, no socket
+    >>> pylsl.__name__, callable(pylsl.StreamInfo)
+    ('pylsl', True)
     """
     os.environ.setdefault("LSLAPICFG", str(LOOPBACK_CONFIG))
     try:
@@ -216,6 +222,17 @@ def publish_recording(
     -------
     int
         0 (the exit status).
+
+    Examples
+    --------
+    The dataset is checked before any stream is opened:
+
+    >>> import xarray as xr, kinelab
+    >>> try:
+    ...     publish_recording(xr.Dataset(), "demo")
+    ... except kinelab.KinelabError as exc:
+    ...     print(exc)
+    invalid position dataset: 1 problem: no variable 'position' (variables: none)
     """
     from kinelab.model.contracts import validate_positions
 

@@ -99,8 +99,6 @@ def test_every_public_function_has_a_runnable_example():
 #: Public functions of the units still without an Examples section (issue 9): this list may
 #: only shrink (the test fails for a name here that has gained one, so it is removed).
 EXAMPLES_TO_WRITE = {
-    "kinelab.lsl.import_pylsl",
-    "kinelab.lsl.publish_recording",
     "kinelab.lsl.segment_stream",
 }
 
