@@ -423,11 +423,12 @@ def process_file(
     Returns
     -------
     dict
-        ``status`` (``"ok"`` or ``"error"``), ``duration`` (s), ``joints``, ``bells``,
-        ``bells_kept``, ``seconds`` (processing time, s), ``error`` (one line, ``""``
-        when ok) and ``warnings`` (the file's warnings, one line each). A
-        :class:`kinelab.KinelabError` gives its message; an ``OSError`` while writing gives
-        ``cannot write outputs``; anything else is an ``internal error``.
+        Always ``status`` (``"ok"`` or ``"error"``), ``error`` (one line, ``""`` when ok)
+        and ``seconds`` (processing time, s); when the file was segmented, also
+        ``duration`` (s), ``joints``, ``bells``, ``bells_kept`` and ``warnings`` (the file's
+        warnings, one line each). A :class:`kinelab.KinelabError` gives its message; an
+        ``OSError`` while writing gives ``cannot write outputs``; anything else is an
+        ``internal error``.
 
     Examples
     --------
