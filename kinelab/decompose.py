@@ -98,6 +98,15 @@ def minimum_jerk_velocity(
     return profile * amp if amp.ndim == 0 else profile[..., None] * amp
 
 
+def _check_submovements(submovements: object, need: tuple[str, ...]) -> None:
+    """A :class:`KinelabError` unless ``submovements`` is a table with the columns ``need``."""
+    if not isinstance(submovements, pd.DataFrame):
+        raise KinelabError("submovements must be a pandas.DataFrame from kinelab.decompose")
+    missing = [c for c in need if c not in submovements.columns]
+    if missing:
+        raise KinelabError(f"submovements table lacks column(s) {', '.join(missing)}")
+
+
 def reconstruct(submovements: pd.DataFrame, times: np.ndarray, /, *, joint: str) -> np.ndarray:
     """The 3-D velocity of one joint rebuilt from its submovements (the fitted model).
 
@@ -132,11 +141,7 @@ def reconstruct(submovements: pd.DataFrame, times: np.ndarray, /, *, joint: str)
     [[0.375, 0.0, 0.0]]
     """
     need = ("joint", "start", "duration", "amplitude", "direction_x", "direction_y", "direction_z")
-    if not isinstance(submovements, pd.DataFrame):
-        raise KinelabError("submovements must be a pandas.DataFrame from kinelab.decompose")
-    missing = [c for c in need if c not in submovements.columns]
-    if missing:
-        raise KinelabError(f"submovements table lacks column(s) {', '.join(missing)}")
+    _check_submovements(submovements, need)
     t = np.asarray(times, dtype=float).ravel()
     rows = submovements[submovements["joint"].astype(str) == str(joint)]
     out = np.zeros((t.size, 3))
@@ -186,11 +191,7 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
     0          100           125        150       0.2
     """
     need = ("joint", "start", "peak", "end", "duration", "amplitude", "peak_speed")
-    if not isinstance(submovements, pd.DataFrame):
-        raise KinelabError("submovements must be a pandas.DataFrame from kinelab.decompose")
-    missing = [c for c in need if c not in submovements.columns]
-    if missing:
-        raise KinelabError(f"submovements table lacks column(s) {', '.join(missing)}")
+    _check_submovements(submovements, need)
     if not isinstance(speed, xr.DataArray) or "time" not in speed.coords:
         raise KinelabError("speed must be an xarray.DataArray with a time coordinate (m/s)")
     times = np.asarray(speed["time"].values, dtype=float)
