@@ -62,6 +62,10 @@ class Settings:
         Pruning rule of :func:`kinelab.prune` called on its own (the paper's).
     min_overlap : float
         Overlap guard of the pairing rules of step 5 (fraction of the shorter bell).
+    distal_margin : float
+        Rule ``"lineage"`` of step 5: how much farther (fraction) an ancestor joint must
+        travel than its descendant to take a movement from it (a near tie goes to the
+        joint nearer the end of the limb).
     joints_per_chunk : int
         Joints per task of the dask-backed steps 1-2.
     workers : int
@@ -105,6 +109,7 @@ class Settings:
     rule: str = "lineage"
     prune_rule: str = "paper"
     min_overlap: float = 0.5
+    distal_margin: float = 0.25
     joints_per_chunk: int = 4
     workers: int = 2
     prop_static_range: float = 5.0
@@ -123,7 +128,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['cutoff', 'edges', 'extrema']
+        ['cutoff', 'distal_margin', 'edges']
         """
         return asdict(self)
 

@@ -111,7 +111,7 @@ def test_outputs_equal_kinelab_segment_of_the_same_file(first_run, recordings, t
         assert record["input_size"] == stat.st_size
         assert record["input_mtime_ns"] == stat.st_mtime_ns
         assert len(record["input_sha256"]) == 64 and record["options"]["rule"] == "lineage"
-        assert record["options"]["rule_params"] == {"min_overlap": 0.5}
+        assert record["options"]["rule_params"] == {"min_overlap": 0.5, "distal_margin": 0.25}
         table = pd.read_csv(batch_dir / "segments.csv", keep_default_na=False)
         assert record["bells"] == len(table) and record["bells_kept"] == table["kept"].sum()
 

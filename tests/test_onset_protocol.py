@@ -153,6 +153,54 @@ def test_lineage_keeps_a_nod_and_removes_the_dragged_elbow():
     assert not dict(zip(paper["joint"], paper["kept"], strict=True))["Head"]
 
 
+def _carried_forearm(elbow_m: float):
+    """A hand reach of 5 cm with an elbow bell of ``elbow_m`` over the same span."""
+    reaches = [
+        Reach(0.5, 0.6, (0.05, 0.0, 0.0), ("RHand",)),
+        Reach(0.5, 0.6, (elbow_m, 0.0, 0.0), ("RElbow",)),
+    ]
+    ds = reach_positions(reaches, joints=["RHand", "RElbow"], duration=1.8, units="m")
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(find_extrema(v), v)
+    sk = kinelab.Skeleton([("RElbow", "RHand")])
+    return bells, v, sk
+
+
+@pytest.mark.parametrize(
+    ("elbow_m", "margin", "hand_kept"),
+    [
+        (0.055, 0.25, True),  # a near tie (elbow 10 % farther) goes to the hand
+        (0.055, 0.0, False),  # the plain comparison gives it to the elbow
+        (0.045, 0.0, True),
+        (0.070, 0.25, False),  # an elbow 40 % farther still takes the movement
+    ],
+)
+def test_lineage_gives_a_near_tie_to_the_descendant(elbow_m, margin, hand_kept):
+    bells, v, sk = _carried_forearm(elbow_m)
+    out = kinelab.prune(bells, v, rule="lineage", skeleton=sk, distal_margin=margin)
+    verdict = dict(zip(out["joint"], out["kept"], strict=True))
+    assert verdict == {"RHand": hand_kept, "RElbow": not hand_kept}
+    assert out.attrs["rule_params"]["distal_margin"] == margin
+
+
+def test_distal_margin_removes_the_elbow_points_of_small_reaches():
+    # A held-out seed of the 'small' family (2-6 cm reaches, 60 Hz, 0.9 mm noise) where the
+    # plain comparison hands the hand's reaches to the elbow: 6 false elbow points in 40 s
+    # (measured), 2 with the margin (both where the hand is occluded and the elbow is not).
+    rec = random_recording("small", 102, duration=40.0)
+    plain = evaluate_family(rec, kinelab.segment(rec.positions, distal_margin=0.0))
+    default = evaluate_family(rec, kinelab.segment(rec.positions))
+    assert plain["false_per_min"] >= 6.0
+    assert default["false_per_min"] <= 3.0
+    assert default["f1@100"] >= plain["f1@100"] + 0.03
+
+
+def test_distal_margin_is_checked():
+    bells, v, sk = _carried_forearm(0.05)
+    with pytest.raises(KinelabError, match="distal_margin"):
+        kinelab.prune(bells, v, rule="lineage", skeleton=sk, distal_margin=-0.1)
+
+
 def test_families_are_randomised_and_reproducible():
     a = random_recording("small", 7, duration=5.0)
     b = random_recording("small", 7, duration=5.0)

@@ -273,7 +273,7 @@ def test_params_are_complete_and_json_serialisable(seg):
         },
         "edges": True,
         "rule": "lineage",
-        "rule_params": {"min_overlap": 0.5},
+        "rule_params": {"min_overlap": 0.5, "distal_margin": 0.25},
     }
 
 
@@ -285,7 +285,7 @@ def test_stage_parameters_are_passed_on_and_recorded(reach):
     assert out.params["min_distance"] == 0.02
     assert out.params["cutoff"] == 4.0 and out.speed.attrs["cutoff"] == 4.0
     assert out.params["max_gap"] == 0.2
-    assert out.params["rule_params"] == {"min_overlap": 0.8}
+    assert out.params["rule_params"] == {"min_overlap": 0.8, "distal_margin": 0.25}
     model = {"name": "arm", "joints": {j: [j] for j in ARM}, "edges": [["RElbow", "RHand"]]}
     out2 = segment(reach, model=model, rule="chain")
     json.dumps(out2.params)

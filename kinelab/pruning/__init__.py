@@ -81,7 +81,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from kinelab._checks import fraction
+from kinelab._checks import fraction, non_negative
 from kinelab._params import jsonable, record_params
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import PRUNE_COLUMNS, validate_bells, validate_speed
@@ -798,8 +798,12 @@ def _covered(starts: np.ndarray, ends: np.ndarray, t0: np.ndarray, t1: np.ndarra
     return np.interp(t1, knots, cum) - np.interp(t0, knots, cum)
 
 
-def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[str, str]]:
-    """(ancestor, descendant) pairs of ``joints`` along the skeleton's parent links."""
+def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[str, str, bool]]:
+    """``(a, b, lineal)`` pairs of ``joints``: ``lineal`` when ``a`` is an ancestor of ``b``.
+
+    Pairs of a joint the skeleton does not name with every other joint are not lineal
+    (``a < b`` by name).
+    """
     if skeleton is None:
         raise KinelabError(
             "the 'lineage' rule needs the skeleton (prune(..., skeleton=...)); "
@@ -815,10 +819,10 @@ def _lineage_pairs(joints: list[str], skeleton: Skeleton | None) -> list[tuple[s
         while a is not None and a not in seen:
             seen.add(a)
             if a in present:
-                pairs.add((a, j))
+                pairs.add((a, j, True))
             a = parent.get(a)
         if j not in linked:  # no lineage known: compared with every joint, as in "paper"
-            pairs |= {(min(j, k), max(j, k)) for k in joints if k != j}
+            pairs |= {(min(j, k), max(j, k), False) for k in joints if k != j}
     return sorted(pairs)
 
 
@@ -830,6 +834,7 @@ def lineage_rule(
     *,
     skeleton: Skeleton | None = None,
     min_overlap: float = DEFAULT_MIN_OVERLAP,
+    distal_margin: float = DEFAULTS.distal_margin,
 ) -> pd.DataFrame:
     """A bell is dependent on a movement of its own limb that travels farther.
 
@@ -843,6 +848,11 @@ def lineage_rule(
         Parent → child links (required).
     min_overlap : float, default 0.5
         Fraction (0-1) of the bell's own duration that the other bell must cover.
+    distal_margin : float, default 0.25
+        How much farther (fraction, >= 0) an ancestor must travel than its descendant to
+        take a movement from it: a descendant (the hand) is dependent on its ancestor (the
+        elbow) only when the ancestor travels more than ``1 + distal_margin`` times as far;
+        otherwise the ancestor's bell is the dependent one. 0 is the paper's comparison.
 
     Returns
     -------
@@ -859,8 +869,17 @@ def lineage_rule(
     such pair and each bell *b* of one joint: when the
     other joint's bells cover at least ``min_overlap`` of *b*'s span (the other joint is
     moving too) and the other joint travels farther over *b*'s span (∫ speed dt), *b* is
-    dependent on it. Every bell is judged
+    dependent on it, except that between an ancestor and its descendant a near tie goes
+    to the descendant (``distal_margin``). Every bell is judged
     against its rivals on the original table and the losers are removed at once.
+
+    Why the margin: when the elbow and the hand travel about as far, the forearm is
+    carried and the measured distances differ by noise (at 0.5-1 mm marker noise and
+    2-6 cm reaches, by 10-20 %), so the plain comparison hands about half of such reaches
+    to the elbow. The end effector is what goal-directed movements are planned for (its
+    path is straight and its speed bell-shaped, Morasso 1981; Flash & Hogan 1985), so a
+    tie is read as the hand's movement; an elbow that moves on its own (the hand stays
+    put) still travels far more than the hand and keeps its bell.
 
     Unlike the mutual-nearest-start pairing of ``"paper"``, a bell need not start near
     its rival, nor match it one to one: two elbow bells inside one hand reach are both
@@ -888,21 +907,25 @@ def lineage_rule(
     [False, True, True]
     """
     min_overlap = fraction(min_overlap, "min_overlap")
+    distal_margin = non_negative(distal_margin, "distal_margin")
     pairs = _lineage_pairs(_joints(bells), skeleton)
     if len(bells) == 0 or not pairs:
         return _verdicts(bells.index, [], [], [])
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
     ends = bells["end"].to_numpy(dtype=float)
-    involved = sorted({j for p in pairs for j in p})
+    involved = sorted({j for p in pairs for j in p[:2]})
     travelled = _travelled(speed, involved)
     rows = {j: np.flatnonzero(joint_col == j) for j in involved}
     for j in rows:
         rows[j] = rows[j][np.argsort(starts[rows[j]], kind="mergesort")]
 
     losers, winners, strength = [], [], []
-    for a, b in pairs:
-        for me, other in ((a, b), (b, a)):
+    for a, b, lineal in pairs:
+        # Between an ancestor (a) and its descendant (b) the descendant's distance
+        # counts 1 + distal_margin times: a near tie goes to the descendant.
+        boost = 1.0 + distal_margin if lineal else 1.0
+        for me, other, mine_w, other_w in ((a, b, 1.0, boost), (b, a, boost, 1.0)):
             mine, theirs = rows[me], rows[other]
             if mine.size == 0 or theirs.size == 0:
                 continue
@@ -913,7 +936,7 @@ def lineage_rule(
                 continue
             m, t0, t1 = mine[ok], t0[ok], t1[ok]
             d_me, d_other = travelled(me, t0, t1), travelled(other, t0, t1)
-            lose = d_me < d_other
+            lose = d_me * mine_w < d_other * other_w
             losers.append(m[lose])
             winners.append(np.full(int(lose.sum()), other, dtype=object))
             strength.append(d_other[lose])
