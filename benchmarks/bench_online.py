@@ -55,7 +55,7 @@ from benchmarks.online_eval import (  # noqa: E402
     vmci_runs,
 )
 
-RATE = 120.0
+RATE = 100.0  # 10 min at 120 Hz (72000 frames) is more than C3D can hold (65535)
 
 
 def long_file(minutes: float) -> Path:

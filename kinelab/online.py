@@ -21,7 +21,6 @@ viewer, a widget or a network bridge (:mod:`kinelab.lsl`) can use them as they c
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -137,9 +136,12 @@ def fit_minimum_jerk(
     same causal filter and backward difference as the online speed (so the filter's lag and
     smoothing are part of the model, not an error). Its peak comes at ``t0 + D / 2`` with
     ``v_peak = 15 A / (8 D)``, half the distance covered. For each (t0, D) on a grid the
-    amplitude is linear, ``A = <m, s> / <m, m>``; the grid (12 × 12, log-spaced durations)
-    is refined twice (7 × 7) around the best cell. Cost: about 240 filtered profiles of
-    ``n`` samples, ~0.5 ms for ``n = 100``.
+    amplitude is linear, ``A = <m, s> / <m, m>``. The first grid takes every sample time
+    of ``onset_range`` as the onset and 24 log-spaced durations; as the filter is causal
+    and time-invariant and a profile is zero before its onset, one filtered profile per
+    duration serves every onset (a delay). The best cell is then refined on a 9 × 9 grid
+    (onsets two samples either way, durations one step of the first grid either way).
+    Cost: 24 + 81 filtered profiles of ``n`` samples, ~0.3 ms for ``n = 100``.
 
     Examples
     --------
@@ -158,18 +160,106 @@ def fit_minimum_jerk(
     dlo, dhi = float(duration_range[0]), float(duration_range[1])
     if hi < lo:
         lo, hi = hi, lo
-    best = None
-    for size in (12, 7, 7):
-        t0s = np.linspace(lo, hi, size)
-        ds = np.geomspace(dlo, dhi, size)
-        best = _fit_grid(t, s, rate, sos, t0s, ds)
-        step0 = (hi - lo) / (size - 1)
-        ratio = (dhi / dlo) ** (1.0 / (size - 1))
-        lo, hi = best[0] - step0, best[0] + step0
-        lo = max(lo, float(onset_range[0]))
-        dlo, dhi = best[1] / ratio, best[1] * ratio
-    assert best is not None
-    return best
+    dt = 1.0 / float(rate)
+    # stage 1: every sample time in [lo, hi] as the onset (one filtered profile per duration)
+    n = t.size
+    i_lo = min(max(math.ceil((lo - t[0]) * rate - 1e-9), 0), n - 1)
+    i_hi = min(max(math.floor((hi - t[0]) * rate + 1e-9), i_lo), n - 1)
+    ds = dlo * (dhi / dlo) ** _UNIT[_DURATIONS]
+    t0, d = _fit_shifts(t, s, rate, sos, i_lo, i_hi, ds)[:2]
+    # stage 2: a 9 x 9 grid around the best cell, two samples either way (the onset and
+    # the duration trade off along a diagonal valley)
+    lo, hi = max(t0 - 2.0 * dt, float(onset_range[0])), t0 + 2.0 * dt
+    ratio = (dhi / dlo) ** (1.0 / (_DURATIONS - 1))
+    t0s = lo + (hi - lo) * _UNIT[_REFINE]
+    ds = (d / ratio) * ratio ** (2.0 * _UNIT[_REFINE])
+    return _fit_grid(t, s, rate, sos, t0s, ds)
+
+
+_DURATIONS, _REFINE = 24, 9
+_UNIT = {size: np.linspace(0.0, 1.0, size) for size in (_DURATIONS, _REFINE)}
+#: the refined grid, onset-major: onset index and duration index of each cell
+_CELLS = (np.repeat(np.arange(_REFINE), _REFINE), np.tile(np.arange(_REFINE), _REFINE))
+
+
+def _causal(sos: np.ndarray | None, x: np.ndarray) -> np.ndarray:
+    """``sosfilt(sos, x, axis=-1)`` (lfilter for one section: the same recurrence, faster)."""
+    if sos is None:
+        return x
+    from scipy.signal import lfilter, sosfilt
+
+    if sos.shape[0] == 1:
+        return lfilter(sos[0, :3], sos[0, 3:], x, axis=-1)
+    return sosfilt(sos, x, axis=-1)
+
+
+def _profiles(x: np.ndarray, rate: float, sos: np.ndarray | None) -> np.ndarray:
+    """|backward difference| × rate of the filtered positions ``x`` (rows), first sample 0."""
+    x = _causal(sos, x)
+    m = np.empty_like(x)
+    m[:, 0] = 0.0
+    np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
+    m *= rate
+    np.abs(m, out=m)
+    return m
+
+
+def _quintic(u: np.ndarray) -> np.ndarray:
+    """``10 u³ − 15 u⁴ + 6 u⁵`` of the clipped phase ``u``, in place."""
+    np.maximum(u, 0.0, out=u)
+    np.minimum(u, 1.0, out=u)
+    x = 6.0 * u
+    x -= 15.0
+    x *= u
+    x += 10.0
+    x *= u
+    x *= u
+    x *= u
+    return x
+
+
+def _best(ms: np.ndarray, mm: np.ndarray, ss: float, n: int) -> tuple[int, float, float]:
+    """Index of the least-squares amplitude fit, its amplitude and rms residual."""
+    amp = ms / np.where(mm > 0, mm, np.inf)  # a zero profile: amplitude 0
+    np.maximum(amp, 0.0, out=amp)
+    sse = amp * mm
+    sse -= 2.0 * ms
+    sse *= amp
+    k = int(np.argmin(sse))
+    return k, float(amp.flat[k]), math.sqrt(max(ss + float(sse.flat[k]), 0.0) / max(1, n))
+
+
+def _fit_shifts(
+    t: np.ndarray,
+    s: np.ndarray,
+    rate: float,
+    sos: np.ndarray | None,
+    i_lo: int,
+    i_hi: int,
+    ds: np.ndarray,
+) -> tuple[float, float, float, float]:
+    """The grid of onsets at the samples ``i_lo..i_hi`` and durations ``ds``.
+
+    The filter is causal and time-invariant, and a profile is zero before its onset, so
+    the profile of an onset at sample ``i`` is that of an onset at sample 0 delayed by
+    ``i`` samples: one filtered profile per duration serves every onset.
+    """
+    n = s.size
+    length = n - i_lo
+    k = np.arange(length) / rate
+    m = _profiles(_quintic(k[None, :] / ds[:, None]), rate, sos)  # (durations, length)
+    shifts = np.arange(i_lo, i_hi + 1)
+    padded = np.zeros(n + length)
+    padded[:n] = s
+    step = padded.strides[0]  # row i: s[i_lo + i:], zero-padded to ``length`` samples
+    windows = np.lib.stride_tricks.as_strided(
+        padded[i_lo:], shape=(shifts.size, length), strides=(step, step), writeable=False
+    )
+    ms = m @ windows.T  # (durations, onsets)
+    mm = np.cumsum(m * m, axis=1)[:, n - 1 - shifts]
+    j, amp, rms = _best(ms, mm, float(s @ s), n)
+    d, i = divmod(j, shifts.size)
+    return float(t[shifts[i]]), float(ds[d]), amp, rms
 
 
 def _fit_grid(
@@ -180,28 +270,16 @@ def _fit_grid(
     t0s: np.ndarray,
     ds: np.ndarray,
 ) -> tuple[float, float, float, float]:
-    t0g, dg = np.meshgrid(t0s, ds, indexing="ij")
-    t0g, dg = t0g.ravel(), dg.ravel()
-    u = np.clip((t[None, :] - t0g[:, None]) / dg[:, None], 0.0, 1.0)
-    x = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-    if sos is not None:
-        from scipy.signal import sosfilt
-
-        x = sosfilt(sos, x, axis=1)
-    m = np.empty_like(x)
-    m[:, 0] = 0.0
-    np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
-    m *= rate
-    np.abs(m, out=m)
+    if t0s.size == ds.size == _REFINE:
+        t0g, dg = t0s[_CELLS[0]], ds[_CELLS[1]]
+    else:
+        t0g, dg = np.repeat(t0s, ds.size), np.tile(ds, t0s.size)
+    u = (t[None, :] - t0g[:, None]) * (1.0 / dg)[:, None]
+    m = _profiles(_quintic(u), rate, sos)
     mm = np.einsum("gn,gn->g", m, m)
     ms = m @ s
-    with np.errstate(invalid="ignore", divide="ignore"):
-        amp = np.where(mm > 0, ms / mm, 0.0)
-    amp = np.maximum(amp, 0.0)
-    sse = float(s @ s) - 2.0 * amp * ms + amp * amp * mm
-    k = int(np.argmin(sse))
-    rms = math.sqrt(max(float(sse[k]), 0.0) / max(1, s.size))
-    return float(t0g[k]), float(dg[k]), float(amp[k]), rms
+    k, amp, rms = _best(ms, mm, float(s @ s), s.size)
+    return float(t0g[k]), float(dg[k]), amp, rms
 
 
 # ----------------------------------------------------------------------------- state
@@ -267,6 +345,12 @@ class OnlineSegmenter:
         Length of the ring buffers, s: the longest rising flank the fit sees.
     t0 : float, default 0.0
         Time of the first frame, s.
+    kind : str, optional
+        ``"joints"`` when the channels already are joints (a dataset's ``attrs["kind"]``).
+    calibration : float, default :attr:`kinelab.settings.Settings.online_calibration`
+        Plug-in Gait's trial constants (pelvis width and depth, elbow axes) are measured
+        from the frames seen so far until each has this many seconds of valid frames, then
+        fixed, s (see Notes).
 
     Attributes
     ----------
@@ -280,6 +364,16 @@ class OnlineSegmenter:
 
     Notes
     -----
+    **Joint centres.** The joint model is compiled once, from the labels, into a
+    :class:`kinelab.joint_centres.plan.JointPlan` (the rules and numbers of
+    :func:`kinelab.joint_centres`, in numpy, on each chunk). Offline, Plug-in Gait measures
+    its trial constants over the whole recording; online they are the running median /
+    weighted mean of the frames seen so far, chunk included, until ``calibration`` seconds
+    of valid frames, then fixed — causal, bounded, and equal to the offline constants when
+    the recording is no longer than ``calibration``. Until the first valid pelvis frame the
+    hips are unknown (NaN); until the first flexed-elbow frame the elbows use the per-frame
+    axis.
+
     **Causal speed.** Per joint, the positions (metres) go through a Butterworth low-pass
     of the offline order (2) and cut-off, run forwards only (``scipy.signal.sosfilt`` with
     its state carried from chunk to chunk, started in steady state at a run's first
@@ -348,7 +442,7 @@ class OnlineSegmenter:
     ['start', 'peak', 'end']
     >>> peak = events[[e["type"] for e in events].index("peak")]
     >>> round(peak["predicted_end"], 1), [round(x, 2) + 0.0 for x in peak["predicted_position"]]
-    (1.3, [0.31, 0.0, 1.0])
+    (1.3, [0.3, 0.0, 1.0])
     """
 
     def __init__(
@@ -369,6 +463,7 @@ class OnlineSegmenter:
         history: float = 4.0,
         t0: float = 0.0,
         kind: str | None = None,
+        calibration: float = DEFAULTS.online_calibration,
     ) -> None:
         defaults = online_defaults()
         self.markers = [str(m) for m in markers]
@@ -402,6 +497,7 @@ class OnlineSegmenter:
         if placement not in ("onset", "crossing"):
             raise KinelabError(f"placement must be 'onset' or 'crossing', got {placement!r}")
         self.placement = placement
+        self.calibration = positive(calibration, "calibration", "s")
         self._model, self.joints, self.joint_model = self._resolve_model(model, kind)
         from scipy.signal import butter, group_delay, sos2tf, sosfilt_zi
 
@@ -450,6 +546,7 @@ class OnlineSegmenter:
             "rule": self.rule,
             "rule_params": {"min_overlap": self.min_overlap} if rule == "paper" else {},
             "placement": self.placement,
+            "calibration": self.calibration,
             "delay": self.delay,
             "filter": "causal Butterworth order 2 (sosfilt), backward difference",
         }
@@ -478,45 +575,33 @@ class OnlineSegmenter:
         settings.setdefault("t0", float(ds["time"].values[0]) if ds.sizes["time"] else 0.0)
         return cls([str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings)
 
-    def _probe(self, frame: np.ndarray, model: Any, kind: str | None) -> Any:
-        from kinelab.joint_centres import joint_centres
-        from kinelab.model.positions import make_positions
-
-        attrs = {"kind": kind} if kind else {}
-        ds = make_positions(frame, self.markers, self.rate, units=self.units, attrs=attrs)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return joint_centres(ds, model=model)
-
     def _resolve_model(self, model: Any, kind: str | None) -> tuple[Any, list[str], str]:
-        if isinstance(model, str) and model == _FRAMEWISE:
-            return _FRAMEWISE, list(self.markers), _FRAMEWISE
-        if kind == "joints" and isinstance(model, str) and model == "auto":
-            return _FRAMEWISE, list(self.markers), _FRAMEWISE
-        # resolve once, on a plausible frame (markers spread out, so every rule is defined)
-        rng = np.random.default_rng(0)
-        frame = rng.normal(0.0, 0.2 / self._factor, (1, len(self.markers), 3))
-        self._kind = kind
-        probe = self._probe(frame, model, kind)
-        name = str(probe.attrs.get("joint_model", ""))
-        joints = [str(m) for m in probe["marker"].values]
-        if name == _FRAMEWISE:
-            return _FRAMEWISE, joints, _FRAMEWISE
-        resolved = model if not (isinstance(model, str) and model == "auto") else name
-        return resolved, joints, name
+        """The joint model compiled once for the stream's labels (:func:`joint_plan`)."""
+        if (isinstance(model, str) and model == _FRAMEWISE) or (
+            kind == "joints" and isinstance(model, str) and model == "auto"
+        ):
+            return None, list(self.markers), _FRAMEWISE
+        from kinelab.joint_centres.plan import joint_plan
+
+        limit = max(1, int(round(self.calibration * self.rate)))
+        attrs = {"kind": kind} if kind else {}
+        plan = joint_plan(
+            self.markers, model=model, units=self.units, attrs=attrs, calibration=limit
+        )
+        if plan.joint_model == _FRAMEWISE:
+            return None, list(plan.joints), _FRAMEWISE
+        return plan, list(plan.joints), plan.joint_model
 
     def _joint_frames(self, frames: np.ndarray) -> np.ndarray:
         """Joint positions in metres (n, J, 3) from marker frames in the stream's units."""
-        if self._model == _FRAMEWISE:
+        plan = self._model
+        if plan is None:
             return frames * self._factor
-        joints = self._probe(frames, self._model, getattr(self, "_kind", None))
-        names = [str(m) for m in joints["marker"].values]
-        out = np.full((frames.shape[0], len(self.joints), 3), np.nan)
-        where = {n: k for k, n in enumerate(names)}
-        for j, name in enumerate(self.joints):
-            if name in where:
-                out[:, j, :] = joints["position"].values[:, where[name], :]
-        return out * self._factor
+        if plan.calibrating:  # the trial constants from the frames seen so far (causal)
+            plan.calibrate(frames)
+        out = plan(frames)
+        out *= self._factor
+        return out
 
     # ------------------------------------------------------------------ public
     @property

@@ -82,6 +82,13 @@ class Settings:
         0.25 = slow motion).
     speed_bells_joints : int
         Most joints drawn in ``speed_bells.png`` (``--figures``): beyond, the busiest.
+    online_calibration : float
+        The online segmenter measures Plug-in Gait's trial constants (pelvis width and
+        depth, elbow axes) over the first this many seconds of valid frames, then keeps
+        them, s (offline: over the whole trial).
+    replay_chunk : float
+        ``kinelab stream --replay`` pushes this many seconds of frames at a time, s
+        (event times do not depend on it; only ``emitted_at`` does).
 
     Examples
     --------
@@ -116,6 +123,8 @@ class Settings:
     prop_rigid_std: float = 15.0
     playback_speed: float = 1.0
     speed_bells_joints: int = 8
+    online_calibration: float = 10.0
+    replay_chunk: float = 1.0
 
     def as_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (field name → value).
