@@ -517,11 +517,17 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     "onset": {},  # the defaults (min_pause 0.1 s)
     "onset, pause 0.2": {"extrema": {"min_pause": 0.2}},
     "onset, pause 0.3": {"extrema": {"min_pause": 0.3}},
+    "onset, distal_margin 0": {"distal_margin": 0.0},  # the lineage rule's plain comparison
 }
 #: Synthetic families and seeds the defaults may be chosen on ...
 TRAIN = (("still", "dense"), range(0, 4))
 #: ... and those they are scored on (never used to choose; seeds disjoint from TRAIN's).
-HELD_OUT = (("still", "dense", "creep", "small", "large", "noisy"), range(100, 104))
+#: Seeds 100-103 were reported from 2026-12-16 on (and looked at when the lineage rule's
+#: distal_margin was added); seeds 300-303 were first run on 2026-12-22, after it was fixed.
+HELD_OUT = (
+    ("still", "dense", "creep", "small", "large", "noisy"),
+    (*range(100, 104), *range(300, 304)),
+)
 PROTOCOL_TOLS = (0.05, 0.1, 0.2)
 #: Real reaches only: the bells read as a tiling, a stop shorter than this many seconds
 #: being one boundary at its middle (``segment_boundaries(join=...)``), as labels that tile
@@ -704,7 +710,7 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
     print(
         f"\n== Synthetic families: choose on {'+'.join(fams)} seeds "
         f"{seeds.start}-{seeds.stop - 1}; report on {'+'.join(HELD_OUT[0])} seeds "
-        f"{HELD_OUT[1].start}-{HELD_OUT[1].stop - 1} ({duration:g} s each)"
+        f"{', '.join(map(str, HELD_OUT[1]))} ({duration:g} s each)"
     )
     train = {n: family_scores(fams, seeds, kw, duration) for n, kw in CANDIDATES.items()}
 
@@ -739,6 +745,16 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
                 return np.array([e[key] for e in sub], dtype=float)
 
             bs, be = col("bias_start"), col("bias_end")
+            pooled_false = float(
+                np.sum(col("false_per_min") * col("minutes")) / col("minutes").sum()
+            )
+            n_dis = col("n_distractors")
+            has = n_dis > 0
+            pooled_kept = (
+                float(np.sum(col("distractors_kept")[has] * n_dis[has]) / n_dis[has].sum())
+                if has.any()
+                else float("nan")
+            )
             rows.append(
                 [
                     n + (" (default)" if n == "onset" else ""),
@@ -746,9 +762,10 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
                     f"{f(np.median(col('f1@50')))} / {f(col('f1@50').min())}",
                     f"{f(np.median(col('f1@100')))} / {f(col('f1@100').min())}",
                     f"{1000 * np.nanmedian(bs):+.0f} / {1000 * np.nanmedian(be):+.0f}",
-                    f"{np.median(col('false_per_min')):.1f} / {col('false_per_min').max():.1f}",
+                    f"{np.median(col('false_per_min')):.1f} / {col('false_per_min').max():.1f}"
+                    f" / {pooled_false:.2f}",
                     f"{f(np.nanmedian(col('distractors_kept')), 2)} / "
-                    f"{f(np.nanmin(col('distractors_kept')), 2)}",
+                    f"{f(np.nanmin(col('distractors_kept')), 2)} / {f(pooled_kept, 3)}",
                 ]
             )
     print(
@@ -760,8 +777,8 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
                 "F1@50 med/worst",
                 "F1@100 med/worst",
                 "bias start/end ms",
-                "false/min med/worst",
-                "distractors kept med/worst",
+                "false/min med/worst/pooled",
+                "distractors kept med/worst/pooled",
             ],
         )
     )
@@ -771,7 +788,8 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         "(kinelab.synthetic.families). F1: kept RHand/RWrist\n  bell starts vs true "
         "starts + ends vs true ends; bias: median signed error of starts after / ends\n  "
         "before a still pause; false/min: kept bells on joints that never move on their "
-        "own, per minute."
+        "own, per minute;\n  pooled: over all the recordings' minutes / distractor "
+        "movements."
     )
     return report
 

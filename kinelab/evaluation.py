@@ -838,7 +838,8 @@ def evaluate_family(
         by a pause, matched within the largest tolerance; ``false_per_min``: kept bells
         per recorded minute on joints that never move on their own; ``distractors_kept``:
         fraction of head-nod and left-hand movements whose peak lies in a kept bell of
-        their own joint (NaN without distractors); ``n_reaches``; ``minutes``.
+        their own joint (NaN without distractors); ``n_distractors`` (their number, so
+        that fractions can be pooled over recordings); ``n_reaches``; ``minutes``.
 
     Examples
     --------
@@ -877,6 +878,7 @@ def evaluate_family(
         bias_end=float(np.median(err_e)) if err_e.size else float("nan"),
         false_per_min=e["spurious"] / minutes,
         distractors_kept=kept,
+        n_distractors=total,
         n_reaches=e["n_reaches"],
         minutes=minutes,
     )
