@@ -7,9 +7,10 @@ Usage (from the repository root)::
 Part 1 -- speed, measured in this run:
 
 - a ``--minutes`` long, 39-marker Plug-in Gait recording (:func:`kinelab.synthetic_dancer`,
-  120 Hz, written as C3D to ``benchmarks/_data``) replayed by the whole process
-  ``kinelab stream FILE --replay --out EVENTS.jsonl`` (chunks of 1 s), as a multiple of
-  real time; the same file through the offline ``kinelab segment`` as the baseline;
+  100 Hz, written as C3D to ``benchmarks/_data``; 10 min at 120 Hz would not fit in a C3D
+  file) replayed by the whole process ``kinelab stream FILE --replay --out EVENTS.jsonl``
+  (its default chunk, ``settings.replay_chunk`` = 1 s), as a multiple of real time; the
+  same file through the offline ``kinelab segment`` as the baseline;
 - the cost per frame of :meth:`OnlineSegmenter.push` for 40 joints (the dancer's 20 joint
   centres and a jittered copy; channels are joints, ``model="markers"``) fed one frame at
   a time and 10 frames at a time, against the frame period (goal <= 1 ms per frame).
@@ -206,9 +207,8 @@ def main(argv: list[str] | None = None) -> int:
     out = DATA / "bench_online_events.jsonl"
     offline_dir = DATA / "bench_online_segment"
     t_offline = whole_process(["segment", str(path), "--out", str(offline_dir)])
-    t_replay = whole_process(
-        ["stream", str(path), "--replay", "--out", str(out), "--chunk", str(int(RATE))]
-    )
+    # the default chunk: settings.replay_chunk (1 s) of frames
+    t_replay = whole_process(["stream", str(path), "--replay", "--out", str(out)])
     n_events = sum(1 for _ in out.open())
     report["replay"] = {
         "file": path.name,
@@ -228,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"{duration / t_offline:.0f}x",
                 ],
                 [
-                    "kinelab stream --replay (1 s chunks)",
+                    "kinelab stream --replay (default: 1 s chunks)",
                     f"{t_replay:.1f}",
                     f"{duration / t_replay:.0f}x",
                 ],

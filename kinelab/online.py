@@ -1241,7 +1241,7 @@ def _first(mask: np.ndarray) -> int:
 
 
 def stream_dataset(
-    ds: Any, /, *, chunk: int = 1, **settings: Any
+    ds: Any, /, *, chunk: int | None = None, **settings: Any
 ) -> tuple[OnlineSegmenter, list[dict[str, Any]]]:
     r"""Replay a whole recording through an :class:`OnlineSegmenter`, as fast as it can.
 
@@ -1249,9 +1249,11 @@ def stream_dataset(
     ----------
     ds : xarray.Dataset
         A position dataset (in memory).
-    chunk : int, default 1
-        Frames pushed at a time. Event ``time``\\ s do not depend on it; ``emitted_at`` is
-        the time of the last frame of the chunk that made the event known.
+    chunk : int, optional
+        Frames pushed at a time; default :attr:`kinelab.settings.Settings.replay_chunk`
+        seconds of frames (1 s: the per-push costs are paid once a second). Event
+        ``time``\\ s do not depend on it; ``emitted_at`` is the time of the last frame of
+        the chunk that made the event known (1 frame: as live).
     **settings
         Keyword arguments of :class:`OnlineSegmenter`.
 
@@ -1270,9 +1272,13 @@ def stream_dataset(
     >>> all(e["emitted_at"] >= e["time"] for e in events)
     True
     """
-    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+    if chunk is not None and (
+        isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1
+    ):
         raise KinelabError(f"chunk must be an integer >= 1 frame, got {chunk!r}")
     seg = OnlineSegmenter.for_dataset(ds, **settings)
+    if chunk is None:
+        chunk = max(1, int(round(DEFAULTS.replay_chunk * seg.rate)))
     x = np.asarray(ds["position"].values)
     events: list[dict[str, Any]] = []
     for k in range(0, x.shape[0], int(chunk)):

@@ -12,7 +12,7 @@ from kinelab.decompose import decompose
 from kinelab.extrema import PAPER as EXTREMA_PAPER
 from kinelab.extrema import find_extrema
 from kinelab.joint_centres.props import find_props
-from kinelab.online import OnlineSegmenter, online_defaults
+from kinelab.online import OnlineSegmenter, online_defaults, stream_dataset
 from kinelab.pipeline import segment, segment_chunked
 from kinelab.pruning import prune, rule_parameters
 from kinelab.settings import DEFAULTS, PAPER, Settings
@@ -63,6 +63,7 @@ READERS = [
     (AttentionAnimator, {"speed": "playback_speed"}),
     (busiest_joints, {"n": "speed_bells_joints"}),
     (decompose, {"cutoff": "cutoff", "order": "order", "max_gap": "max_gap"}),
+    (OnlineSegmenter, {"calibration": "online_calibration", "placement": "placement"}),
 ]
 
 
@@ -109,6 +110,13 @@ def test_the_command_line_reads_the_settings():
         DEFAULTS.cutoff,
         DEFAULTS.max_gap,
     )
+
+
+def test_replay_pushes_the_settings_chunk_and_live_streams_small_ones():
+    args = build_parser().parse_args(["stream", "x.c3d", "--replay", "--out", "e.jsonl"])
+    assert args.chunk is None  # stream_dataset then pushes DEFAULTS.replay_chunk seconds
+    assert inspect.signature(stream_dataset).parameters["chunk"].default is None
+    assert DEFAULTS.replay_chunk == 1.0
 
 
 def test_settings_are_frozen_and_replaceable():

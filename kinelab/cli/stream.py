@@ -54,7 +54,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="events file (.jsonl) for --replay; '-' for stdout")
     p.add_argument("--lsl", metavar="NAME", help="read the live LSL marker stream NAME")
     p.add_argument(
-        "--chunk", type=int, default=1, metavar="FRAMES", help="frames pushed at a time (replay)"
+        "--chunk",
+        type=int,
+        metavar="FRAMES",
+        help=(
+            "--replay: frames pushed at a time (default: "
+            f"{DEFAULTS.replay_chunk:g} s of frames; event times do not depend on it)"
+        ),
     )
     p.add_argument(
         "--duration", type=float, metavar="S", help="--lsl: stop after this many seconds"
