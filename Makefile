@@ -17,7 +17,7 @@ help:
 	@echo "make demo     set up .venv and run kinelab on the bundled sample (outputs in $(OUT))"
 	@echo "make test     set up .venv and run the whole test suite (lint, unit, real data, notebooks)"
 	@echo "make viewer   build the WebGL viewer bundle (npm ci + esbuild in js/)"
-	@echo "make lint     ruff check + format check"
+	@echo "make lint     ruff check + format check, mypy type check of the package"
 	@echo "make samples  regenerate data_samples/ (byte-for-byte reproducible)"
 	@echo "make bench    speed, memory and accuracy benchmarks (ratios against same-run baselines)"
 	@echo "make bench-quick  the same on short recordings only (1 min), a few minutes in all"
@@ -58,6 +58,7 @@ test-js: $(VIEWER)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy kinelab
 
 format: $(STAMP)
 	$(BIN)/ruff check --fix .
@@ -116,4 +117,4 @@ cite-check: $(STAMP)
 	$(CFF_TOOL)/bin/cffconvert --validate -i CITATION.cff
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache .hypothesis js/node_modules $(VIEWER) docs/_build docs/_generated
+	rm -rf $(VENV) out .pytest_cache .ruff_cache .mypy_cache .hypothesis js/node_modules $(VIEWER) docs/_build docs/_generated

@@ -25,6 +25,7 @@ dependencies:
   - nbval>=0.11
   - hypothesis>=6.80
   - ruff>=0.5
+  - mypy>=1.20,<2
   - c3d>=0.5
   - playwright>=1.40
   - pylsl>=1.16

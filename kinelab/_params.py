@@ -6,11 +6,19 @@ A package-internal helper module: every unit may import it.
 from __future__ import annotations
 
 import os
-from typing import Any, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
-_T = TypeVar("_T")
+
+class _HasAttrs(Protocol):
+    """An object with an ``attrs`` dict: a pandas table or an xarray object."""
+
+    @property
+    def attrs(self) -> dict[Any, Any]: ...
+
+
+_T = TypeVar("_T", bound=_HasAttrs)
 
 __all__ = ["jsonable", "record_params"]
 
@@ -81,6 +89,5 @@ def record_params(obj: _T, /, **params: Any) -> _T:
     >>> table.attrs
     {'cutoff': 6.0, 'durations': [0.1, 2.0]}
     """
-    attrs = obj.attrs  # type: ignore[attr-defined]
-    attrs.update({name: jsonable(value) for name, value in params.items()})
+    obj.attrs.update({name: jsonable(value) for name, value in params.items()})
     return obj

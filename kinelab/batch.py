@@ -225,10 +225,10 @@ def _output_names(rels: Sequence[PurePosixPath]) -> list[PurePosixPath]:
     seen: set[str] = set()
     unique = []
     for n in names:  # any collision left (a_c3d.tsv next to a.c3d + a.tsv): number them
-        candidate, k = n, 1
+        candidate, number = n, 1
         while str(candidate).casefold() in seen:
-            k += 1
-            candidate = n.parent / f"{n.name}-{k}"
+            number += 1
+            candidate = n.parent / f"{n.name}-{number}"
         seen.add(str(candidate).casefold())
         unique.append(candidate)
     return unique

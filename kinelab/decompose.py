@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -300,8 +301,8 @@ def decompose(
     max_gap: float = DEFAULTS.max_gap,
     fit_cutoff: float | None = 10.0,
     fit_rate: float = 40.0,
-    rest_speed: float = PAPER_SETTINGS.rest_speed,
-    min_distance: float = PAPER_SETTINGS.min_distance,
+    rest_speed: float = float(PAPER_SETTINGS.rest_speed),
+    min_distance: float = float(PAPER_SETTINGS.min_distance),
     durations: tuple[float, float] = (0.1, 2.0),
     max_bells: int = 4,
     max_extra: int = 3,
@@ -438,14 +439,14 @@ def decompose(
     for name, value in (("max_extra", max_extra), ("refits", refits)):
         if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
             raise KinelabError(f"{name} must be an integer >= 0, got {value!r}")
-    for name, value in (
+    for name, number in (
         ("penalty", penalty),
         ("floor", floor),
         ("min_amplitude", min_amplitude),
         ("tau", tau),
     ):
-        if not _finite(value) or float(value) < 0 or (name == "tau" and float(value) == 0):
-            raise KinelabError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not _finite(number) or float(number) < 0 or (name == "tau" and float(number) == 0):
+            raise KinelabError(f"{name} must be a finite number >= 0, got {number!r}")
     if fit_cutoff is not None and not (_finite(fit_cutoff) and 0 < float(fit_cutoff) < rate / 2):
         raise KinelabError(
             f"fit_cutoff must be between 0 and the Nyquist frequency {rate / 2:g} Hz, "
@@ -557,16 +558,16 @@ def _decompose_joints(
 
 
 # ------------------------------------------------------------------------------ checks
-def _finite(value: object) -> bool:
+def _finite(value: Any) -> bool:
     try:
-        return bool(np.isfinite(float(value)))  # type: ignore[arg-type]
+        return bool(np.isfinite(float(value)))
     except (TypeError, ValueError):
         return False
 
 
-def _check_durations(durations: object) -> tuple[float, float]:
+def _check_durations(durations: Any) -> tuple[float, float]:
     try:
-        lo, hi = (float(x) for x in durations)  # type: ignore[union-attr]
+        lo, hi = (float(x) for x in durations)
     except (TypeError, ValueError):
         lo = hi = float("nan")
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
@@ -650,6 +651,24 @@ def _potrs(c: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     return dpotrs(c, b)
 
 
+# What _Problem._parts caches for one x: u, the bounded parameters q, 1/duration, s,
+# s - s², g, phi, the Gram matrix, its Cholesky factor (None where the solve fell back
+# to least squares), the amplitudes and the residual.
+_Parts = tuple[
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    "np.ndarray | None",
+    np.ndarray,
+    np.ndarray,
+]
+
+
 class _Problem:
     """Residual and Jacobian of a sum of submovements on one window, for MINPACK's lmder.
 
@@ -673,7 +692,7 @@ class _Problem:
         z = np.clip((p[:, :2] - self.lo) / self.half - 1.0, -1.0 + 1e-9, 1.0 - 1e-9)
         return np.arcsin(z).ravel()
 
-    def _parts(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _parts(self, x: np.ndarray) -> _Parts:
         key = x.tobytes()
         if key != self._key:
             u = x.reshape(-1, 2).copy()  # MINPACK reuses its buffer for the next x
@@ -694,6 +713,7 @@ class _Problem:
             phi = g * inv
             gram = phi.T @ phi
             gram.flat[:: gram.shape[0] + 1] += 1e-12
+            chol: np.ndarray | None
             chol, amp, info = _posv(gram, phi.T @ self.v)
             if info != 0:  # coincident submovements: fall back to least squares
                 amp = np.linalg.lstsq(phi, self.v, rcond=None)[0]
@@ -1020,11 +1040,12 @@ def _fit_chunk(
         # two starts: that one, and a fresh start at the same peaks with durations read
         # from the speed again (Rohrer & Hogan 2003)
         fresh = np.array([_duration_at(t_all, spd, x, lo_d, hi_d) for x in peaks])
-        round_best = None
+        round_best: tuple[np.ndarray, float] | None = None
         for d_start in (durs, fresh):
             p, rss = _fit(t, v, peaks, d_start, bounds)
             if round_best is None or rss < round_best[1]:
                 round_best = (p, rss)
+        assert round_best is not None  # (two starts were fitted)
         p, rss = round_best
         cc = crit(rss, len(p))
         if cc >= best_c - 1e-9:

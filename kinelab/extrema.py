@@ -46,6 +46,8 @@ END_KINDS = ("min", "rest-start", "edge")
 
 #: Where a rest boundary is placed (see :func:`find_extrema`).
 PLACEMENTS = ("onset", "floor", "crossing")
+# Each placement as the ``floor`` argument of the per-joint detector.
+_FLOOR_OF: dict[str, bool | str] = {"onset": "onset", "floor": True, "crossing": False}
 #: Over-detection criteria of the dip merging (see :func:`find_extrema`).
 MERGES = ("prominence", "osaki")
 #: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
@@ -266,7 +268,7 @@ def find_extrema(
     values, times, joints = validate_speed(speed)
     rest_auto = _is_auto(rest_speed)
     dist_auto = _is_auto(min_distance)
-    rest = None if rest_auto else non_negative(rest_speed, "rest_speed", "m/s")
+    rest = None if rest_auto else non_negative(rest_speed, "rest_speed", "m/s")  # None: "auto"
     min_dist = None if dist_auto else non_negative(min_distance, "min_distance", "m")
     _choice(placement, "placement", PLACEMENTS)
     _choice(merge, "merge", MERGES)
@@ -278,16 +280,16 @@ def find_extrema(
         )
     if merge == "osaki":
         prominence = 0.0
+    where = _FLOOR_OF[placement]
 
     frames: list[pd.DataFrame] = []
     used_rest: dict[str, float] = {}
     used_dist: dict[str, float] = {}
     for j in np.argsort(np.asarray(joints, dtype=str), kind="stable"):
         column = np.ascontiguousarray(values[:, j])  # one pass; the rules make many
-        r = calibrate_rest(column) if rest_auto else rest
-        d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if dist_auto else min_dist
+        r = calibrate_rest(column) if rest is None else rest
+        d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
-        where = {"onset": "onset", "floor": True, "crossing": False}[placement]
         idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause)
         if not edges:
             keep = kind != _EDGE
@@ -660,7 +662,7 @@ def _merge(
     val = s[idx]
     pos = cum[idx]
 
-    def unlink(k: int) -> None:
+    def unlink(k: int | np.integer) -> None:
         alive[k] = False
         p, q = prev[k], nxt[k]
         if p >= 0:
@@ -695,12 +697,12 @@ def _merge(
                 unlink(peak)
 
     # Rule 5: isolated small bells between rest/edge boundaries.
-    for k in np.flatnonzero(alive & (kind == _MAX)):
-        a, b = prev[k], nxt[k]
+    for top in np.flatnonzero(alive & (kind == _MAX)):
+        a, b = prev[top], nxt[top]
         if a < 0 or b < 0 or kind[a] == _MIN or kind[b] == _MIN:
             continue
         if pos[b] - pos[a] < min_dist:
-            unlink(k)
+            unlink(top)
             if kind[a] == _REST_END and kind[b] == _REST_START:
                 unlink(a)
                 unlink(b)

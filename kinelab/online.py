@@ -950,14 +950,14 @@ class OnlineSegmenter:
                 bell.child = ch
                 i = e + 1
             elif tag == "cconf":
-                ch = bell.child
-                assert ch is not None
+                child = bell.child
+                assert child is not None
                 if bell.min_cum - bell.max_cum >= md and bell.started:
                     # the minimum is a boundary: end this bell, start the next one there
-                    self._bells[j] = ch
+                    self._bells[j] = child
                     t_min = bell.min_t - self.delay
                     self._emit_end(j, bell, t_min, now, "min", events)
-                    self._start(j, ch, n0 + e, now, events, at=t_min)
+                    self._start(j, child, n0 + e, now, events, at=t_min)
                 else:  # too close to the peak before: one bell (dip merged)
                     bell.child = None
                     bell.min_s = math.inf

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import OutputError
@@ -77,7 +78,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     ds = load(path, **({"format": args.format} if args.format else {}))
     result = segment(ds, **segment_options(args))
     # the HTML viewer also draws the markers left out of the joints (props), faint
-    extra = {"markers": ds} if out.suffix.lower() in (".html", ".htm") else {}
+    extra: dict[str, Any] = {"markers": ds} if out.suffix.lower() in (".html", ".htm") else {}
     written = export_animation(
         result,
         out,

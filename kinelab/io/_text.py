@@ -15,6 +15,7 @@ import os
 import re
 import sys
 import warnings
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -442,8 +443,7 @@ def check_unique(path: str | os.PathLike[str], names: Sequence[str]) -> None:
     """Refuse empty or duplicate marker names."""
     if any(not n.strip() for n in names):
         raise FileReadError(path, "empty marker name in the header")
-    seen: set[str] = set()
-    dups = sorted({n for n in names if n in seen or seen.add(n)})
+    dups = sorted(n for n, count in Counter(names).items() if count > 1)
     if dups:
         raise FileReadError(path, f"duplicate marker names: {', '.join(dups)}")
 
@@ -452,7 +452,7 @@ def warn_empty_markers(
     path: str | os.PathLike[str], data: np.ndarray, names: Sequence[str]
 ) -> list[str]:
     """Warn once, listing the markers that have no sample at all; return their names."""
-    empty = [names[k] for k in np.flatnonzero(np.isnan(data).all(axis=(0, 2)))]
+    empty = [names[k] for k in np.flatnonzero(np.isnan(data).all(axis=(0, 2))).tolist()]
     if empty:
         warn(
             path,

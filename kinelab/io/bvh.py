@@ -19,6 +19,7 @@ ASF length unit of 1/0.45 inch, so read them with ``units="in", scale=1/0.45``.
 from __future__ import annotations
 
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -147,8 +148,7 @@ def _parse_hierarchy(path: Path, text: str) -> list[_Joint]:
     if not any(not j.is_end for j in joints):
         raise FileReadError(path, "HIERARCHY holds no joints")
     names = [j.name for j in joints if not j.is_end]
-    seen: set[str] = set()
-    dups = sorted({n for n in names if n in seen or seen.add(n)})
+    dups = sorted(n for n, count in Counter(names).items() if count > 1)
     if dups:
         raise FileReadError(path, f"duplicate joint names: {', '.join(dups)}")
     return joints
@@ -241,7 +241,7 @@ def _forward_kinematics(joints: list[_Joint], motion: np.ndarray) -> np.ndarray:
     """World positions (frames, joints, 3) in file units; vectorised over frames."""
     n_frames = motion.shape[0]
     positions = np.empty((n_frames, len(joints), 3))
-    rotations: list[np.ndarray | None] = []
+    rotations: list[np.ndarray] = []  # world rotation of each joint (its parent's for an end)
     column = 0
     for index, joint in enumerate(joints):
         translation = np.broadcast_to(joint.offset, (n_frames, 3)).copy()
@@ -265,7 +265,7 @@ def _forward_kinematics(joints: list[_Joint], motion: np.ndarray) -> np.ndarray:
             positions[:, index] = positions[:, joint.parent] + np.einsum(
                 "fij,fj->fi", parent_rot, translation
             )
-            rotations.append(None if joint.is_end else parent_rot @ local)
+            rotations.append(parent_rot if joint.is_end else parent_rot @ local)
     return positions
 
 

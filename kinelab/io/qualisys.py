@@ -113,7 +113,7 @@ def _read(path: Path, *, zeros_are_missing: bool) -> xr.Dataset:
             raise FileReadError(path, f"header has no {key} line{where}")
         return header[key]
 
-    rate = _text.positive_rate(path, (required("FREQUENCY") or [None])[0], "FREQUENCY")
+    rate = _text.positive_rate(path, next(iter(required("FREQUENCY")), None), "FREQUENCY")
     names = _text.strip_trailing(required("MARKER_NAMES"))
     if not names:
         raise FileReadError(path, "MARKER_NAMES lists no markers")

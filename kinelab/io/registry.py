@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, TypeVar
 
 import xarray as xr
 
@@ -27,12 +27,11 @@ __all__ = ["Reader", "ReaderFunction", "register_reader", "readers", "load", "fi
 SNIFF_BYTES = 4096
 
 
-class ReaderFunction(Protocol):
-    """Signature of a reader: a path, then keyword-only options."""
+#: Signature of a reader: ``read(path, /, **options) -> xarray.Dataset``, the path
+#: positional-only, then the reader's own keyword-only options (any set of them).
+ReaderFunction = Callable[..., xr.Dataset]
 
-    def __call__(self, path: Path, /, **options: Any) -> xr.Dataset:  # pragma: no cover
-        """Read ``path`` into a position dataset."""
-        ...
+_Read = TypeVar("_Read", bound=ReaderFunction)
 
 
 @dataclass(frozen=True)
@@ -61,7 +60,7 @@ def register_reader(
     *,
     sniff: Callable[[bytes], bool] | None = None,
     description: str = "",
-) -> Callable[[ReaderFunction], ReaderFunction]:
+) -> Callable[[_Read], _Read]:
     r"""Register a reader function under a format name (decorator).
 
     Parameters
@@ -101,7 +100,7 @@ def register_reader(
     >>> del _READERS["xyz-doc"]  # (the example's reader, unregistered again)
     """
 
-    def decorate(func: ReaderFunction) -> ReaderFunction:
+    def decorate(func: _Read) -> _Read:
         _READERS[name] = Reader(name, tuple(s.lower() for s in suffixes), func, sniff, description)
         return func
 

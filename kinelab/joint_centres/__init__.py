@@ -487,7 +487,7 @@ def _missing(tokens: Sequence[str], resolve: _Resolver) -> list[str]:
 
 def _used(tokens: Sequence[str], resolve: _Resolver, labels: Sequence[str]) -> list[str]:
     """The data labels a satisfied requirement list uses (first complete alternative)."""
-    out = []
+    out: list[str] = []
     for token in tokens:
         for alt in token.split("|"):
             index = [resolve(m) for m in alt.split("+")]
@@ -689,16 +689,19 @@ def _normalise_mapping(spec: Mapping[str, Any]) -> dict[str, Any]:
 
 def _apply_mapping(ds: xr.Dataset, resolve: _Resolver, mapping: dict[str, Any]) -> xr.Dataset:
     labels = [str(x) for x in ds["marker"].values]
-    names, indices, sources, skipped = [], [], [], []
+    names: list[str] = []
+    indices: list[list[int]] = []
+    sources: list[str] = []
+    skipped: list[tuple[str, list[str]]] = []
     for joint, markers in mapping["joints"].items():
         absent = list(dict.fromkeys(m for m in markers if resolve(m) is None))
         if absent:
             skipped.append((joint, absent))
             continue
-        index = [resolve(m) for m in markers]
+        index = [i for i in map(resolve, markers) if i is not None]  # every one (none absent)
         names.append(joint)
         indices.append(index)
-        sources.append(f"{joint}={'+'.join(labels[i] for i in index if i is not None)}")
+        sources.append(f"{joint}={'+'.join(labels[i] for i in index)}")
     _report(ds, mapping["name"], skipped, computed=names)
     data = np.empty((ds.sizes["time"], len(names), 3))
     for frames, block in _frame_blocks(ds):

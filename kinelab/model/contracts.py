@@ -8,6 +8,7 @@ table (step 5). :data:`BELL_COLUMNS` is the schema of the bells table.
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -178,8 +179,7 @@ def _check_markers(ds: xr.Dataset) -> list[str]:
         problems.append(f"marker labels must be strings, got {not_str[:3]!r}")
     if any(isinstance(m, str) and not m.strip() for m in labels):
         problems.append("empty marker label(s)")
-    seen: set[Any] = set()
-    dups = sorted({str(m) for m in labels if m in seen or seen.add(m)})
+    dups = sorted({str(m) for m, count in Counter(labels).items() if count > 1})
     if dups:
         problems.append(f"duplicate marker labels: {', '.join(dups)}")
     return problems

@@ -132,7 +132,8 @@ class Skeleton:
     def from_attr(cls, value: Iterable[str] | str) -> Skeleton:
         """Inverse of :meth:`to_attr`."""
         items = [value] if isinstance(value, str) else list(value)
-        return cls(tuple(item.split(">", 1)) for item in items if ">" in item)  # type: ignore[misc]
+        pairs = (item.split(">", 1) for item in items if ">" in item)
+        return cls((parent, child) for parent, child in pairs)
 
 
 def bridge_edges(edges: Sequence[tuple[str, str]], keep: set[str]) -> list[tuple[str, str]]:

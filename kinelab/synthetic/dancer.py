@@ -693,7 +693,7 @@ def _separate_reaches(plan: _Plan, hand_world, t: np.ndarray, rate: float, durat
         if not bad.any():
             return plan
         shift = np.zeros(k)
-        for j in np.flatnonzero(bad):
+        for j in np.flatnonzero(bad).tolist():
             if j > 0 and plan.start[j] < ends[j - 1]:
                 shift[j] = max(shift[j], ends[j - 1] - plan.start[j])
             if j + 1 < k and plan.start[j + 1] < ends[j]:

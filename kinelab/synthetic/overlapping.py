@@ -126,19 +126,20 @@ def overlapping_reaches(
     rows = []
     t = draw(pause)
     for bout in range(n_bouts):
-        prev_start = prev_dur = None
+        prev: tuple[float, float] | None = None  # (start, duration) of the bout's last reach
         for _ in range(int(rng.integers(per_bout[0], per_bout[1] + 1))):
             dur = draw(durations)
             amp = draw(amplitudes)
             direction = rng.normal(size=3)
             direction /= np.linalg.norm(direction)
-            if prev_start is None:
+            if prev is None:
                 start, ov = t, float("nan")
             else:
+                prev_start, prev_dur = prev
                 ov = draw(overlap)
                 start = prev_start + prev_dur - ov * min(dur, prev_dur)
             rows.append((bout, start, dur, amp, *direction, ov))
-            prev_start, prev_dur = start, dur
+            prev = (start, dur)
             t = max(t, start + dur)
         t += draw(pause)
     truth = pd.DataFrame(

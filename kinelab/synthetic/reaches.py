@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import xarray as xr
+from numpy.typing import ArrayLike
 
 from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
@@ -331,12 +332,12 @@ def boundary_times(bells: pd.DataFrame, /, joint: str | None = None) -> np.ndarr
     return np.unique(np.concatenate([rows["start"].to_numpy(float), rows["end"].to_numpy(float)]))
 
 
-def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: float) -> np.ndarray:
+def signed_errors(found: ArrayLike, truth: ArrayLike, tolerance: float) -> np.ndarray:
     """Signed errors ``found - truth`` (s) of the one-to-one matches within ±tolerance.
 
     Parameters
     ----------
-    found, truth : sequence of float
+    found, truth : array_like of float
         Boundary times, s.
     tolerance : float
         Largest ``|found - truth|`` for a match, s.
@@ -370,14 +371,12 @@ def signed_errors(found: Sequence[float], truth: Sequence[float], tolerance: flo
     return np.asarray(out, dtype=np.float64)
 
 
-def score_boundaries(
-    found: Sequence[float], truth: Sequence[float], tolerance: float
-) -> dict[str, float]:
+def score_boundaries(found: ArrayLike, truth: ArrayLike, tolerance: float) -> dict[str, float]:
     """Match found boundary times to true ones one-to-one within ±tolerance; score them.
 
     Parameters
     ----------
-    found, truth : sequence of float
+    found, truth : array_like of float
         Boundary times, s (any order; NaN ignored).
     tolerance : float
         Largest ``|found − truth|`` for a match, s.

@@ -166,10 +166,10 @@ def _rasterised(
 
     off = Figure(figsize=figure.get_size_inches(), dpi=figure.dpi)
     off.patch.set_alpha(0.0)
-    FigureCanvasAgg(off)
+    canvas = FigureCanvasAgg(off)  # (becomes off.canvas)
     paint(off)
-    off.canvas.draw()
-    rgba = np.asarray(off.canvas.buffer_rgba())
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
     height, width = rgba.shape[:2]
     x0, y0, x1, y1 = rect
     c0, c1 = max(0, math.floor(x0 * width)), min(width, math.ceil(x1 * width))
@@ -736,7 +736,13 @@ def animate(
     """
     from matplotlib.animation import FuncAnimation
 
-    common = {"fps": fps, "view": view, "trail": trail, "start": start, "stop": stop}
+    common: dict[str, Any] = {
+        "fps": fps,
+        "view": view,
+        "trail": trail,
+        "start": start,
+        "stop": stop,
+    }
     if figure is None:
         animator = AttentionAnimator.with_pyplot(result, **common, **kwargs)
     else:
@@ -751,5 +757,5 @@ def animate(
         blit=False,
         cache_frame_data=False,
     )
-    anim.animator = animator
+    anim.animator = animator  # type: ignore[attr-defined]  # (documented under Returns)
     return anim

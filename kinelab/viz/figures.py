@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -63,6 +63,9 @@ from kinelab.viz.style import (
     point_style,
     progress_key,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
 
 __all__ = [
     "PlotArtists",
@@ -103,10 +106,10 @@ class PlotArtists:
         return self.artists[key]
 
 
-def _select_joints(requested: Iterable[str] | str | None, names: Sequence[str]) -> list[str]:
+def _select_joints(requested: Iterable[str] | str, names: Sequence[str]) -> list[str]:
     if isinstance(requested, str):
         requested = [requested]
-    chosen = [str(j) for j in requested]  # type: ignore[union-attr]
+    chosen = [str(j) for j in requested]
     unknown = [j for j in chosen if j not in names]
     if unknown:
         raise KinelabError(f"unknown joint(s) {unknown}; this result has {list(names)}")
@@ -355,15 +358,16 @@ def plot_speed_bells(
                     zorder=3,
                 )
                 marks[(name, status)][part] = mark
-        n_kept, deps = 0, {}
+        n_kept = 0
+        deps: dict[str, int] = {}
         for index, row in rows.iterrows():
-            part = slice(int(row["start_index"]), int(row["end_index"]) + 1)
+            span = slice(int(row["start_index"]), int(row["end_index"]) + 1)
             kept = bool(row["kept"])
             fills[index] = ax.fill_between(
-                t[part],
+                t[span],
                 0.0,
-                v[part],
-                where=np.isfinite(v[part]),
+                v[span],
+                where=np.isfinite(v[span]),
                 color=colour,
                 alpha=kept_alpha if kept else removed_alpha,
                 lw=0,
@@ -371,13 +375,13 @@ def plot_speed_bells(
             )
             if kept:
                 n_kept += 1
-                ax.plot(t[part], v[part], color=colour, lw=1.8, zorder=2)
+                ax.plot(t[span], v[span], color=colour, lw=1.8, zorder=2)
                 continue
             dep = str(row.get("dependent_on", "") or "")
             deps[dep] = deps.get(dep, 0) + 1
             mid = int(row["middle_index"])
             with _quiet_nan():  # above every curve shown, so kept peaks stay visible
-                top = float(np.nanmax(shown[part])) if shown.size else float(v[mid])
+                top = float(np.nanmax(shown[span])) if shown.size else float(v[mid])
             removed_rows.append((index, name, dep, mid, top if np.isfinite(top) else 0.0))
         counts[name] = (n_kept, deps)
     ax.set_xlim(t[0], t[-1])
@@ -414,7 +418,7 @@ def plot_speed_bells(
                 listed = ", ".join(f"{d or '?'}" + (f" {k}" if len(on) > 1 else "") for d, k in on)
                 label += f",\ndepending on {listed}"
             texts.append(label)
-        handles = [Line2D([], [], color=colours[n], lw=2.0) for n in chosen]
+        handles: list[Artist] = [Line2D([], [], color=colours[n], lw=2.0) for n in chosen]
         handles += [
             Patch(facecolor=(0.45, 0.45, 0.45, kept_alpha), edgecolor="0.6", lw=0.5),
             Patch(facecolor=(0.45, 0.45, 0.45, removed_alpha), edgecolor="0.6", lw=0.5),
@@ -625,10 +629,10 @@ def plot_timeline(
             zorder=2,
         )
         y += 1.0
-        if name in truth_joints:
+        if truth is not None and name in truth_joints:
             label = f"{name} truth"
             rows[label] = y
-            tr = truth.loc[truth["joint"].astype(str) == name]  # type: ignore[union-attr]
+            tr = truth.loc[truth["joint"].astype(str) == name]
             ranges = [
                 (float(s), float(e) - float(s)) for s, e in zip(tr["start"], tr["end"], strict=True)
             ]
@@ -674,7 +678,9 @@ def plot_timeline(
         from matplotlib.lines import Line2D
         from matplotlib.patches import Patch
 
-        entries = [(Patch(facecolor="0.6", edgecolor="0.2", lw=0.5), "kept bell: one movement")]
+        entries: list[tuple[Artist, str]] = [
+            (Patch(facecolor="0.6", edgecolor="0.2", lw=0.5), "kept bell: one movement")
+        ]
         if overlap is not None:
             entries.append((Patch(facecolor=OVERLAP_COLOUR), "2 or more joints at once"))
         if truth_bars:

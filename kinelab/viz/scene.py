@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import TracebackType
 from typing import Any
 
 import numpy as np
@@ -128,8 +129,13 @@ class _quiet_nan:
         self._cm.__enter__()
         warnings.simplefilter("ignore", RuntimeWarning)
 
-    def __exit__(self, *exc: object) -> None:
-        self._cm.__exit__(*exc)
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self._cm.__exit__(exc_type, exc, traceback)
 
 
 _PAIR_SWAPS = (("Right", "Left"), ("right", "left"), ("RIGHT", "LEFT"))
@@ -469,8 +475,8 @@ def bell_state(
     bells = result.bells
     kept = bells.loc[bells["kept"].to_numpy(dtype=bool)] if len(bells) else bells
     for row in kept.itertuples(index=False):
-        j = column.get(str(row.joint))
-        if j is None:
+        col = column.get(str(row.joint))
+        if col is None:
             continue
         start, middle, end = float(row.start), float(row.middle), float(row.end)
         inside = (t >= start) & (t <= end)
@@ -481,9 +487,9 @@ def bell_state(
         fall = (end - ti) / (end - middle) if end > middle else np.ones_like(ti)
         w = np.clip(np.where(ti <= middle, rise, fall), 0.0, 1.0)
         p = np.clip((ti - start) / (end - start), 0.0, 1.0) if end > start else ti * 0 + 0.5
-        better = w > weight[inside, j]
+        better = w > weight[inside, col]
         rows = np.flatnonzero(inside)[better]
-        weight[rows, j] = w[better]
-        progress[rows, j] = p[better]
+        weight[rows, col] = w[better]
+        progress[rows, col] = p[better]
     weight[~active] = 0.0
     return active, weight, progress

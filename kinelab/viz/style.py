@@ -123,7 +123,8 @@ def _canonical(name: str) -> str | None:
 
 def _hex_rgba(colour: str) -> tuple[float, float, float, float]:
     value = colour.lstrip("#")
-    return (*(int(value[k : k + 2], 16) / 255.0 for k in (0, 2, 4)), 1.0)  # type: ignore[return-value]
+    red, green, blue = (int(value[k : k + 2], 16) / 255.0 for k in (0, 2, 4))
+    return (red, green, blue, 1.0)
 
 
 def joint_colours(names: Sequence[str]) -> dict[str, tuple[float, float, float, float]]:

@@ -211,14 +211,14 @@ class AttentionPlayer:
         )  # fmt: skip
         # the thresholds: a slider (m/s, m) and an "auto" box; "auto" shows the median of the
         # values calibrated per joint, greyed
+        paper_rest, paper_dist = float(PAPER.rest_speed), float(PAPER.min_distance)
         self.rest_speed = _slider(
             widgets, "rest speed (m/s)", _shown(self._settings["rest_speed"], params,
-            "rest_speed", PAPER.rest_speed), PAPER.rest_speed, 0.0, 0.2, 0.005, ".3f", style,
+            "rest_speed", paper_rest), paper_rest, 0.0, 0.2, 0.005, ".3f", style,
         )  # fmt: skip
         self.min_distance = _slider(
             widgets, "min distance (m)", _shown(self._settings["min_distance"], params,
-            "min_distance", PAPER.min_distance), PAPER.min_distance, 0.0, 0.1, 0.005, ".3f",
-            style,
+            "min_distance", paper_dist), paper_dist, 0.0, 0.1, 0.005, ".3f", style,
         )  # fmt: skip
         self.rest_speed_auto = _auto_box(widgets, "rest speed")
         self.min_distance_auto = _auto_box(widgets, "min distance")
@@ -422,8 +422,8 @@ def _shown(value: Any, params: dict[str, Any], key: str, fallback: float) -> flo
     """
     if value != "auto":
         return fallback if value is None else float(value)
-    used = [_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values()]
-    used = [v for v in used if v is not None]
+    numbers = (_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values())
+    used = [v for v in numbers if v is not None]
     return round(float(np.median(used)), 4) if used else fallback
 
 
@@ -431,8 +431,8 @@ def _threshold_text(params: dict[str, Any], key: str, unit: str) -> str:
     value = params.get(key)
     if value != "auto":
         return f"{value} {unit}"
-    used = [_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values()]
-    used = [v for v in used if v is not None]
+    numbers = (_number(v) for v in dict(params.get(f"{key}_by_joint") or {}).values())
+    used = [v for v in numbers if v is not None]
     if not used:
         return "auto"
     return f"auto ({min(used):.3f}–{max(used):.3f} {unit} by joint)"

@@ -68,7 +68,7 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -1070,10 +1070,19 @@ def decode_points(
         c3d = _walk_parameters(path, read_c3d_header(path) if header is None else header)
     else:
         given = read_c3d_header(path) if header is None else header
-        c3d = C3DFile(path, dict(given), dict(parameters), 0, ())
+        groups = {group: dict(values) for group, values in parameters.items()}
+        c3d = C3DFile(path, dict(given), groups, 0, ())
     return decode(path, point_layout(c3d))
 
 
+@overload
+def decode(
+    path: PathLike, layout: PointLayout, *, residuals: Literal[True] = ...
+) -> tuple[np.ndarray, np.ndarray]: ...
+@overload
+def decode(
+    path: PathLike, layout: PointLayout, *, residuals: bool
+) -> tuple[np.ndarray, np.ndarray | None]: ...
 def decode(
     path: PathLike, layout: PointLayout, *, residuals: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None]:
@@ -1315,10 +1324,10 @@ def _write_float_c3d(
         for g, pname, kind, dims, data in params:
             if g != group:
                 continue
-            record = struct.pack("<bB", kind, len(dims)) + bytes(dims) + data + b"\0"
+            entry = struct.pack("<bB", kind, len(dims)) + bytes(dims) + data + b"\0"
             encoded = pname.encode()
             body += struct.pack("<bb", len(encoded), ident) + encoded
-            body += struct.pack("<H", 2 + len(record)) + record
+            body += struct.pack("<H", 2 + len(entry)) + entry
     body += b"\0\0"
     blocks = (4 + len(body) + BLOCK - 1) // BLOCK
     data_block = 2 + blocks
@@ -1343,7 +1352,7 @@ def _write_float_c3d(
         rate,
     )
     record = np.zeros((frames, points, 4), dtype="<f4")
-    valid = np.isfinite(xyz).all(axis=-1)
+    valid = np.all(np.isfinite(xyz), axis=-1)
     record[..., :3] = np.where(valid[..., None], xyz, 0.0)
     record[..., 3] = np.where(valid, 0.0, -1.0)
     data = record.tobytes()

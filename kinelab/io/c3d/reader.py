@@ -589,7 +589,7 @@ def write_c3d(ds: xr.Dataset, path: str | os.PathLike[str], /) -> None:
         first_frame = 1
     first_frame = min(max(first_frame, 1), MAX_FRAMES - n_frames + 1)
 
-    missing = ~np.isfinite(pos).all(axis=-1)  # (frames, points)
+    missing = ~np.all(np.isfinite(pos), axis=-1)  # (frames, points)
     points = np.ones((4, n_points, n_frames), dtype=np.float64)
     points[:3] = np.where(missing[..., None], 0.0, pos).transpose(2, 1, 0)
     residuals = np.where(missing, -1.0, 0.0).T[None, :, :]
