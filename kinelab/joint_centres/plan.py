@@ -232,7 +232,7 @@ class _PlugInGait:
 
     def constants(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
-        if self.pelvis:
+        if self.pelvis and self.rules.pelvis_size is not None:  # (set when there is a pelvis)
             out["pelvis_width_mm"], out["pelvis_depth_mm"] = self.rules.pelvis_size
         for s in self.sides:
             axis = self.rules.elbow_axis.get(s)
@@ -511,14 +511,17 @@ def _compile(
     if isinstance(model, str) and model == MARKERS_NAME:
         return MARKERS_NAME, _Markers(range(len(labels)))
     mapping = _load_mapping(model)
-    names, groups, absent = [], [], []
+    names: list[str] = []
+    groups: list[list[int]] = []
+    absent: list[str] = []
     for joint, group in mapping["joints"].items():
         index = [resolve(m) for m in group]
-        if any(i is None for i in index):
+        found = [i for i in index if i is not None]
+        if len(found) < len(index):
             absent += [m for m, i in zip(group, index, strict=True) if i is None]
             continue
         names.append(joint)
-        groups.append(index)
+        groups.append(found)
     if not names:
         raise MissingMarkersError(
             sorted(set(absent)), needed_for=f"any joint of the {mapping['name']!r} joint model"
