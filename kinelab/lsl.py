@@ -285,7 +285,8 @@ def segment_stream(
     name : str
         Name of the marker stream to read.
     settings : dict, optional
-        Keyword arguments of :class:`kinelab.OnlineSegmenter`.
+        Keyword arguments of :class:`kinelab.OnlineSegmenter` (all but ``rate`` and
+        ``units``, which the stream gives).
     duration : float, optional
         Stop after this many seconds (default: when the stream stops).
     timeout : float, default 10.0
@@ -305,8 +306,41 @@ def segment_stream(
     or ending the joints' runs like any gap; a restart of the stream (time stamps jumping
     back, or a pause longer than ``timeout``) closes the open bells and starts a new
     segmenter. Each is reported on stderr.
+
+    Examples
+    --------
+    The arguments are checked before pylsl is imported or any stream is looked for (so
+    these open no socket):
+
+    >>> import kinelab
+    >>> try:
+    ...     segment_stream("mocap", timeout=0)
+    ... except kinelab.KinelabError as exc:
+    ...     print(exc)
+    timeout must be a finite number > 0 s, got 0
+    >>> try:
+    ...     segment_stream("mocap", settings={"cutof": 4.0})
+    ... except kinelab.KinelabError as exc:
+    ...     print(exc)
+    unknown setting(s) of kinelab.OnlineSegmenter: cutof (the stream gives rate and units)
     """
+    import inspect
+
+    from kinelab._checks import positive
     from kinelab.online import OnlineSegmenter, event_json
+
+    if not isinstance(name, str) or not name.strip():
+        raise KinelabError(f"the stream name must be a non-empty string, got {name!r}")
+    positive(timeout, "timeout", "s")
+    if duration is not None:
+        positive(duration, "duration", "s")
+    accepted = set(inspect.signature(OnlineSegmenter).parameters) - {"markers", "rate", "units"}
+    unknown = sorted(set(settings or {}) - accepted)
+    if unknown:
+        raise KinelabError(
+            f"unknown setting(s) of kinelab.OnlineSegmenter: {', '.join(map(str, unknown))} "
+            "(the stream gives rate and units)"
+        )
 
     pylsl = import_pylsl()
     out = out or sys.stdout

@@ -134,6 +134,33 @@ def test_pylsl_is_imported_with_the_loopback_config_and_opens_no_socket():
     assert psutil  # imported for the subprocess's check
 
 
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        ("'mocap', timeout=-1", "timeout must be a finite number > 0 s, got -1"),
+        ("'mocap', duration=float('nan')", "duration must be a finite number > 0 s, got nan"),
+        ("'', timeout=1", "the stream name must be a non-empty string, got ''"),
+        ("'mocap', settings={'rate': 100}", "unknown setting(s) of kinelab.OnlineSegmenter: rate"),
+    ],
+)
+def test_segment_stream_checks_its_arguments_before_pylsl_or_a_socket(call, message):
+    """Bad arguments fail at once with one line, without importing pylsl or looking for streams."""
+    code = (
+        "import sys, kinelab.lsl as k\n"
+        "try:\n"
+        f"    k.segment_stream({call})\n"
+        "except k.KinelabError as exc:\n"
+        "    print(exc)\n"
+        "print('pylsl' in sys.modules)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    error, imported = result.stdout.strip().splitlines()
+    assert error.startswith(message) and imported == "False"
+
+
 def test_the_bind_shim_moves_wildcard_binds_to_loopback(loopback_env):
     """A plain socket bound to 0.0.0.0 under the shim ends up on 127.0.0.1."""
     code = (

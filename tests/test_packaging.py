@@ -96,13 +96,6 @@ def test_every_public_function_has_a_runnable_example():
     assert not lacking, f"public functions without an Examples section: {lacking}"
 
 
-#: Public functions of the units still without an Examples section (issue 9): this list may
-#: only shrink (the test fails for a name here that has gained one, so it is removed).
-EXAMPLES_TO_WRITE = {
-    "kinelab.lsl.segment_stream",
-}
-
-
 def _has_example(obj) -> bool:
     doc = inspect.getdoc(obj) or ""
     examples = doc.split("Examples\n--------", 1)
@@ -126,10 +119,7 @@ def test_every_public_function_of_every_unit_has_a_runnable_example():
             seen.add(full)
             if not _has_example(obj):
                 lacking.add(full)
-    missing = lacking - EXAMPLES_TO_WRITE
-    assert not missing, f"public functions without an Examples section: {sorted(missing)}"
-    done = EXAMPLES_TO_WRITE - lacking
-    assert not done, f"these now have Examples (or are gone): remove them from the list: {done}"
+    assert not lacking, f"public functions without an Examples section: {sorted(lacking)}"
     assert len(seen) > 150  # the walk found the package
 
 
