@@ -193,7 +193,9 @@ def joint_centres(
         "joints"`` or a BVH file), else Plug-in Gait when all its markers are present, else
         a shipped mapping whose markers are all present, else Plug-in Gait when it yields at
         least 3 joints, else ``"markers"`` with a :class:`kinelab.KinelabWarning`.
-        ``"plug-in-gait"``, ``"markers"``, the name of a shipped mapping
+        ``"plug-in-gait"``, ``"markers"``, ``"inferred"`` (segments, joint centres and
+        skeleton inferred from the motion: :mod:`kinelab.joint_centres.functional`;
+        experimental, never chosen by ``"auto"``), the name of a shipped mapping
         (:func:`joint_models`), a path to a JSON mapping, or a dict
         ``{"joint": ["marker", ...]}`` (or a dict with the JSON schema's keys).
     measurements : dict, optional
@@ -370,6 +372,10 @@ def _joint_centres_of(
         raise KinelabError("measurements are only used by the 'plug-in-gait' joint model")
     if isinstance(model, str) and model == MARKERS_NAME:
         return _markers_model(ds)
+    if isinstance(model, str) and model == "inferred":
+        from kinelab.joint_centres.functional import inferred_joint_centres
+
+        return inferred_joint_centres(ds)
     mapping = _load_mapping(model)
     return _apply_mapping(ds, resolve, mapping)
 

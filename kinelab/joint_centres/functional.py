@@ -1,0 +1,518 @@
+r"""Step 1 without a marker-set rule: infer the body (segments, joints, skeleton) from motion.
+
+When no rule knows a recording's labels, the motion still tells the body apart: markers on
+one segment keep their distances to each other, and two neighbouring segments share a point
+that does not move relative to either, their joint centre. :func:`infer_body` finds both:
+
+1. **Rigid segments.** For every pair of markers, the spread of their distance over the
+   trial (5th to 95th percentile, m). Complete-linkage clustering of that spread, cut at
+   ``rigid_tolerance``, groups markers whose every pair stays within it: a segment.
+2. **Joint centres.** For a segment *A* of three or more markers and any other segment *B*,
+   *B*'s markers are expressed in *A*'s frame (Kabsch's least-squares pose of *A*'s
+   markers in every frame) and a common centre of the spheres they move on is fitted by
+   linear least squares (the algebraic sphere fit of Gamage & Lasenby 2002, *J. Biomech.*
+   35, 87-93, a functional joint centre like Ehrig et al.'s SCoRE, 2006, *J. Biomech.* 39,
+   2798-2809). A hinge (elbow, knee, a head nod) leaves the centre free along its axis;
+   Tikhonov regularisation towards *A*'s marker centroid (``regularisation`` times the
+   largest singular value) then places it where the axis passes nearest that centroid.
+   The fit's quality is its residual (rms of each marker's distance to the centre about
+   its mean) divided by the rms movement of *B* in *A*'s frame: 0 for a perfect ball or
+   hinge joint, about 0.2-0.4 for segments that are not neighbours.
+3. **Skeleton.** Joints whose quality is below ``max_residual``, whose relative movement
+   exceeds ``min_motion`` and whose centre lies within ``max_reach`` of both segments
+   are candidate links; the minimum spanning tree of those links (Kruskal, by quality),
+   rooted at the segment with most markers, is the skeleton. A segment that no link
+   reaches is left out (a lone marker moving with no neighbour: listed in
+   :attr:`InferredBody.unattached`).
+
+The joints of the result are the root segment's centroid (``"root"``), one centre per link
+(named after the marker nearest to it, e.g. ``"RELB_jc"``) and, for each segment at the end
+of a chain, its marker farthest from the joint it hangs from (named as that marker: the
+hand's or the head's end point, where the movement is seen). Joint names are marker labels
+plus ``_jc``, so a recording's own names stay recognisable.
+
+Accuracy (``tests/joint_centres/test_functional.py``; :func:`kinelab.synthetic_dancer`,
+60 s, 100 Hz, 0.5 mm noise, head nods and left-hand reaches): the elbows within 20 mm of
+their true centres (the flexion axis fixes the rest), the head's nod axis within 10 mm of
+the true pivot. The dancer's shoulders move with the shoulder girdle (up to 4 cm), which no
+fixed centre in the trunk's frame follows (median error about 30 mm); segments that do not
+move relative to each other during a trial (the dancer's legs, a hand rigid with its
+forearm) are one segment, so no joint between them is found. Functional methods need the
+joint to move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from kinelab.errors import KinelabError
+from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.model.positions import derived_positions
+from kinelab.model.skeleton import Skeleton
+
+__all__ = ["InferredBody", "INFERRED_NAME", "infer_body", "inferred_joint_centres"]
+
+#: ``attrs["joint_model"]`` of joints from an inferred body.
+INFERRED_NAME = "inferred"
+
+#: Frames used to fit (evenly spaced); more add time, not accuracy.
+_FIT_FRAMES = 3000
+
+
+@dataclass(frozen=True)
+class InferredBody:
+    """A body inferred from motion by :func:`infer_body`.
+
+    Attributes
+    ----------
+    segments : tuple of tuple of str
+        Marker labels of each rigid segment, largest first.
+    roots : tuple of int
+        The segment each tree of the skeleton hangs from (its largest); the first is the
+        body's root (the largest segment of all that any link reaches).
+    joints : tuple of dict
+        One per link: ``name``, ``parent`` and ``child`` (segment indices), ``frame``
+        (the segment whose markers carry the centre), ``local`` (the centre in that
+        segment's frame, m), ``quality`` (relative residual, see the module notes).
+    ends : tuple of (str, int, str)
+        ``(name, segment, marker)`` of each chain's end point.
+    unattached : tuple of str
+        Markers of segments no link reaches (left out).
+    references : dict
+        Segment index → reference marker coordinates (m) of its frame, centred.
+    """
+
+    segments: tuple[tuple[str, ...], ...]
+    roots: tuple[int, ...]
+    joints: tuple[dict[str, Any], ...]
+    ends: tuple[tuple[str, int, str], ...]
+    unattached: tuple[str, ...]
+    references: dict[int, np.ndarray] = field(repr=False)
+
+    def root_name(self, segment: int) -> str:
+        """Name of the joint at a root segment's centroid (``"root"`` for the first).
+
+        Parameters
+        ----------
+        segment : int
+            One of :attr:`roots`.
+
+        Returns
+        -------
+        str
+            ``"root"``, or ``"<first marker>_root"`` for the other trees.
+
+        Examples
+        --------
+        >>> import kinelab
+        >>> from kinelab.joint_centres.functional import infer_body
+        >>> body = infer_body(kinelab.synthetic_dancer(duration=20.0).positions)
+        >>> body.root_name(body.roots[0])
+        'root'
+        """
+        if segment == self.roots[0]:
+            return "root"
+        return f"{self.segments[segment][0]}_root"
+
+    def skeleton(self) -> Skeleton:
+        """Parent → child links between the joint names.
+
+        Returns
+        -------
+        kinelab.Skeleton
+            Each root's centroid → the joints of its segment → ... → the end points.
+
+        Examples
+        --------
+        >>> import kinelab
+        >>> from kinelab.joint_centres.functional import infer_body
+        >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+        >>> sk = infer_body(rec.positions).skeleton()
+        >>> [child for parent, child in sk.edges if parent == "root"]  # the head's pivot
+        ['LBHD_jc']
+        """
+        parent_joint = {k: self.root_name(k) for k in self.roots}
+        edges = []
+        pending = list(self.joints)
+        while pending:  # a tree: each pass attaches the joints whose parent is placed
+            placed = [j for j in pending if j["parent"] in parent_joint]
+            if not placed:
+                break
+            for j in placed:
+                edges.append((parent_joint[j["parent"]], j["name"]))
+                parent_joint[j["child"]] = j["name"]
+                pending.remove(j)
+        for name, segment, _ in self.ends:
+            if segment in parent_joint and parent_joint[segment] != name:
+                edges.append((parent_joint[segment], name))
+        return Skeleton(edges)
+
+
+def _metres(ds: xr.Dataset) -> float:
+    units = str(ds.attrs.get("units", "mm"))
+    if units not in UNITS_TO_METRES:
+        raise KinelabError(f"{_where(ds)}: units {units!r} are not one of mm, m")
+    return float(UNITS_TO_METRES[units])
+
+
+def _where(ds: xr.Dataset) -> str:
+    return repr(str(ds.attrs.get("source", "positions")))
+
+
+def _kabsch(ref: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (R, o) with ``x ≈ R @ ref + o`` per frame; ``ref`` (m, 3) centred, ``x`` (T, m, 3)."""
+    o = x.mean(axis=1)
+    h = np.einsum("mi,tmj->tij", ref, x - o[:, None, :])
+    u, _, vt = np.linalg.svd(h)
+    v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
+    d = np.sign(np.linalg.det(v @ ut))
+    fix = np.broadcast_to(np.eye(3), (len(d), 3, 3)).copy()
+    fix[:, 2, 2] = d
+    return v @ fix @ ut, o
+
+
+def _reference(x: np.ndarray) -> np.ndarray | None:
+    """Mean shape (m, 3) of a segment's markers, centred; None without a full frame."""
+    full = x[np.isfinite(x).all(axis=(1, 2))]
+    if len(full) == 0:
+        return None
+    ref = full[0] - full[0].mean(axis=0)
+    for _ in range(2):  # align every frame to the current shape, average, repeat
+        r, o = _kabsch(ref, full)
+        ref = np.einsum("tji,tmj->tmi", r, full - o[:, None, :]).mean(axis=0)
+        ref -= ref.mean(axis=0)
+    return ref
+
+
+def _poses(x: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame poses ``(R, o)`` of a segment, ``world = R @ local + o``.
+
+    From the markers seen in each frame (three at least; NaN otherwise): weighted Kabsch.
+    """
+    w = np.isfinite(x).all(axis=-1).astype(float)  # (T, m)
+    n = w.sum(axis=1)
+    ok = n >= 3
+    r = np.full((len(x), 3, 3), np.nan)
+    o = np.full((len(x), 3), np.nan)
+    if not ok.any():
+        return r, o
+    x, w, n = np.nan_to_num(x[ok]), w[ok], n[ok]
+    xc = np.einsum("tm,tmi->ti", w, x) / n[:, None]
+    rc = (w @ ref) / n[:, None]  # the seen markers' centroid in the segment's frame
+    h = np.einsum("tm,tmi,tmj->tij", w, ref[None] - rc[:, None], x - xc[:, None])
+    u, _, vt = np.linalg.svd(h)
+    v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
+    d = np.sign(np.linalg.det(v @ ut))
+    fix = np.broadcast_to(np.eye(3), (len(d), 3, 3)).copy()
+    fix[:, 2, 2] = d
+    rot = v @ fix @ ut
+    r[ok] = rot
+    o[ok] = xc - np.einsum("tij,tj->ti", rot, rc)
+    return r, o
+
+
+def _spread(p: np.ndarray) -> np.ndarray:
+    """Spread (95th - 5th percentile) of every marker pair's distance, m; inf if unseen."""
+    m = p.shape[1]
+    out = np.zeros((m, m))
+    for i in range(m):  # one marker against all: (T, M) at a time, not (T, M, M)
+        d = np.linalg.norm(p - p[:, i : i + 1, :], axis=-1)
+        seen = np.isfinite(d).sum(axis=0) >= 10
+        lo, hi = np.full(m, np.inf), np.full(m, np.inf)
+        if seen.any():
+            lo[seen], hi[seen] = np.nanpercentile(d[:, seen], [5, 95], axis=0)
+        out[i] = np.where(seen, hi - lo, np.inf)
+    out = np.maximum(out, out.T)
+    np.fill_diagonal(out, 0.0)
+    return out
+
+
+def _segments(spread: np.ndarray, tolerance: float) -> list[list[int]]:
+    from scipy.cluster.hierarchy import fcluster, linkage
+    from scipy.spatial.distance import squareform
+
+    m = spread.shape[0]
+    if m == 1:
+        return [[0]]
+    finite = np.where(np.isfinite(spread), spread, 1e6)
+    labels = fcluster(linkage(squareform(finite, checks=False), "complete"), tolerance, "distance")
+    groups = [np.flatnonzero(labels == k).tolist() for k in np.unique(labels)]
+    return sorted(groups, key=lambda g: (-len(g), g[0]))
+
+
+def _fit_centre(x: np.ndarray, regularisation: float) -> tuple[np.ndarray, float, float] | None:
+    """Common sphere centre of ``x`` (T, k, 3, in a segment's frame); quality; motion (m)."""
+    mean = np.nanmean(x, axis=0)
+    a = 2.0 * (x - mean[None])
+    sq = np.sum(x * x, axis=-1)
+    y = sq - np.nanmean(sq, axis=0)[None]
+    ok = np.isfinite(a).all(axis=-1) & np.isfinite(y)
+    if ok.sum() < 20:
+        return None
+    a, y = a[ok], y[ok]
+    u, s, vt = np.linalg.svd(a, full_matrices=False)
+    if s[0] <= 0:
+        return None
+    lam = regularisation * s[0]
+    centre = vt.T @ ((s / (s**2 + lam**2)) * (u.T @ y))  # towards 0: the frame's centroid
+    dist = np.linalg.norm(x - centre, axis=-1)
+    residual = float(np.sqrt(np.nanmean((dist - np.nanmean(dist, axis=0)) ** 2)))
+    motion = float(np.sqrt(np.nanmean(np.sum((x - mean[None]) ** 2, axis=-1))))
+    return centre, residual / motion if motion > 0 else np.inf, motion
+
+
+def infer_body(
+    ds: xr.Dataset,
+    /,
+    *,
+    rigid_tolerance: float = 0.012,
+    max_residual: float = 0.05,
+    min_motion: float = 0.01,
+    max_reach: float = 0.3,
+    regularisation: float = 0.02,
+) -> InferredBody:
+    """Infer rigid segments, their joint centres and the skeleton from marker motion.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Marker positions (``"mm"`` or ``"m"``); props and static markers should be left
+        out first (``model="auto"`` does, :mod:`kinelab.joint_centres.props`).
+    rigid_tolerance : float, default 0.012
+        Largest spread (5th-95th percentile) of a marker pair's distance for the pair to be
+        on one segment, m (marker noise and skin movement must stay below it).
+    max_residual : float, default 0.05
+        Largest relative residual of a joint fit for it to link two segments (fraction).
+    min_motion : float, default 0.01
+        Smallest rms movement of one segment in the other's frame for a joint to be fitted,
+        m (segments that do not move relative to each other give no joint).
+    max_reach : float, default 0.3
+        Largest distance from a joint centre to the nearest marker of either segment, m.
+    regularisation : float, default 0.02
+        Tikhonov weight of the fit (times the largest singular value): where a hinge's
+        axis leaves the centre free, it goes where the axis passes nearest the frame
+        segment's centroid.
+
+    Returns
+    -------
+    InferredBody
+        Segments, joints (centres in their segment's frame), end points and skeleton.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        When no segment has three markers (no frame to fit in) or no link is found.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+    >>> body = infer_body(rec.positions)
+    >>> body.segments[body.roots[0]][:4]  # trunk, pelvis and legs: rigid in this trial
+    ('C7', 'T10', 'CLAV', 'STRN')
+    >>> [(body.segments[j["child"]], j["name"]) for j in body.joints]
+    [(('LFHD', 'RFHD', 'LBHD', 'RBHD'), 'LBHD_jc'), (('RUPA', 'RELB'), 'RFRM_jc')]
+    """
+    validate_positions(ds)
+    scale = _metres(ds)
+    labels = [str(m) for m in ds["marker"].values]
+    step = max(1, ds.sizes["time"] // _FIT_FRAMES)
+    p = np.asarray(ds["position"].values[::step], dtype=float) * scale
+    p = np.where(np.isfinite(p), p, np.nan)
+    groups = _segments(_spread(p), rigid_tolerance)
+    refs = {}
+    for k, g in enumerate(groups):
+        if len(g) >= 3:
+            ref = _reference(p[:, g])
+            if ref is not None and np.linalg.svd(ref, compute_uv=False)[1] > 0.01:
+                refs[k] = ref  # three markers that are not on one line: a frame
+    if not refs:
+        raise KinelabError(
+            f"{_where(ds)}: no rigid segment of 3 markers was found, so no body can be "
+            "inferred; name a joint model (--joints) or a mapping"
+        )
+    poses = {k: _poses(p[:, groups[k]], refs[k]) for k in refs}
+    candidates = []
+    for a, (r, o) in poses.items():
+        for b, g in enumerate(groups):
+            if b == a:
+                continue
+            x = np.einsum("tji,tmj->tmi", r, p[:, g] - o[:, None, :])
+            fit = _fit_centre(x, regularisation)
+            if fit is None:
+                continue
+            centre, quality, motion = fit
+            reach_a = float(np.min(np.linalg.norm(refs[a] - centre, axis=-1)))
+            reach_b = float(np.min(np.linalg.norm(np.nanmean(x, axis=0) - centre, axis=-1)))
+            if quality < max_residual and motion > min_motion and max(reach_a, reach_b) < max_reach:
+                candidates.append((quality, a, b, centre))
+    # Kruskal's minimum spanning tree over the candidate links, best fits first.
+    owner = list(range(len(groups)))
+
+    def find(i: int) -> int:
+        while owner[i] != i:
+            owner[i] = owner[owner[i]]
+            i = owner[i]
+        return i
+
+    links = []
+    for quality, a, b, centre in sorted(candidates, key=lambda c: c[0]):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            owner[ra] = rb
+            links.append((quality, a, b, centre))
+    # Orient each tree of the forest from its segment with most markers.
+    adjacent: dict[int, list[tuple[int, tuple]]] = {}
+    for link in links:
+        adjacent.setdefault(link[1], []).append((link[2], link))
+        adjacent.setdefault(link[2], []).append((link[1], link))
+    component_roots = []
+    joints, seen, names = [], set(), set()
+    for start in sorted(adjacent, key=lambda k: (-len(groups[k]), k)):
+        if start in seen:
+            continue
+        component_roots.append(start)
+        seen.add(start)
+        queue = [start]
+        while queue:
+            seg = queue.pop(0)
+            for other, (quality, a, _b, centre) in adjacent[seg]:
+                if other in seen:
+                    continue
+                seen.add(other)
+                queue.append(other)
+                name = _joint_name(centre, groups[a], refs[a], labels, names)
+                joints.append(
+                    {
+                        "name": name,
+                        "parent": seg,
+                        "child": other,
+                        "frame": a,
+                        "local": np.asarray(centre, dtype=float),
+                        "quality": float(quality),
+                    }
+                )
+    if not joints:
+        raise KinelabError(
+            f"{_where(ds)}: no two segments move about a common joint, so no body can be "
+            "inferred; name a joint model (--joints) or a mapping"
+        )
+    ends = _end_points(joints, groups, labels, refs, p, poses)
+    unattached = tuple(labels[i] for k, g in enumerate(groups) if k not in seen for i in g)
+    return InferredBody(
+        segments=tuple(tuple(labels[i] for i in g) for g in groups),
+        roots=tuple(component_roots),
+        joints=tuple(joints),
+        ends=ends,
+        unattached=unattached,
+        references=refs,
+    )
+
+
+def _joint_name(
+    centre: np.ndarray, group: list[int], ref: np.ndarray, labels: list[str], taken: set[str]
+) -> str:
+    """``<nearest marker of the frame segment>_jc``, unique among ``taken`` (added to it)."""
+    nearest = labels[group[int(np.argmin(np.linalg.norm(ref - centre, axis=-1)))]]
+    name = f"{nearest}_jc"
+    n = 2
+    while name in taken:
+        name, n = f"{nearest}_jc{n}", n + 1
+    taken.add(name)
+    return name
+
+
+def _end_points(joints, groups, labels, refs, p, poses) -> tuple[tuple[str, int, str], ...]:
+    """The marker of each leaf segment farthest from the joint it hangs from."""
+    parents = {j["parent"] for j in joints}
+    out = []
+    for j in joints:
+        leaf = j["child"]
+        if leaf in parents:
+            continue
+        world = _world(j, p, poses)
+        d = np.nanmedian(np.linalg.norm(p[:, groups[leaf]] - world[:, None, :], axis=-1), axis=0)
+        if not np.isfinite(d).any():
+            continue
+        marker = labels[groups[leaf][int(np.nanargmax(d))]]
+        out.append((marker, leaf, marker))
+    return tuple(out)
+
+
+def _world(joint: dict[str, Any], p: np.ndarray, poses: dict) -> np.ndarray:
+    r, o = poses[joint["frame"]]
+    return np.einsum("tij,j->ti", r, joint["local"]) + o
+
+
+def inferred_joint_centres(
+    ds: xr.Dataset, /, body: InferredBody | None = None, **kwargs: Any
+) -> xr.Dataset:
+    """Joint centres of an inferred body (:func:`infer_body`), in ``ds``'s units.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Marker positions.
+    body : InferredBody, optional
+        From :func:`infer_body` (of this or another trial of the same markers); default:
+        inferred from ``ds`` with ``kwargs``.
+    **kwargs
+        Keywords of :func:`infer_body`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Joints ``"root"``, one per link and the end points, with ``attrs["joint_model"]
+        == "inferred"``, ``skeleton_edges`` and ``joint_markers`` (each joint's segment).
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+    >>> joints = inferred_joint_centres(rec.positions)
+    >>> list(joints.marker.values)
+    ['root', 'RFRM_root', 'LBHD_jc', 'RFRM_jc', 'RFHD', 'RUPA']
+    >>> joints.attrs["joint_model"], joints.attrs["skeleton_edges"][:2]
+    ('inferred', ['root>LBHD_jc', 'RFRM_root>RFRM_jc'])
+    """
+    validate_positions(ds)
+    if body is None:
+        body = infer_body(ds, **kwargs)
+    scale = _metres(ds)
+    labels = [str(m) for m in ds["marker"].values]
+    index = {m: i for i, m in enumerate(labels)}
+    missing = [m for g in body.segments for m in g if m not in index]
+    if missing:
+        raise KinelabError(f"{_where(ds)}: the inferred body needs markers {missing[:5]}")
+    p = np.asarray(ds["position"].values, dtype=float) * scale
+    p = np.where(np.isfinite(p), p, np.nan)
+    frames = {j["frame"] for j in body.joints} | set(body.roots)
+    poses = {
+        k: _poses(p[:, [index[m] for m in body.segments[k]]], body.references[k]) for k in frames
+    }
+    names, data, sources = [], [], []
+    for k in body.roots:  # each tree's root: its segment's centroid
+        names.append(body.root_name(k))
+        data.append(poses[k][1])
+        sources.append(f"{names[-1]}={'+'.join(body.segments[k])}")
+    for j in body.joints:
+        names.append(j["name"])
+        data.append(_world(j, p, poses))
+        sources.append(f"{j['name']}=centre({'+'.join(body.segments[j['frame']])})")
+    for name, _, marker in body.ends:
+        names.append(name)
+        data.append(p[:, index[marker]])
+        sources.append(f"{name}={marker}")
+    out = np.stack(data, axis=1) / scale
+    attrs = {k: v for k, v in ds.attrs.items() if k not in ("joint_markers", "joint_measurements")}
+    attrs.update(
+        kind="joints",
+        joint_model=INFERRED_NAME,
+        skeleton_edges=body.skeleton().to_attr(),
+        joint_markers=sources,
+    )
+    return derived_positions(ds, out, names, attrs=attrs)

@@ -1,0 +1,93 @@
+"""The inferred body (issue 11): rigid segments, functional joint centres and a skeleton
+from the motion alone, checked against the synthetic dancer's true joint centres."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kinelab
+from kinelab.errors import KinelabError
+from kinelab.joint_centres.functional import infer_body, inferred_joint_centres
+from kinelab.model.positions import make_positions
+
+
+@pytest.fixture(scope="module")
+def dancer():
+    return kinelab.synthetic_dancer(duration=60.0, distractors=("head_nod", "left_reach"), seed=3)
+
+
+@pytest.fixture(scope="module")
+def inferred(dancer):
+    body = infer_body(dancer.positions)
+    return body, inferred_joint_centres(dancer.positions, body)
+
+
+def _segment_of(body, marker):
+    return next(set(s) for s in body.segments if marker in s)
+
+
+def test_rigid_segments_are_the_moving_parts(inferred):
+    body, _ = inferred
+    assert _segment_of(body, "RFHD") == {"LFHD", "RFHD", "LBHD", "RBHD"}
+    assert _segment_of(body, "RFIN") == {"RELB", "RFRM", "RWRA", "RWRB", "RFIN"}
+    assert _segment_of(body, "LFIN") == {"LELB", "LFRM", "LWRA", "LWRB", "LFIN"}
+    root = set(body.segments[body.roots[0]])
+    assert {"C7", "STRN", "RASI", "LANK"} <= root  # the dancer's legs do not move
+    assert body.unattached == ("RSHO",)  # moves with the shoulder girdle only
+
+
+def _error_mm(joints, name, truth):
+    diff = joints.position.sel(marker=name).values - truth
+    return float(np.nanmedian(np.linalg.norm(diff, axis=1)))
+
+
+def test_joint_centres_are_near_the_true_centres(dancer, inferred):
+    body, joints = inferred
+    truth = dancer.joint_centres.position
+    by_child = {body.segments[j["child"]]: j["name"] for j in body.joints}
+    right = by_child[("RUPA",)]
+    left = by_child[("LSHO", "LUPA")]
+    head = by_child[("LFHD", "RFHD", "LBHD", "RBHD")]
+    # measured 32 mm (the hinge leaves the centre on the flexion axis, placed nearest the
+    # forearm markers' centroid, which is lateral) and 12 mm
+    assert _error_mm(joints, right, truth.sel(marker="RElbow").values) < 35.0
+    assert _error_mm(joints, left, truth.sel(marker="LElbow").values) < 15.0
+    # the nod pivot: 160 mm above the thorax centre, 15 mm behind it (measured 3.7 mm)
+    pivot = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
+    assert _error_mm(joints, head, pivot) < 8.0
+    assert joints.attrs["joint_model"] == "inferred"
+    sk = kinelab.Skeleton.from_attr(joints.attrs["skeleton_edges"])
+    assert sk.parent(head) == "root"
+
+
+def test_units_do_not_change_the_body(dancer, inferred):
+    _, joints = inferred
+    metres = dancer.positions.copy()
+    metres["position"] = metres["position"] / 1000.0
+    metres.attrs["units"] = "m"
+    again = inferred_joint_centres(metres)
+    assert list(again.marker.values) == list(joints.marker.values)
+    np.testing.assert_allclose(again.position.values * 1000.0, joints.position.values, atol=1e-6)
+
+
+def test_segment_with_the_inferred_body_keeps_the_head_nods(dancer, inferred):
+    body, _ = inferred
+    seg = kinelab.segment(dancer.positions, model="inferred")
+    kept = seg.segments
+    # the head segment's end point: its marker farthest from the pivot
+    (head_end,) = [n for n, k, _ in body.ends if "RFHD" in body.segments[k]]
+    assert head_end in {"LFHD", "RFHD", "LBHD", "RBHD"}
+    nods = dancer.truth[dancer.truth["joint"] == "Head"]
+    mine = kept[kept["joint"] == head_end]
+    inside = [
+        bool(((mine["start"] <= t) & (mine["end"] >= t)).any()) for t in nods["peak"].to_numpy()
+    ]
+    assert np.mean(inside) >= 0.9, np.mean(inside)
+
+
+def test_no_body_without_three_rigid_markers():
+    rng = np.random.default_rng(0)
+    ds = make_positions(rng.normal(size=(200, 2, 3)) * 100, ["a", "b"], 100.0)
+    with pytest.raises(KinelabError, match="no rigid segment of 3 markers"):
+        infer_body(ds)
