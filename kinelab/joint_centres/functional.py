@@ -370,8 +370,10 @@ def infer_body(
     for link in links:
         adjacent.setdefault(link[1], []).append((link[2], link))
         adjacent.setdefault(link[2], []).append((link[1], link))
-    component_roots = []
-    joints, seen, names = [], set(), set()
+    component_roots: list[int] = []
+    joints: list[dict[str, Any]] = []
+    seen: set[int] = set()
+    names: set[str] = set()
     for start in sorted(adjacent, key=lambda k: (-len(groups[k]), k)):
         if start in seen:
             continue
