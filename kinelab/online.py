@@ -103,6 +103,7 @@ def fit_minimum_jerk(
     sos: np.ndarray | None,
     onset_range: tuple[float, float],
     duration_range: tuple[float, float] = (0.1, 4.0),
+    refine: bool = True,
 ) -> tuple[float, float, float, float]:
     """Least-squares fit of a (causally filtered) minimum-jerk speed bell to samples.
 
@@ -122,6 +123,9 @@ def fit_minimum_jerk(
         Earliest and latest possible onset, s; ``times[0]`` must not be after the earliest.
     duration_range : (float, float), default (0.1, 4.0)
         Shortest and longest duration, s.
+    refine : bool, default True
+        Refine the first grid's best cell (False: the onset to a sample, the duration to
+        a step of the first grid — about half the cost).
 
     Returns
     -------
@@ -156,21 +160,48 @@ def fit_minimum_jerk(
     """
     t = np.asarray(times, dtype=np.float64)
     s = np.asarray(speed, dtype=np.float64)
-    lo, hi = float(onset_range[0]), float(onset_range[1])
+    coarse = _coarse_fit(t, s, rate, sos, onset_range, duration_range)
+    if not refine:
+        return coarse
+    return _refine_fit(t, s, rate, sos, onset_range, duration_range, coarse)
+
+
+def _coarse_fit(
+    t: np.ndarray,
+    s: np.ndarray,
+    rate: float,
+    sos: np.ndarray | None,
+    onset_range: tuple[float, float],
+    duration_range: tuple[float, float],
+) -> tuple[float, float, float, float]:
+    """Stage 1: every sample time in the onset range, 24 log-spaced durations."""
+    lo, hi = sorted((float(onset_range[0]), float(onset_range[1])))
     dlo, dhi = float(duration_range[0]), float(duration_range[1])
-    if hi < lo:
-        lo, hi = hi, lo
-    dt = 1.0 / float(rate)
-    # stage 1: every sample time in [lo, hi] as the onset (one filtered profile per duration)
     n = t.size
     i_lo = min(max(math.ceil((lo - t[0]) * rate - 1e-9), 0), n - 1)
     i_hi = min(max(math.floor((hi - t[0]) * rate + 1e-9), i_lo), n - 1)
     ds = dlo * (dhi / dlo) ** _UNIT[_DURATIONS]
-    t0, d = _fit_shifts(t, s, rate, sos, i_lo, i_hi, ds)[:2]
-    # stage 2: a 9 x 9 grid around the best cell, two samples either way (the onset and
-    # the duration trade off along a diagonal valley)
-    lo, hi = max(t0 - 2.0 * dt, float(onset_range[0])), t0 + 2.0 * dt
-    ratio = (dhi / dlo) ** (1.0 / (_DURATIONS - 1))
+    return _fit_shifts(t, s, rate, sos, i_lo, i_hi, ds)
+
+
+def _refine_fit(
+    t: np.ndarray,
+    s: np.ndarray,
+    rate: float,
+    sos: np.ndarray | None,
+    onset_range: tuple[float, float],
+    duration_range: tuple[float, float],
+    coarse: tuple[float, float, float, float],
+) -> tuple[float, float, float, float]:
+    """Stage 2: a 9 x 9 grid around the coarse cell.
+
+    Onsets two samples either way (the onset and the duration trade off along a diagonal
+    valley), durations one step of the first grid either way.
+    """
+    t0, d = coarse[0], coarse[1]
+    dt = 1.0 / float(rate)
+    lo, hi = max(t0 - 2.0 * dt, min(onset_range)), t0 + 2.0 * dt
+    ratio = (float(duration_range[1]) / float(duration_range[0])) ** (1.0 / (_DURATIONS - 1))
     t0s = lo + (hi - lo) * _UNIT[_REFINE]
     ds = (d / ratio) * ratio ** (2.0 * _UNIT[_REFINE])
     return _fit_grid(t, s, rate, sos, t0s, ds)
@@ -643,15 +674,37 @@ class OnlineSegmenter:
             )
         if np.isinf(x).any():
             raise KinelabError("frames hold ±inf values (use NaN for a missing marker)")
-        events: list[dict[str, Any]] = []
         if not x.shape[0]:
-            return events
-        p = self._joint_frames(x)
+            return []
+        return self._feed(self._joint_frames(x))
+
+    def _feed(self, p: np.ndarray) -> list[dict[str, Any]]:
+        """Push joint positions (n, J, 3 metres); the events they make known."""
+        events: list[dict[str, Any]] = []
         step = max(1, self._H // 4)  # the ring must still hold a block's past when it is read
-        for k in range(0, x.shape[0], step):
+        for k in range(0, p.shape[0], step):
             self._push(p[k : k + step], events)
         self._update_attention(events)
         return events
+
+    def _recording_joints(self, x: np.ndarray, chunk: int) -> np.ndarray:
+        """The joint positions :meth:`push` would compute for ``x`` pushed ``chunk`` at a time.
+
+        While the trial constants are measured they depend on the chunks (each chunk
+        calibrates, then is computed); once they are fixed, every frame's joints depend on
+        that frame alone, so the rest is computed in a few large blocks.
+        """
+        plan = self._model
+        if plan is None:
+            return x * self._factor
+        out = np.empty((x.shape[0], len(self.joints), 3))
+        k = 0
+        while k < x.shape[0] and plan.calibrating:
+            out[k : k + chunk] = self._joint_frames(x[k : k + chunk])
+            k += chunk
+        for b in range(k, x.shape[0], 4096):
+            out[b : b + 4096] = self._joint_frames(x[b : b + 4096])
+        return out
 
     def _push(self, p: np.ndarray, events: list[dict[str, Any]]) -> None:
         n = p.shape[0]
@@ -974,21 +1027,26 @@ class OnlineSegmenter:
         if b < a:
             return
         seg = s[a : b + 1]
-        if not seg.size or not np.isfinite(seg).any():
-            return
+        finite = np.isfinite(seg)
+        if not finite.all():  # warm-up samples (NaN): never a maximum or a minimum
+            if not finite.any():
+                return
+            high, low = np.where(finite, seg, -np.inf), np.where(finite, seg, np.inf)
+        else:
+            high = low = seg
         if bell.phase == _RISE:
-            k = int(np.nanargmax(seg))
+            k = int(np.argmax(high))
             if seg[k] > bell.max_s:
                 bell.max_s, bell.max_n, bell.max_t = float(seg[k]), n0 + a + k, float(t[a + k])
                 bell.max_cum = float(c[a + k])
         else:
-            k = int(np.nanargmin(seg))
+            k = int(np.argmin(low))
             if seg[k] < bell.min_s and bell.child is None:
                 bell.min_s, bell.min_n, bell.min_t = float(seg[k]), n0 + a + k, float(t[a + k])
                 bell.min_cum = float(c[a + k])
             if bell.child is not None:
                 ch = bell.child
-                k = int(np.nanargmax(seg))
+                k = int(np.argmax(high))
                 if seg[k] > ch.max_s:
                     ch.max_s, ch.max_n, ch.max_t = float(seg[k]), n0 + a + k, float(t[a + k])
                     ch.max_cum = float(c[a + k])
@@ -1005,7 +1063,10 @@ class OnlineSegmenter:
             self._hist_p[idx, j],
         )
 
-    def _fit(self, j: int, bell: _Bell, n_now: int) -> tuple[float, float, float, float] | None:
+    def _fit_inputs(
+        self, j: int, bell: _Bell, n_now: int
+    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float], tuple[float, float]] | None:
+        """The samples, onset range and duration range the fit of ``bell`` sees now."""
         lead = int(round(_LEAD * self.rate))
         t, s, _, _ = self._window(j, bell.start_n - lead, n_now)
         ok = np.isfinite(s)
@@ -1018,17 +1079,29 @@ class OnlineSegmenter:
         if lo > t_latest:
             lo = t_latest
         span = max(float(bell.max_t) - lo, 4 * self._dt)
-        try:
-            return fit_minimum_jerk(
-                t,
-                s,
-                rate=self.rate,
-                sos=self._sos,
-                onset_range=(lo, t_latest),
-                duration_range=(max(2 * self._dt, 0.5 * span), max(4.0 * span, 0.2)),
-            )
-        except (ValueError, FloatingPointError):  # pragma: no cover - defensive
+        return t, s, (lo, t_latest), (max(2 * self._dt, 0.5 * span), max(4.0 * span, 0.2))
+
+    def _fit(
+        self,
+        j: int,
+        bell: _Bell,
+        n_now: int,
+        refine: bool = True,
+    ) -> tuple[float, float, float, float] | None:
+        """The minimum-jerk fit of ``bell`` now (:func:`fit_minimum_jerk`)."""
+        inputs = self._fit_inputs(j, bell, n_now)
+        if inputs is None:
             return None
+        t, s, onsets, durations = inputs
+        return fit_minimum_jerk(
+            t,
+            s,
+            rate=self.rate,
+            sos=self._sos,
+            onset_range=onsets,
+            duration_range=durations,
+            refine=refine,
+        )
 
     # ------------------------------------------------------------------ emitting
     def _start(
@@ -1048,7 +1121,8 @@ class OnlineSegmenter:
         else:
             crossing = bell.start_t - self.delay
             time = crossing
-            fit = self._fit(j, bell, n_now) if self.placement == "onset" else None
+            # the onset to a sample is enough here: the coarse stage of the fit
+            fit = self._fit(j, bell, n_now, refine=False) if self.placement == "onset" else None
             if fit is not None and np.isfinite(fit[0]):
                 time = min(crossing, max(fit[0], crossing - _LEAD))
         time = max(time, float(self._last_end[j]))
@@ -1279,10 +1353,11 @@ def stream_dataset(
     seg = OnlineSegmenter.for_dataset(ds, **settings)
     if chunk is None:
         chunk = max(1, int(round(DEFAULTS.replay_chunk * seg.rate)))
-    x = np.asarray(ds["position"].values)
+    chunk = int(chunk)
+    joints = seg._recording_joints(np.asarray(ds["position"].values, dtype=np.float64), chunk)
     events: list[dict[str, Any]] = []
-    for k in range(0, x.shape[0], int(chunk)):
-        events += seg.push(x[k : k + int(chunk)])
+    for k in range(0, joints.shape[0], chunk):  # as seg.push(frames[k : k + chunk])
+        events += seg._feed(joints[k : k + chunk])
     events += seg.close()
     return seg, events
 

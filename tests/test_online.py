@@ -180,6 +180,20 @@ def test_plug_in_gait_markers_stream(tmp_path):
     assert of(events, "start", "RHand") and of(events, "peak", "RHand")
 
 
+def test_replaying_a_file_gives_the_events_of_pushing_its_frames():
+    """stream_dataset computes the joints in large blocks once the constants are fixed."""
+    from kinelab.synthetic.dancer import synthetic_dancer
+
+    ds = synthetic_dancer(duration=12.0, rate=50.0, seed=4).positions
+    seg, replayed = stream_dataset(ds, chunk=25, calibration=3.0)
+    assert seg.joint_model == "plug-in-gait" and seg.params["calibration"] == 3.0
+    live = OnlineSegmenter.for_dataset(ds, calibration=3.0)
+    x = ds["position"].values
+    pushed = [e for k in range(0, x.shape[0], 25) for e in live.push(x[k : k + 25])]
+    pushed += live.close()
+    assert len(replayed) > 20 and replayed == pushed
+
+
 @pytest.mark.skipif(not SHARED_DATA.is_dir(), reason="../shared/data is absent")
 def test_real_labelled_reaches():
     with warnings.catch_warnings():
