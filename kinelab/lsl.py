@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "LOOPBACK_CONFIG",
@@ -201,7 +202,13 @@ def _labels_of(info: Any) -> list[str]:
 
 
 def publish_recording(
-    ds: Any, name: str, /, *, speed: float = 1.0, loop: bool = False, out: Any = None
+    ds: Any,
+    name: str,
+    /,
+    *,
+    speed: float = DEFAULTS.publish_speed,
+    loop: bool = False,
+    out: Any = None,
 ) -> int:
     """Publish a recording as a live LSL marker stream (``kinelab replay``).
 
@@ -275,7 +282,7 @@ def segment_stream(
     *,
     settings: dict[str, Any] | None = None,
     duration: float | None = None,
-    timeout: float = 10.0,
+    timeout: float = DEFAULTS.stream_timeout,
     out: Any = None,
 ) -> int:
     """Segment a live LSL marker stream; publish and print the events (``kinelab stream``).

@@ -491,7 +491,7 @@ class OnlineSegmenter:
         rule: str = PAPER.rule,
         min_overlap: float | None = None,
         placement: str = DEFAULTS.placement,
-        history: float = 4.0,
+        history: float = DEFAULTS.online_history,
         t0: float = 0.0,
         kind: str | None = None,
         calibration: float = DEFAULTS.online_calibration,

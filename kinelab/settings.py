@@ -66,6 +66,30 @@ class Settings:
         Rule ``"lineage"`` of step 5: how much farther (fraction) an ancestor joint must
         travel than its descendant to take a movement from it (a near tie goes to the
         joint nearer the end of the limb).
+    max_links : int
+        Rule ``"chain"`` of step 5: the most skeleton links between two joints it compares.
+    fit_cutoff : float
+        :func:`kinelab.decompose` (submovements): low-pass cut-off of the fitted velocity, Hz.
+    fit_rate : float
+        :func:`kinelab.decompose`: rate the velocity is fitted at, Hz.
+    fit_durations : (float, float)
+        :func:`kinelab.decompose`: shortest and longest submovement, s.
+    fit_max_bells : int
+        :func:`kinelab.decompose`: bells per fitted chunk.
+    fit_max_extra : int
+        :func:`kinelab.decompose`: most submovements added per chunk beyond one per bell.
+    fit_starts : int
+        :func:`kinelab.decompose`: starts of the first fit of a chunk.
+    fit_penalty : float
+        :func:`kinelab.decompose`: multiplier of the BIC penalty.
+    fit_floor : float
+        :func:`kinelab.decompose`: relative model-error floor (fraction of the velocity's RMS).
+    fit_min_amplitude : float
+        :func:`kinelab.decompose`: submovements travelling less are dropped, m.
+    fit_refits : int
+        :func:`kinelab.decompose`: refits per chunk for the confidence.
+    fit_tau : float
+        :func:`kinelab.decompose`: onset spread at which the confidence is exp(-1/2), s.
     joints_per_chunk : int
         Joints per task of the dask-backed steps 1-2.
     workers : int
@@ -82,6 +106,20 @@ class Settings:
         0.25 = slow motion).
     speed_bells_joints : int
         Most joints drawn in ``speed_bells.png`` (``--figures``): beyond, the busiest.
+    view : str
+        Camera of the pose figure, the animations, the viewer and the player (``"front"``:
+        facing the body, inferred from its left/right joint pairs; ``kinelab animate --view``).
+    trail : float
+        Trail drawn behind an active joint in the animations, the viewer and the player, s.
+    animation_fps : float
+        Frames per second of :func:`kinelab.animate` (its playback rate).
+    online_history : float
+        Speed history the online segmenter keeps per joint, s.
+    stream_timeout : float
+        ``kinelab stream --lsl``: wait this long for the stream to appear, and stop after
+        this long without data, s.
+    publish_speed : float
+        ``kinelab replay``: playback speed of the published recording (1 = real time).
     online_calibration : float
         The online segmenter measures Plug-in Gait's trial constants (pelvis width and
         depth, elbow axes) over the first this many seconds of valid frames, then keeps
@@ -117,12 +155,30 @@ class Settings:
     prune_rule: str = "paper"
     min_overlap: float = 0.5
     distal_margin: float = 0.25
+    max_links: int = 1
+    fit_cutoff: float = 10.0
+    fit_rate: float = 40.0
+    fit_durations: tuple[float, float] = (0.1, 2.0)
+    fit_max_bells: int = 4
+    fit_max_extra: int = 3
+    fit_starts: int = 2
+    fit_penalty: float = 1.5
+    fit_floor: float = 0.02
+    fit_min_amplitude: float = 0.005
+    fit_refits: int = 3
+    fit_tau: float = 0.04
     joints_per_chunk: int = 4
     workers: int = 2
     prop_static_range: float = 5.0
     prop_rigid_std: float = 15.0
     playback_speed: float = 1.0
     speed_bells_joints: int = 8
+    view: str = "front"
+    trail: float = 0.3
+    animation_fps: float = 25.0
+    online_history: float = 4.0
+    stream_timeout: float = 10.0
+    publish_speed: float = 1.0
     online_calibration: float = 10.0
     replay_chunk: float = 1.0
 
@@ -137,7 +193,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['cutoff', 'distal_margin', 'edges']
+        ['animation_fps', 'cutoff', 'distal_margin']
         """
         return asdict(self)
 

@@ -8,6 +8,7 @@ from typing import Any
 
 from kinelab.cli.segment import add_segment_options, segment_options, show_progress
 from kinelab.errors import OutputError
+from kinelab.settings import DEFAULTS
 
 __all__ = ["register"]
 
@@ -48,7 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=".gif/.mp4: playback speed (default 1 = real time; 0.25 = four times slower)",
     )
     p.add_argument(
-        "--view", default="front", help="front, back, side, left, top, or AZIMUTH,ELEVATION"
+        "--view",
+        default=DEFAULTS.view,
+        help="front, back, side, left, top, or AZIMUTH,ELEVATION (default %(default)s)",
     )
     p.add_argument("--start", type=float, help="first time shown, s")
     p.add_argument("--stop", type=float, help="last time shown, s")

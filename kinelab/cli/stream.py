@@ -68,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--timeout",
         type=float,
-        default=10.0,
+        default=DEFAULTS.stream_timeout,
         metavar="S",
         help="--lsl: give up when no stream is found / no data comes for this long (s)",
     )
@@ -85,7 +85,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     r.add_argument("input", help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc)")
     r.add_argument("--lsl", required=True, metavar="NAME", help="name of the stream to publish")
-    r.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    r.add_argument(
+        "--speed",
+        type=float,
+        default=DEFAULTS.publish_speed,
+        help="playback speed (1 = real time)",
+    )
     r.add_argument("--loop", action="store_true", help="start again at the end")
     r.add_argument("--format", help="force a reader (see `kinelab formats`)")
     r.set_defaults(func=_cmd_replay)

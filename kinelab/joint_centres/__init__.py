@@ -57,6 +57,7 @@ from kinelab.errors import (
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
 from kinelab.model.positions import derived_positions
 from kinelab.model.skeleton import Skeleton, bridge_edges
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "joint_centres",
@@ -179,7 +180,7 @@ def joint_centres(
     ds: xr.Dataset,
     /,
     *,
-    model: str | os.PathLike[str] | Mapping[str, Any] = "auto",
+    model: str | os.PathLike[str] | Mapping[str, Any] = DEFAULTS.model,
     measurements: Mapping[str, float] | None = None,
 ) -> xr.Dataset:
     """Compute joint centres (and the head centre) from marker positions.
@@ -324,7 +325,7 @@ def joint_centres(
 def joint_centres_unchecked(
     ds: xr.Dataset,
     *,
-    model: str | os.PathLike[str] | Mapping[str, Any] = "auto",
+    model: str | os.PathLike[str] | Mapping[str, Any] = DEFAULTS.model,
     measurements: Mapping[str, float] | None = None,
 ) -> xr.Dataset:
     """:func:`joint_centres` of a dataset already validated (no second validation pass).
@@ -349,7 +350,7 @@ def joint_centres_unchecked(
 def _joint_centres_of(
     ds: xr.Dataset,
     *,
-    model: Any = "auto",
+    model: Any = DEFAULTS.model,
     measurements: Mapping[str, float] | None = None,
 ) -> xr.Dataset:
     """:func:`joint_centres_unchecked` without the props detection."""

@@ -48,6 +48,7 @@ from kinelab.joint_centres import (
     label_resolver,
 )
 from kinelab.model.contracts import UNITS_TO_METRES
+from kinelab.settings import DEFAULTS
 
 __all__ = ["JointPlan", "joint_plan"]
 
@@ -406,7 +407,7 @@ def joint_plan(
     markers: Sequence[str],
     /,
     *,
-    model: str | os.PathLike[str] | Mapping[str, Any] = "auto",
+    model: str | os.PathLike[str] | Mapping[str, Any] = DEFAULTS.model,
     units: str = "mm",
     measurements: Mapping[str, float] | None = None,
     attrs: Mapping[str, Any] | None = None,

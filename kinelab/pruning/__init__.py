@@ -676,7 +676,7 @@ def chain_rule(
     /,
     *,
     skeleton: Skeleton | None = None,
-    max_links: int = 1,
+    max_links: int = DEFAULTS.max_links,
     min_overlap: float = DEFAULT_MIN_OVERLAP,
 ) -> pd.DataFrame:
     """The paper's test, only between joints close in the kinematic chain.

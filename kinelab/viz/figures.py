@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 from kinelab.speed import valid_runs
 from kinelab.viz.scene import (
     DEFAULT_VIEW,
@@ -712,7 +713,7 @@ def plot_pose(
     *,
     ax: Any = None,
     markers: Iterable[str] | str | None = None,
-    view: str | Sequence[float] = "front",
+    view: str | Sequence[float] = DEFAULTS.view,
     labels: bool = True,
     style: str = "axes",
     title: str | bool | None = True,

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 
 __all__ = [
     "POSITION_STEP",
@@ -326,8 +327,8 @@ def viewer_payload(
     *,
     start: float | None = None,
     stop: float | None = None,
-    view: str | Sequence[float] = "front",
-    trail: float = 0.3,
+    view: str | Sequence[float] = DEFAULTS.view,
+    trail: float = DEFAULTS.trail,
     follow: bool | None = None,
     props: Iterable[str] | None = None,
     autoplay: bool = False,
