@@ -101,6 +101,19 @@ class Settings:
     prop_rigid_std : float
         Step 1: a marker whose distance to every body marker varies more than this
         (standard deviation over the trial) moves with no body segment: a prop, mm.
+    body_rigid_tolerance : float
+        Step 1 (``model="inferred"``, :func:`kinelab.joint_centres.functional.infer_body`):
+        largest distance spread of a marker pair on one segment, m.
+    body_max_residual : float
+        Step 1 (``"inferred"``): largest relative residual of a joint fit (fraction).
+    body_min_motion : float
+        Step 1 (``"inferred"``): smallest movement of one segment in the other's frame for
+        a joint to be fitted, m.
+    body_max_reach : float
+        Step 1 (``"inferred"``): largest distance from a joint centre to a marker, m.
+    body_regularisation : float
+        Step 1 (``"inferred"``): Tikhonov weight of the joint fit (times the largest
+        singular value).
     playback_speed : float
         GIF/MP4 animations: recording seconds per second of video (1 = real time,
         0.25 = slow motion).
@@ -171,6 +184,11 @@ class Settings:
     workers: int = 2
     prop_static_range: float = 5.0
     prop_rigid_std: float = 15.0
+    body_rigid_tolerance: float = 0.012
+    body_max_residual: float = 0.05
+    body_min_motion: float = 0.01
+    body_max_reach: float = 0.3
+    body_regularisation: float = 0.02
     playback_speed: float = 1.0
     speed_bells_joints: int = 8
     view: str = "front"
@@ -193,7 +211,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['animation_fps', 'cutoff', 'distal_margin']
+        ['animation_fps', 'body_max_reach', 'body_max_residual']
         """
         return asdict(self)
 

@@ -13,6 +13,7 @@ from kinelab.decompose import decompose
 from kinelab.extrema import PAPER as EXTREMA_PAPER
 from kinelab.extrema import find_extrema
 from kinelab.joint_centres import joint_centres, joint_centres_unchecked
+from kinelab.joint_centres.functional import infer_body
 from kinelab.joint_centres.plan import joint_plan
 from kinelab.joint_centres.props import find_props
 from kinelab.lsl import publish_recording, segment_stream
@@ -108,6 +109,16 @@ READERS = [
     (joint_centres, {"model": "model"}),
     (joint_centres_unchecked, {"model": "model"}),
     (joint_plan, {"model": "model"}),
+    (
+        infer_body,
+        {
+            "rigid_tolerance": "body_rigid_tolerance",
+            "max_residual": "body_max_residual",
+            "min_motion": "body_min_motion",
+            "max_reach": "body_max_reach",
+            "regularisation": "body_regularisation",
+        },
+    ),
     (chain_rule, {"max_links": "max_links"}),
     (segment_stream, {"timeout": "stream_timeout"}),
     (publish_recording, {"speed": "publish_speed"}),

@@ -53,6 +53,7 @@ from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 from kinelab.model.positions import derived_positions
 from kinelab.model.skeleton import Skeleton
+from kinelab.settings import DEFAULTS
 
 __all__ = ["InferredBody", "INFERRED_NAME", "infer_body", "inferred_joint_centres"]
 
@@ -269,11 +270,11 @@ def infer_body(
     ds: xr.Dataset,
     /,
     *,
-    rigid_tolerance: float = 0.012,
-    max_residual: float = 0.05,
-    min_motion: float = 0.01,
-    max_reach: float = 0.3,
-    regularisation: float = 0.02,
+    rigid_tolerance: float = DEFAULTS.body_rigid_tolerance,
+    max_residual: float = DEFAULTS.body_max_residual,
+    min_motion: float = DEFAULTS.body_min_motion,
+    max_reach: float = DEFAULTS.body_max_reach,
+    regularisation: float = DEFAULTS.body_regularisation,
 ) -> InferredBody:
     """Infer rigid segments, their joint centres and the skeleton from marker motion.
 
