@@ -84,55 +84,63 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
         raise MissingMarkersError(unknown, needed_for="find_bells (not in the speed array)")
 
     n_time = times.size
-    rows: list[pd.DataFrame] = []
-    for joint, group in extrema.groupby(extrema["joint"].astype(str), sort=True):
-        group = group.sort_values("index", kind="stable")
-        idx = group["index"].to_numpy(dtype=np.int64)
-        if idx.size and (idx.min() < 0 or idx.max() >= n_time):
-            raise ValidationError(
-                [f"joint {joint!r} has frame indices outside 0..{n_time - 1}"], "extrema table"
-            )
-        kind = group["kind"].astype(str).to_numpy()
-        if idx.size < 3:
-            continue
-        s = values[:, column_of[joint]]
-        a, b, c = idx[:-2], idx[1:-1], idx[2:]
-        ok = (
-            (kind[1:-1] == "max")
-            & np.isin(kind[:-2], START_KINDS)
-            & np.isin(kind[2:], END_KINDS)
-            & (a < b)
-            & (b < c)
+    # one pass over the table's columns (no per-joint pandas: a group of a table with
+    # attrs copies them deeply); rows by joint (sorted names), then frame, stable
+    names = extrema["joint"].astype(str).to_numpy()
+    all_idx = extrema["index"].to_numpy(dtype=np.int64)
+    all_kind = extrema["kind"].astype(str).to_numpy()
+    uniq, code = np.unique(names, return_inverse=True)
+    order = np.lexsort((all_idx, code))
+    code, all_idx, all_kind = code[order], all_idx[order], all_kind[order]
+    outside = (all_idx < 0) | (all_idx >= n_time)
+    if outside.any():
+        joint = uniq[code[np.flatnonzero(outside)[0]]]
+        raise ValidationError(
+            [f"joint {joint!r} has frame indices outside 0..{n_time - 1}"], "extrema table"
         )
+    # candidate triples a, b, c: three consecutive rows of one joint
+    a, b, c = all_idx[:-2], all_idx[1:-1], all_idx[2:]
+    ok = (
+        (code[:-2] == code[2:])
+        & (all_kind[1:-1] == "max")
+        & np.isin(all_kind[:-2], START_KINDS)
+        & np.isin(all_kind[2:], END_KINDS)
+        & (a < b)
+        & (b < c)
+    )
+    parts: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    for k in np.flatnonzero(np.bincount(code[:-2][ok], minlength=uniq.size)):
+        mine = np.flatnonzero(ok & (code[:-2] == k))
+        s = values[:, column_of[str(uniq[k])]]
         finite = np.isfinite(s)
         nan_before = np.concatenate(([0], np.cumsum(~finite)))
-        ok &= nan_before[c + 1] - nan_before[a] == 0
-        if not ok.any():
+        ja, jc = a[mine], c[mine]
+        mine = mine[nan_before[jc + 1] - nan_before[ja] == 0]
+        if not mine.size:
             continue
-        a, b, c = a[ok], b[ok], c[ok]
+        ja, jc = a[mine], c[mine]
         filled = np.where(finite, s, 0.0)
         cum = np.concatenate(([0.0], np.cumsum(0.5 * (filled[1:] + filled[:-1]) * np.diff(times))))
-        rows.append(
-            pd.DataFrame(
-                {
-                    "joint": joint,
-                    "start": times[a],
-                    "middle": times[b],
-                    "end": times[c],
-                    "peak_speed": s[b],
-                    "distance": cum[c] - cum[a],
-                    "duration": times[c] - times[a],
-                    "start_index": a,
-                    "middle_index": b,
-                    "end_index": c,
-                    "start_kind": kind[:-2][ok],
-                    "end_kind": kind[2:][ok],
-                }
-            )
+        parts.append((str(uniq[k]), mine, s[b[mine]], cum[jc] - cum[ja], np.full(mine.size, k)))
+    if parts:
+        rows = np.concatenate([p[1] for p in parts])
+        ja, jb, jc = a[rows], b[rows], c[rows]
+        table = pd.DataFrame(
+            {
+                "joint": np.asarray(uniq, dtype=object)[np.concatenate([p[4] for p in parts])],
+                "start": times[ja],
+                "middle": times[jb],
+                "end": times[jc],
+                "peak_speed": np.concatenate([p[2] for p in parts]),
+                "distance": np.concatenate([p[3] for p in parts]),
+                "duration": times[jc] - times[ja],
+                "start_index": ja,
+                "middle_index": jb,
+                "end_index": jc,
+                "start_kind": np.asarray(all_kind[:-2][rows], dtype=object),
+                "end_kind": np.asarray(all_kind[2:][rows], dtype=object),
+            }
         )
-    if rows:
-        table = pd.concat(rows, ignore_index=True)
-        table = table.sort_values(["joint", "start"], kind="stable", ignore_index=True)
     else:
         table = pd.DataFrame({c: pd.Series([], dtype=_DTYPES[c]) for c in BELL_COLUMNS})
     for c in ("start_kind", "end_kind", "joint"):
