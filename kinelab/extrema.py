@@ -282,12 +282,14 @@ def find_extrema(
         prominence = 0.0
     where = _FLOOR_OF[placement]
 
-    frames: list[pd.DataFrame] = []
+    order = np.argsort(np.asarray(joints, dtype=str), kind="stable")
+    rests = _rest_speeds(values) if rest is None else np.full(len(joints), rest)
     used_rest: dict[str, float] = {}
     used_dist: dict[str, float] = {}
-    for j in np.argsort(np.asarray(joints, dtype=str), kind="stable"):
+    parts: list[tuple[int, np.ndarray, np.ndarray]] = []
+    for j in order:
         column = np.ascontiguousarray(values[:, j])  # one pass; the rules make many
-        r = calibrate_rest(column) if rest is None else rest
+        r = rests[j]
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
         idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause)
@@ -295,18 +297,21 @@ def find_extrema(
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
         if idx.size:
-            frames.append(
-                pd.DataFrame(
-                    {
-                        "joint": joints[j],
-                        "index": idx.astype(np.int64),
-                        "time": times[idx],
-                        "kind": np.asarray(KINDS, dtype=object)[kind],
-                        "speed": column[idx],
-                    }
-                )
-            )
-    table = pd.concat(frames, ignore_index=True) if frames else _empty()
+            parts.append((int(j), idx.astype(np.int64), kind))
+    if parts:  # the table is built once, from every joint's arrays
+        idx = np.concatenate([p[1] for p in parts])
+        cols = np.concatenate([np.full(p[1].size, p[0]) for p in parts])
+        table = pd.DataFrame(
+            {
+                "joint": np.asarray(joints, dtype=object)[cols],
+                "index": idx,
+                "time": times[idx],
+                "kind": np.asarray(KINDS, dtype=object)[np.concatenate([p[2] for p in parts])],
+                "speed": values[idx, cols],
+            }
+        )
+    else:
+        table = _empty()
     table.attrs = {}
     return record_params(
         table,
@@ -322,6 +327,39 @@ def find_extrema(
         rate=float(speed.attrs.get("rate", np.nan)),
         source=str(speed.attrs.get("source", "")),
     )
+
+
+def _rest_speeds(values: np.ndarray) -> np.ndarray:
+    """:func:`calibrate_rest` of every column of ``values`` (time, joint), m/s.
+
+    The columns without NaN (most) are calibrated together, with the same operations on
+    the same samples as :func:`calibrate_rest` (so the same values, bit for bit); the
+    others one at a time.
+    """
+    n, k = values.shape
+    out = np.empty(k)
+    whole = np.isfinite(values).all(axis=0)
+    for j in np.flatnonzero(~whole):
+        out[j] = calibrate_rest(values[:, j])
+    cols = np.flatnonzero(whole)
+    if not cols.size:
+        return out
+    if n == 0:
+        out[cols] = _REST_FLOOR
+        return out
+    v = values[:, cols]
+    if n > _SAMPLE_CAP:
+        v = v[:: int(np.ceil(n / _SAMPLE_CAP))]
+    v = np.ascontiguousarray(v.T)  # (joint, sample): one row per joint, as calibrate_rest
+    m, width = v.shape[1], 8
+    if m >= width:
+        blocks = v[:, : (m // width) * width].reshape(cols.size, -1, width)
+    else:
+        blocks = v[:, None]
+    floor = np.percentile(np.median(blocks, axis=-1), 5, axis=-1)
+    scale = np.percentile(v, 95, axis=-1)
+    out[cols] = np.maximum(np.maximum(_NOISE_FACTOR * floor, _MOVE_FRACTION * scale), _REST_FLOOR)
+    return out
 
 
 def calibrate_rest(

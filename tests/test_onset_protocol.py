@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import kinelab
 from kinelab.errors import KinelabError
@@ -85,6 +86,27 @@ def test_calibrate_rest_follows_noise_and_movement_scale():
     fast = np.r_[quiet, np.full(1000, 2.0)]
     assert calibrate_rest(fast) == pytest.approx(0.1)  # 5 % of 2 m/s
     assert calibrate_rest(np.full(10, np.nan)) == 0.02
+
+
+@pytest.mark.parametrize("frames", [5, 4000, 13_001])  # under a block, under / over the cap
+def test_rest_speeds_of_all_joints_at_once_equal_calibrate_rest_bit_for_bit(frames):
+    # find_extrema calibrates the joints without NaN together: the same numbers, exactly
+    rng = np.random.default_rng(frames)
+    quiet = np.abs(rng.normal(0, 0.004, (frames, 3)))
+    moving = np.abs(rng.normal(0, 0.004, (frames, 3))) + np.linspace(0, 1.5, frames)[:, None]
+    gappy = moving[:, :1].copy()
+    gappy[frames // 3 : frames // 2] = np.nan
+    values = np.c_[quiet, moving, gappy, np.full(frames, np.nan)]
+    names = [f"J{k}" for k in range(values.shape[1])]
+    v = xr.DataArray(
+        values,
+        dims=("time", "marker"),
+        coords={"time": np.arange(frames) / 100.0, "marker": names},
+        attrs={"units": "m/s", "rate": 100.0},
+    )
+    used = find_extrema(v).attrs["rest_speed_by_joint"]
+    assert used == {name: calibrate_rest(values[:, k]) for k, name in enumerate(names)}
+    assert len(set(used.values())) >= 4  # the columns really differ
 
 
 def test_auto_settings_are_recorded_and_overridable():
