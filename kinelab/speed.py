@@ -112,10 +112,14 @@ def speed(
     5. Velocity by ``numpy.gradient`` within each run (central differences; one-sided at
        the run's two ends), then speed = Euclidean norm of the 3-D velocity.
 
-    Runs are per joint, and joints are processed one at a time (copied to metres two at a
-    time, in blocks of frames that stay in the cache), so the cost is linear in the size of
-    the recording and the working memory is a few copies of one joint's positions
-    (≈ 70 MB for 60 min at 120 Hz), whatever the number of joints. The result is stored
+    Runs are per joint. Joints are copied to metres a batch at a time (at least two
+    joints, more while the batch holds at most 200,000 values: all the joints of a
+    1-minute recording), in blocks of frames that stay in the cache; the joints of a batch
+    that are one run over the whole recording (the usual case) are filtered and
+    differentiated together, in one ``sosfiltfilt`` call, the others run by run. The
+    values are those of one joint at a time, bit for bit. The cost is linear in the size
+    of the recording and the working memory a few copies of one batch (of two joints,
+    ≈ 40 MB, for 60 min at 120 Hz), whatever the number of joints. The result is stored
     one contiguous row per joint (its ``values`` are the transpose of a C-ordered
     (marker, time) array), the order in which :func:`kinelab.find_extrema` reads it.
 
@@ -181,34 +185,52 @@ def speed_unchecked(
     # Rows are set to NaN only where runs leave gaps (most rows are one run, written once).
     out = np.empty((n_marker, n_time))
     dt = 1.0 / rate
+    per_batch = max(_GROUP_JOINTS, _BATCH_VALUES // max(1, 3 * n_time))
     for first, block in _marker_blocks(joints):
-        group = np.empty(
-            (min(_GROUP_JOINTS, block.shape[1]), 3, n_time),
-            dtype=np.result_type(block.dtype, factor),
-        )
-        for k in range(block.shape[1]):
-            g = k % _GROUP_JOINTS
-            if g == 0:
-                _copy_in_metres(block[:, k : k + _GROUP_JOINTS, :], factor, out=group)
-            chans = group[g]  # this joint, in metres, one contiguous row per axis
-            valid = np.isfinite(chans).all(axis=0)
-            fill = _bridgeable(valid, max_missing)
-            runs = [
-                (s, e) for s, e in zip(*valid_runs(valid | fill), strict=True) if e - s >= min_run
-            ]
-            dest = out[first + k]
-            if runs != [(0, n_time)]:
-                dest.fill(np.nan)
-            if not runs:
+        for b0 in range(0, block.shape[1], per_batch):
+            k = min(per_batch, block.shape[1] - b0)
+            group = np.empty((k, 3, n_time), dtype=np.result_type(block.dtype, factor))
+            _copy_in_metres(block[:, b0 : b0 + k, :], factor, out=group)
+            whole = []  # joints that are one run over the whole recording: filtered together
+            for g in range(k):
+                chans = group[g]  # this joint, in metres, one contiguous row per axis
+                valid = np.isfinite(chans).all(axis=0)
+                fill = _bridgeable(valid, max_missing)
+                runs = [
+                    (s, e)
+                    for s, e in zip(*valid_runs(valid | fill), strict=True)
+                    if e - s >= min_run
+                ]
+                dest = out[first + b0 + g]
+                if runs != [(0, n_time)]:
+                    dest.fill(np.nan)
+                if not runs:
+                    continue
+                if not valid.all():
+                    chans[:, ~valid] = np.nan
+                    _interpolate_short_gaps(chans, valid, fill)
+                if runs == [(0, n_time)]:
+                    whole.append(g)
+                    continue
+                for s, e in runs:
+                    seg = chans[:, s:e]
+                    if sos is not None:
+                        seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
+                    _norm_of_gradient(seg, dt, out=dest[s:e])
+            if not whole:
                 continue
-            if not valid.all():
-                chans[:, ~valid] = np.nan
-                _interpolate_short_gaps(chans, valid, fill)
-            for s, e in runs:
-                seg = chans[:, s:e]
-                if sos is not None:
-                    seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
-                _norm_of_gradient(seg, dt, out=dest[s:e])
+            seg = group if len(whole) == k else group[whole]
+            if sos is not None:
+                flat = seg.reshape(len(whole) * 3, n_time)
+                seg = _filter_detrended(sos, flat, padlen=min(padmax, n_time - 1))
+                seg = seg.reshape(len(whole), 3, n_time)
+            rows = first + b0 + np.asarray(whole)
+            if len(whole) == k:
+                _norm_of_gradient(seg, dt, out=out[rows[0] : rows[0] + k])
+            else:
+                speeds = np.empty((len(whole), n_time))
+                _norm_of_gradient(seg, dt, out=speeds)
+                out[rows] = speeds
 
     v = xr.DataArray(
         out.T,
@@ -235,8 +257,12 @@ def speed_unchecked(
 #: Joints copied to (joint, axis, time) rows at once by :func:`speed`, in blocks of
 #: ``_COPY_FRAMES`` frames: the frames of a block stay in the cache while their values are
 #: moved to the rows (one joint at a time would read the whole array once per joint).
-#: The working memory is a few copies of this many joints, whatever the number of joints.
+#: At least ``_GROUP_JOINTS``, more while they hold at most ``_BATCH_VALUES`` values; the
+#: joints of a batch that are one run over the whole recording are filtered in one
+#: ``sosfiltfilt`` call (its fixed cost paid once, not per joint). The working memory is a
+#: few copies of one batch, whatever the number of joints.
 _GROUP_JOINTS = 2
+_BATCH_VALUES = 200_000
 _COPY_FRAMES = 4096
 
 
@@ -322,21 +348,22 @@ def _filter_detrended(sos: np.ndarray, seg: np.ndarray, *, padlen: int) -> np.nd
 
 
 def _norm_of_gradient(seg: np.ndarray, dt: float, *, out: np.ndarray) -> None:
-    """``out = |numpy.gradient(seg, dt, axis=-1)|`` over the 3 rows of ``seg`` (3, n >= 2).
+    """``out = |numpy.gradient(seg, dt, axis=-1)|`` over the 3 rows of ``seg`` (..., 3, n >= 2).
 
     The same operations as :func:`numpy.gradient` (central differences, one-sided at the
-    two ends) and as the sum of squares ``v_x² + v_y² + v_z²``, in fewer passes.
+    two ends) and as the sum of squares ``v_x² + v_y² + v_z²``, in fewer passes; leading
+    dimensions (several joints) are computed at once, ``out`` of shape (..., n).
     """
     vel = np.empty(seg.shape, dtype=np.result_type(seg.dtype, dt))
-    inner = vel[:, 1:-1]
-    np.subtract(seg[:, 2:], seg[:, :-2], out=inner)
+    inner = vel[..., 1:-1]
+    np.subtract(seg[..., 2:], seg[..., :-2], out=inner)
     inner /= 2.0 * dt
-    vel[:, 0] = (seg[:, 1] - seg[:, 0]) / dt
-    vel[:, -1] = (seg[:, -1] - seg[:, -2]) / dt
+    vel[..., 0] = (seg[..., 1] - seg[..., 0]) / dt
+    vel[..., -1] = (seg[..., -1] - seg[..., -2]) / dt
     np.multiply(vel, vel, out=vel)
-    total = vel[0]
-    total += vel[1]
-    total += vel[2]
+    total = vel[..., 0, :]
+    total += vel[..., 1, :]
+    total += vel[..., 2, :]
     np.sqrt(total, out=out)
 
 
