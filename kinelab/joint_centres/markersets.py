@@ -40,7 +40,7 @@ import json
 import re
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from typing import Any
 
@@ -49,6 +49,7 @@ import xarray as xr
 
 from kinelab.errors import KinelabError, KinelabWarning, MissingMarkersError
 from kinelab.joint_centres import (
+    _SKIPPED_UNREPORTED,
     PIG_EDGES,
     joint_centres,
     joint_models,
@@ -314,12 +315,29 @@ def recognise(ds_or_labels: xr.Dataset | Sequence[str], /) -> Recognition:
         joints_data = _is_joint_data(ds)
     else:
         labels = [str(m) for m in ds_or_labels]
-        empty, joints_data, ds = [], False, None
+        empty, joints_data = [], False
+    # a pure function of the labels (and of whether skipped joints are reported, which
+    # words the reasons): computed once per label set, each caller given its own copy
+    found = _recognise_labels(tuple(labels), tuple(empty), joints_data, _SKIPPED_UNREPORTED.get())
+    return replace(
+        found,
+        joints={joint: list(names) for joint, names in found.joints.items()},
+        rules=dict(found.rules),
+        stripped=dict(found.stripped),
+        reasons=dict(found.reasons),
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _recognise_labels(
+    labels: tuple[str, ...], empty: tuple[str, ...], joints_data: bool, unreported: bool
+) -> Recognition:
+    """:func:`recognise` of labels (``unreported``: only part of the cache key)."""
     present = [label for label in labels if label not in set(empty)]
     if joints_data:
-        return _recognise_bvh(present, empty)
+        return _recognise_bvh(present, list(empty))
     matches, unknown, stripped = _match(present)
-    return _choose(labels, present, matches, unknown, stripped, empty)
+    return _choose(list(labels), present, matches, unknown, stripped, list(empty))
 
 
 def _is_joint_data(ds: xr.Dataset) -> bool:

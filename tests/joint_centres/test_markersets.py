@@ -245,3 +245,18 @@ def test_one_clean_reach_gives_one_kept_attention_point(name):
         seg = kinelab.segment(kinelab.load(shared_file(f"UE_ADLdatabase/{name}")))
     assert seg.params["joint_model"] == "clusters"
     assert seg.segments["joint"].tolist() == ["RHand"]
+
+
+def test_recognition_is_computed_once_per_label_set_and_each_caller_owns_its_copy():
+    labels = ["pR_FLE", "pR_FME", "pR_FAL", "pR_TAM", "pR_HLE", "pR_HME"]
+    first = recognise(labels)
+    first.joints["RKnee"].append("junk")  # a caller's edits stay its own
+    first.reasons["x"] = "y"
+    again = recognise(list(labels))
+    assert again.joints["RKnee"] == ["pR_FLE", "pR_FME"] and "x" not in again.reasons
+    assert again.model == first.model == "isb-cast"
+    # the same labels in a dataset, with one label empty: recognised without it
+    ds = kinelab.make_positions(np.ones((3, len(labels), 3)), labels, 100.0)
+    ds["position"][:, 0, :] = np.nan
+    empty = recognise(ds)
+    assert empty.empty == ("pR_FLE",) and empty.joints["RKnee"] == ["pR_FME"]
