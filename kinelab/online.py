@@ -140,12 +140,16 @@ def fit_minimum_jerk(
     same causal filter and backward difference as the online speed (so the filter's lag and
     smoothing are part of the model, not an error). Its peak comes at ``t0 + D / 2`` with
     ``v_peak = 15 A / (8 D)``, half the distance covered. For each (t0, D) on a grid the
-    amplitude is linear, ``A = <m, s> / <m, m>``. The first grid takes every sample time
-    of ``onset_range`` as the onset and 24 log-spaced durations; as the filter is causal
-    and time-invariant and a profile is zero before its onset, one filtered profile per
-    duration serves every onset (a delay). The best cell is then refined on a 9 × 9 grid
-    (onsets two samples either way, durations one step of the first grid either way).
-    Cost: 24 + 81 filtered profiles of ``n`` samples, ~0.3 ms for ``n = 100``.
+    amplitude is linear, ``A = <m, s> / <m, m>``. The profiles are tabled once: onsets
+    at a quarter of a sample after a sample, durations on a log grid of ratio 1.02 over
+    ``duration_range``. As the filter is causal and time-invariant and a profile is zero
+    before its onset, the profile of an onset ``i`` samples later is the tabled one delayed
+    by ``i``, so a fit is a few matrix products. The first stage takes every sample of
+    ``onset_range`` as the onset and 24 durations spread over the range; the second,
+    around the best cell, quarter-sample onsets two samples either way (the onset and the
+    duration trade off along a diagonal valley) and every tabled duration between the
+    first stage's neighbours. :class:`OnlineSegmenter` builds its table once per stream
+    (~0.15 ms per fit of 100 samples); this function builds one per call.
 
     Examples
     --------
@@ -160,79 +164,14 @@ def fit_minimum_jerk(
     """
     t = np.asarray(times, dtype=np.float64)
     s = np.asarray(speed, dtype=np.float64)
-    coarse = _coarse_fit(t, s, rate, sos, onset_range, duration_range)
-    if not refine:
-        return coarse
-    return _refine_fit(t, s, rate, sos, onset_range, duration_range, coarse)
+    table = _Profiles(rate, sos, t.size, duration_range)
+    return table.fit(t, s, onset_range, duration_range, refine=refine)
 
 
-def _coarse_fit(
-    t: np.ndarray,
-    s: np.ndarray,
-    rate: float,
-    sos: np.ndarray | None,
-    onset_range: tuple[float, float],
-    duration_range: tuple[float, float],
-) -> tuple[float, float, float, float]:
-    """Stage 1: every sample time in the onset range, 24 log-spaced durations."""
-    lo, hi = sorted((float(onset_range[0]), float(onset_range[1])))
-    dlo, dhi = float(duration_range[0]), float(duration_range[1])
-    n = t.size
-    i_lo = min(max(math.ceil((lo - t[0]) * rate - 1e-9), 0), n - 1)
-    i_hi = min(max(math.floor((hi - t[0]) * rate + 1e-9), i_lo), n - 1)
-    ds = dlo * (dhi / dlo) ** _UNIT[_DURATIONS]
-    return _fit_shifts(t, s, rate, sos, i_lo, i_hi, ds)
-
-
-def _refine_fit(
-    t: np.ndarray,
-    s: np.ndarray,
-    rate: float,
-    sos: np.ndarray | None,
-    onset_range: tuple[float, float],
-    duration_range: tuple[float, float],
-    coarse: tuple[float, float, float, float],
-) -> tuple[float, float, float, float]:
-    """Stage 2: a 9 x 9 grid around the coarse cell.
-
-    Onsets two samples either way (the onset and the duration trade off along a diagonal
-    valley), durations one step of the first grid either way.
-    """
-    t0, d = coarse[0], coarse[1]
-    dt = 1.0 / float(rate)
-    lo, hi = max(t0 - 2.0 * dt, min(onset_range)), t0 + 2.0 * dt
-    ratio = (float(duration_range[1]) / float(duration_range[0])) ** (1.0 / (_DURATIONS - 1))
-    t0s = lo + (hi - lo) * _UNIT[_REFINE]
-    ds = (d / ratio) * ratio ** (2.0 * _UNIT[_REFINE])
-    return _fit_grid(t, s, rate, sos, t0s, ds)
-
-
-_DURATIONS, _REFINE = 24, 9
-_UNIT = {size: np.linspace(0.0, 1.0, size) for size in (_DURATIONS, _REFINE)}
-#: the refined grid, onset-major: onset index and duration index of each cell
-_CELLS = (np.repeat(np.arange(_REFINE), _REFINE), np.tile(np.arange(_REFINE), _REFINE))
-
-
-def _causal(sos: np.ndarray | None, x: np.ndarray) -> np.ndarray:
-    """``sosfilt(sos, x, axis=-1)`` (lfilter for one section: the same recurrence, faster)."""
-    if sos is None:
-        return x
-    from scipy.signal import lfilter, sosfilt
-
-    if sos.shape[0] == 1:
-        return lfilter(sos[0, :3], sos[0, 3:], x, axis=-1)
-    return sosfilt(sos, x, axis=-1)
-
-
-def _profiles(x: np.ndarray, rate: float, sos: np.ndarray | None) -> np.ndarray:
-    """|backward difference| × rate of the filtered positions ``x`` (rows), first sample 0."""
-    x = _causal(sos, x)
-    m = np.empty_like(x)
-    m[:, 0] = 0.0
-    np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
-    m *= rate
-    np.abs(m, out=m)
-    return m
+#: Profiles per factor of duration of the fine grid (ratio 1.02) and onsets per sample.
+_RATIO, _PHASES = 1.02, 4
+#: Durations of the first stage (evenly spread over the fine grid in the duration range).
+_COARSE = 24
 
 
 def _quintic(u: np.ndarray) -> np.ndarray:
@@ -249,68 +188,112 @@ def _quintic(u: np.ndarray) -> np.ndarray:
     return x
 
 
-def _best(ms: np.ndarray, mm: np.ndarray, ss: float, n: int) -> tuple[int, float, float]:
-    """Index of the least-squares amplitude fit, its amplitude and rms residual."""
+class _Profiles:
+    """Filtered minimum-jerk speed profiles of unit amplitude, tabled once.
+
+    Row ``(phase, duration)`` is the model's speed (filtered, backward-differenced, as the
+    online speed) for an onset ``phase / _PHASES`` samples after sample 0, over ``length``
+    samples. The filter is causal and time-invariant and a profile is zero before its
+    onset, so the profile for an onset ``i + phase`` samples into a window is the row
+    delayed by ``i`` samples, and a shorter window sees a prefix of it: one table serves
+    every fit (with ``length`` samples at most) of a stream.
+    """
+
+    def __init__(
+        self, rate: float, sos: np.ndarray | None, length: int, durations: tuple[float, float]
+    ) -> None:
+        dlo, dhi = float(min(durations)), float(max(durations))
+        count = max(2, math.ceil(math.log(dhi / dlo) / math.log(_RATIO)) + 1)
+        self.rate = float(rate)
+        self.ds = dlo * (dhi / dlo) ** (np.arange(count) / (count - 1))
+        length = max(int(length), 2)
+        k = np.arange(length, dtype=np.float64)
+        phase = np.arange(_PHASES)[:, None, None] / _PHASES
+        u = (k[None, None, :] - phase) / (self.rate * self.ds[None, :, None])
+        x = _quintic(u.reshape(_PHASES * count, length))
+        if sos is not None:
+            from scipy.signal import sosfilt
+
+            x = sosfilt(sos, x, axis=-1)
+        m = np.empty_like(x)
+        m[:, 0] = 0.0
+        np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
+        m *= self.rate
+        np.abs(m, out=m)
+        self.m = m.reshape(_PHASES, count, length)
+        self.mm = np.cumsum(self.m * self.m, axis=2)  # energy of each prefix
+
+    def _grid(
+        self, s: np.ndarray, phases: np.ndarray, rows: np.ndarray, shifts: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """<m, s> and <m, m> of every (phase, duration row, onset sample) of the grid."""
+        n = s.size
+        length = n - int(shifts[0])
+        padded = np.zeros(n + length)
+        padded[:n] = s
+        step = padded.strides[0]  # row i: s[shifts[0] + i:], zero-padded to ``length``
+        windows = np.lib.stride_tricks.as_strided(
+            padded[shifts[0] :], shape=(shifts.size, length), strides=(step, step)
+        )[shifts - shifts[0]]
+        m = self.m[phases[:, None], rows[None, :], :length]  # (phases, rows, length)
+        ms = m @ windows.T  # (phases, rows, onsets)
+        mm = self.mm[phases[:, None], rows[None, :]][:, :, n - 1 - shifts]
+        return ms, mm
+
+    def fit(
+        self,
+        t: np.ndarray,
+        s: np.ndarray,
+        onset_range: tuple[float, float],
+        duration_range: tuple[float, float],
+        refine: bool = True,
+    ) -> tuple[float, float, float, float]:
+        """:func:`fit_minimum_jerk` on the table's grid (``s.size`` <= its length)."""
+        n, rate, dt = s.size, self.rate, 1.0 / self.rate
+        lo, hi = sorted((float(onset_range[0]), float(onset_range[1])))
+        i_lo = min(max(math.ceil((lo - t[0]) * rate - 1e-9), 0), n - 1)
+        i_hi = min(max(math.floor((hi - t[0]) * rate + 1e-9), i_lo), n - 1)
+        a = int(np.searchsorted(self.ds, min(duration_range) * (1 - 1e-9)))
+        b = int(np.searchsorted(self.ds, max(duration_range) * (1 + 1e-9), side="right"))
+        a, b = min(a, self.ds.size - 1), max(b, a + 1)
+        rows = np.unique(np.linspace(a, b - 1, _COARSE).round().astype(np.intp))
+        ss = float(s @ s)
+        # stage 1: every sample of the onset range, _COARSE durations
+        shifts = np.arange(i_lo, i_hi + 1)
+        ms, mm = self._grid(s, np.zeros(1, dtype=np.intp), rows, shifts)
+        k, amp, sse = _best(ms, mm, ss)
+        _, r, i = np.unravel_index(k, ms.shape)
+        best = (float(t[shifts[i]]), int(rows[r]), amp, sse)
+        if refine:
+            # stage 2: quarter-sample onsets two samples either way (onset and duration
+            # trade off along a diagonal valley), the fine durations between the coarse
+            # neighbours
+            gap = max(1, (b - a) // (_COARSE - 1))
+            fine = np.arange(max(a, best[1] - gap), min(b - 1, best[1] + gap) + 1)
+            i0 = int(shifts[i])
+            near = np.arange(max(i0 - 2, 0), min(i0 + 2, n - 1) + 1)
+            phases = np.arange(_PHASES)
+            ms, mm = self._grid(s, phases, fine, near)
+            onset = t[near][None, None, :] + (phases[:, None, None] / _PHASES) * dt
+            allowed = (onset >= lo - 1e-9) & (onset <= t[near[-1]])
+            allowed = np.broadcast_to(allowed, ms.shape)
+            k, amp, sse = _best(np.where(allowed, ms, 0.0), np.where(allowed, mm, 0.0), ss)
+            if sse < best[3]:
+                p, r, i = np.unravel_index(k, ms.shape)
+                best = (float(onset[p, 0, i]), int(fine[r]), amp, sse)
+        t0, row, amp, sse = best
+        return t0, float(self.ds[row]), amp, math.sqrt(max(ss + sse, 0.0) / max(1, n))
+
+
+def _best(ms: np.ndarray, mm: np.ndarray, ss: float) -> tuple[int, float, float]:
+    """Flat index of the least-squares amplitude fit, its amplitude and sse − <s, s>."""
     amp = ms / np.where(mm > 0, mm, np.inf)  # a zero profile: amplitude 0
     np.maximum(amp, 0.0, out=amp)
     sse = amp * mm
     sse -= 2.0 * ms
     sse *= amp
     k = int(np.argmin(sse))
-    return k, float(amp.flat[k]), math.sqrt(max(ss + float(sse.flat[k]), 0.0) / max(1, n))
-
-
-def _fit_shifts(
-    t: np.ndarray,
-    s: np.ndarray,
-    rate: float,
-    sos: np.ndarray | None,
-    i_lo: int,
-    i_hi: int,
-    ds: np.ndarray,
-) -> tuple[float, float, float, float]:
-    """The grid of onsets at the samples ``i_lo..i_hi`` and durations ``ds``.
-
-    The filter is causal and time-invariant, and a profile is zero before its onset, so
-    the profile of an onset at sample ``i`` is that of an onset at sample 0 delayed by
-    ``i`` samples: one filtered profile per duration serves every onset.
-    """
-    n = s.size
-    length = n - i_lo
-    k = np.arange(length) / rate
-    m = _profiles(_quintic(k[None, :] / ds[:, None]), rate, sos)  # (durations, length)
-    shifts = np.arange(i_lo, i_hi + 1)
-    padded = np.zeros(n + length)
-    padded[:n] = s
-    step = padded.strides[0]  # row i: s[i_lo + i:], zero-padded to ``length`` samples
-    windows = np.lib.stride_tricks.as_strided(
-        padded[i_lo:], shape=(shifts.size, length), strides=(step, step), writeable=False
-    )
-    ms = m @ windows.T  # (durations, onsets)
-    mm = np.cumsum(m * m, axis=1)[:, n - 1 - shifts]
-    j, amp, rms = _best(ms, mm, float(s @ s), n)
-    d, i = divmod(j, shifts.size)
-    return float(t[shifts[i]]), float(ds[d]), amp, rms
-
-
-def _fit_grid(
-    t: np.ndarray,
-    s: np.ndarray,
-    rate: float,
-    sos: np.ndarray | None,
-    t0s: np.ndarray,
-    ds: np.ndarray,
-) -> tuple[float, float, float, float]:
-    if t0s.size == ds.size == _REFINE:
-        t0g, dg = t0s[_CELLS[0]], ds[_CELLS[1]]
-    else:
-        t0g, dg = np.repeat(t0s, ds.size), np.tile(ds, t0s.size)
-    u = (t[None, :] - t0g[:, None]) * (1.0 / dg)[:, None]
-    m = _profiles(_quintic(u), rate, sos)
-    mm = np.einsum("gn,gn->g", m, m)
-    ms = m @ s
-    k, amp, rms = _best(ms, mm, float(s @ s), s.size)
-    return float(t0g[k]), float(dg[k]), amp, rms
+    return k, float(amp.flat[k]), float(sse.flat[k])
 
 
 # ----------------------------------------------------------------------------- state
@@ -473,7 +456,7 @@ class OnlineSegmenter:
     ['start', 'peak', 'end']
     >>> peak = events[[e["type"] for e in events].index("peak")]
     >>> round(peak["predicted_end"], 1), [round(x, 2) + 0.0 for x in peak["predicted_position"]]
-    (1.3, [0.3, 0.0, 1.0])
+    (1.3, [0.31, 0.0, 1.0])
     """
 
     def __init__(
@@ -561,6 +544,7 @@ class OnlineSegmenter:
         self._hist_c = np.full((H, J), np.nan)
         self._hist_p = np.full((H, J, 3), np.nan)
         self._bells: dict[int, _Bell] = {}
+        self._table: _Profiles | None = None
         self._pending: list[dict[str, Any]] = []  # end events waiting for their time
         self._last_end = np.full(J, -np.inf)
         self._attention: tuple[str, ...] = ()
@@ -1093,15 +1077,10 @@ class OnlineSegmenter:
         if inputs is None:
             return None
         t, s, onsets, durations = inputs
-        return fit_minimum_jerk(
-            t,
-            s,
-            rate=self.rate,
-            sos=self._sos,
-            onset_range=onsets,
-            duration_range=durations,
-            refine=refine,
-        )
+        if self._table is None:  # every fit of the stream reads one table of profiles
+            span = self._H * self._dt  # the longest flank a window holds
+            self._table = _Profiles(self.rate, self._sos, self._H, (2 * self._dt, 4 * span))
+        return self._table.fit(t, s, onsets, durations, refine=refine)
 
     # ------------------------------------------------------------------ emitting
     def _start(
