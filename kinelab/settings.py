@@ -114,6 +114,9 @@ class Settings:
     body_regularisation : float
         Step 1 (``"inferred"``): Tikhonov weight of the joint fit (times the largest
         singular value).
+    body_hinge_ratio : float
+        Step 1 (``"inferred"``): below this ratio of its smallest to largest singular
+        value a joint fit is a hinge, placed in its parent joint's plane (fraction).
     playback_speed : float
         GIF/MP4 animations: recording seconds per second of video (1 = real time,
         0.25 = slow motion).
@@ -189,6 +192,7 @@ class Settings:
     body_min_motion: float = 0.01
     body_max_reach: float = 0.3
     body_regularisation: float = 0.02
+    body_hinge_ratio: float = 0.1
     playback_speed: float = 1.0
     speed_bells_joints: int = 8
     view: str = "front"

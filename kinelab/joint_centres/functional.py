@@ -18,27 +18,38 @@ that does not move relative to either, their joint centre. :func:`infer_body` fi
    The fit's quality is its residual (rms of each marker's distance to the centre about
    its mean) divided by the rms movement of *B* in *A*'s frame: 0 for a perfect ball or
    hinge joint, about 0.2-0.4 for segments that are not neighbours.
-3. **Skeleton.** Joints whose quality is below ``max_residual``, whose relative movement
-   exceeds ``min_motion`` and whose centre lies within ``max_reach`` of both segments
-   are candidate links; the minimum spanning tree of those links (Kruskal, by quality),
-   rooted at the segment with most markers, is the skeleton. A segment that no link
-   reaches is left out (a lone marker moving with no neighbour: listed in
-   :attr:`InferredBody.unattached`).
+3. **Skeleton.** Links whose quality is below ``max_residual``, whose relative movement
+   exceeds ``min_motion`` and whose centre lies within ``max_reach`` of both segments form
+   a minimum spanning forest (Kruskal, best fits first). Each link is moved to the pair of
+   segments of the two trees it joins that lie nearest its centre (a joint joins the two
+   segments it sits between). Trees still apart from the root's (the segment with most
+   markers) are then attached by the looser link (quality below three times
+   ``max_residual``) whose centre is nearest both segments: a shoulder that moves with
+   its girdle fits about as badly as two segments that are not neighbours, so the residual
+   alone cannot tell them apart, the joint's proximity can. A lone marker that no good link
+   reaches is left out (:attr:`InferredBody.unattached`). The residual is taken beyond the
+   marker noise, estimated from the rigid pairs' distance spread.
+4. **Hinges.** Where the fit's smallest singular value is below ``hinge_ratio`` of the
+   largest, the centre is moved along the hinge axis to the plane of the joint the parent
+   segment hangs from (an elbow to its shoulder's plane: a long bone's two joint centres
+   lie on its axis), by at most 5 cm.
 
-The joints of the result are the root segment's centroid (``"root"``), one centre per link
-(named after the marker nearest to it, e.g. ``"RELB_jc"``) and, for each segment at the end
-of a chain, its marker farthest from the joint it hangs from (named as that marker: the
-hand's or the head's end point, where the movement is seen). Joint names are marker labels
-plus ``_jc``, so a recording's own names stay recognisable.
+The joints of the result are each tree's root centroid (``"root"`` for the body's), one
+centre per link (named after the frame segment's marker nearest to it, e.g. ``"RELB_jc"``)
+and, for each segment at the end of a chain, its marker farthest from the joint it hangs
+from (named as that marker: the hand's or the head's end point, where the movement is seen).
 
-Accuracy (``tests/joint_centres/test_functional.py``; :func:`kinelab.synthetic_dancer`,
-60 s, 100 Hz, 0.5 mm noise, head nods and left-hand reaches): the elbows within 20 mm of
-their true centres (the flexion axis fixes the rest), the head's nod axis within 10 mm of
-the true pivot. The dancer's shoulders move with the shoulder girdle (up to 4 cm), which no
-fixed centre in the trunk's frame follows (median error about 30 mm); segments that do not
-move relative to each other during a trial (the dancer's legs, a hand rigid with its
-forearm) are one segment, so no joint between them is found. Functional methods need the
-joint to move.
+Accuracy (``python benchmarks/inferred_body_accuracy.py``, six synthetic dancers, 60-200 Hz,
+0.5-2 mm noise, 0-10 gaps per minute, head nods and left-hand reaches; median distance to
+the true centre): the head's nod pivot 3-7 mm; the right elbow 3-5 mm at 0.5 mm noise and
+no gaps, 32-48 mm with gaps or 1.5-2 mm noise (the place along the axis is then off), and
+in one of the six (60 Hz, 1 mm) the upper arm is left out and the forearm hangs from the
+trunk (179 mm); the right shoulder 27-34 mm (it moves with the shoulder girdle, up to
+4 cm, which no centre fixed in the trunk's frame follows). Limits: segments that do not move
+relative to each other during a trial are one segment (the dancer's still legs are part of
+the trunk; a hand rigid with its forearm is one segment), and a limb that moves rarely is
+not resolved (the dancer's left arm: its upper-arm marker stays rigid with the girdle's
+and the chain is attached at the forearm). Functional methods need the joints to move.
 """
 
 from __future__ import annotations
@@ -62,6 +73,9 @@ INFERRED_NAME = "inferred"
 
 #: Frames used to fit (evenly spaced); more add time, not accuracy.
 _FIT_FRAMES = 3000
+
+#: Largest move of a hinge centre along its axis by :func:`_place_on_axis`, m.
+_MAX_AXIAL_SHIFT = 0.05
 
 
 @dataclass(frozen=True)
@@ -133,8 +147,8 @@ class InferredBody:
         >>> from kinelab.joint_centres.functional import infer_body
         >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
         >>> sk = infer_body(rec.positions).skeleton()
-        >>> [child for parent, child in sk.edges if parent == "root"]  # the head's pivot
-        ['LBHD_jc']
+        >>> [child for parent, child in sk.edges if parent == "root"]  # head pivot, shoulder
+        ['C7_jc', 'RBAK_jc']
         """
         parent_joint = {k: self.root_name(k) for k in self.roots}
         edges = []
@@ -245,8 +259,15 @@ def _segments(spread: np.ndarray, tolerance: float) -> list[list[int]]:
     return sorted(groups, key=lambda g: (-len(g), g[0]))
 
 
-def _fit_centre(x: np.ndarray, regularisation: float) -> tuple[np.ndarray, float, float] | None:
-    """Common sphere centre of ``x`` (T, k, 3, in a segment's frame); quality; motion (m)."""
+def _fit_centre(
+    x: np.ndarray, regularisation: float, noise: float = 0.0
+) -> tuple[np.ndarray, float, float, float, np.ndarray] | None:
+    """Common sphere centre of ``x`` (T, k, 3, in a segment's frame).
+
+    Returns the centre, the quality (the residual beyond the marker noise ``noise``, m,
+    relative to the motion), the motion (m), the ratio of the smallest to the largest
+    singular value (small for a hinge) and its direction (the hinge's axis).
+    """
     mean = np.nanmean(x, axis=0)
     a = 2.0 * (x - mean[None])
     sq = np.sum(x * x, axis=-1)
@@ -263,7 +284,9 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> tuple[np.ndarray, float
     dist = np.linalg.norm(x - centre, axis=-1)
     residual = float(np.sqrt(np.nanmean((dist - np.nanmean(dist, axis=0)) ** 2)))
     motion = float(np.sqrt(np.nanmean(np.sum((x - mean[None]) ** 2, axis=-1))))
-    return centre, residual / motion if motion > 0 else np.inf, motion
+    excess = float(np.sqrt(max(residual**2 - noise**2, 0.0)))
+    quality = excess / motion if motion > 0 else np.inf
+    return centre, quality, motion, float(s[-1] / s[0]), vt[-1]
 
 
 def infer_body(
@@ -275,6 +298,7 @@ def infer_body(
     min_motion: float = DEFAULTS.body_min_motion,
     max_reach: float = DEFAULTS.body_max_reach,
     regularisation: float = DEFAULTS.body_regularisation,
+    hinge_ratio: float = DEFAULTS.body_hinge_ratio,
 ) -> InferredBody:
     """Infer rigid segments, their joint centres and the skeleton from marker motion.
 
@@ -297,6 +321,10 @@ def infer_body(
         Tikhonov weight of the fit (times the largest singular value): where a hinge's
         axis leaves the centre free, it goes where the axis passes nearest the frame
         segment's centroid.
+    hinge_ratio : float, default 0.1
+        A fit whose smallest singular value is below this fraction of the largest is a
+        hinge: its centre is moved along the axis to the plane of the joint its parent
+        segment hangs from (the shoulder for an elbow), where a long bone's two joints lie.
 
     Returns
     -------
@@ -315,8 +343,11 @@ def infer_body(
     >>> body = infer_body(rec.positions)
     >>> body.segments[body.roots[0]][:4]  # trunk, pelvis and legs: rigid in this trial
     ('C7', 'T10', 'CLAV', 'STRN')
-    >>> [(body.segments[j["child"]], j["name"]) for j in body.joints]
-    [(('LFHD', 'RFHD', 'LBHD', 'RBHD'), 'LBHD_jc'), (('RUPA', 'RELB'), 'RFRM_jc')]
+    >>> for j in body.joints:
+    ...     print(j["name"], "carries", " ".join(body.segments[j["child"]]))
+    C7_jc carries LFHD RFHD LBHD RBHD
+    RBAK_jc carries RUPA RELB
+    RFRM_jc carries RFRM RWRA RWRB RFIN
     """
     validate_positions(ds)
     scale = _metres(ds)
@@ -324,7 +355,12 @@ def infer_body(
     step = max(1, ds.sizes["time"] // _FIT_FRAMES)
     p = np.asarray(ds["position"].values[::step], dtype=float) * scale
     p = np.where(np.isfinite(p), p, np.nan)
-    groups = _segments(_spread(p), rigid_tolerance)
+    spread = _spread(p)
+    groups = _segments(spread, rigid_tolerance)
+    # The distance noise of a rigid pair: its spread (5th-95th percentile, 3.29 standard
+    # deviations of a normal distribution), the median over the segments' pairs.
+    inside = [spread[i, j] for g in groups for i in g for j in g if i < j]
+    noise = float(np.median(inside)) / 3.29 if inside else 0.0
     refs = {}
     for k, g in enumerate(groups):
         if len(g) >= 3:
@@ -337,21 +373,29 @@ def infer_body(
             "inferred; name a joint model (--joints) or a mapping"
         )
     poses = {k: _poses(p[:, groups[k]], refs[k]) for k in refs}
-    candidates = []
+    fits: dict[tuple[int, int], dict[str, Any]] = {}
+    seen_in: dict[int, np.ndarray] = {}  # frame segment -> mean local position of each marker
     for a, (r, o) in poses.items():
+        local = np.einsum("tji,tmj->tmi", r, p - o[:, None, :])
+        seen_in[a] = np.nanmean(local, axis=0)
         for b, g in enumerate(groups):
             if b == a:
                 continue
-            x = np.einsum("tji,tmj->tmi", r, p[:, g] - o[:, None, :])
-            fit = _fit_centre(x, regularisation)
-            if fit is None:
+            result = _fit_centre(local[:, g], regularisation, noise)
+            if result is None:
                 continue
-            centre, quality, motion = fit
+            centre, quality, motion, hinge, axis = result
             reach_a = float(np.min(np.linalg.norm(refs[a] - centre, axis=-1)))
-            reach_b = float(np.min(np.linalg.norm(np.nanmean(x, axis=0) - centre, axis=-1)))
-            if quality < max_residual and motion > min_motion and max(reach_a, reach_b) < max_reach:
-                candidates.append((quality, a, b, centre))
-    # Kruskal's minimum spanning tree over the candidate links, best fits first.
+            reach_b = float(np.nanmin(np.linalg.norm(seen_in[a][g] - centre, axis=-1)))
+            if motion > min_motion and max(reach_a, reach_b) < max_reach:
+                fits[(a, b)] = {
+                    "quality": quality,
+                    "centre": centre,
+                    "hinge": hinge,
+                    "axis": axis,
+                    "reach": max(reach_a, reach_b),
+                }
+    # Kruskal's minimum spanning forest over the good links, best fits first.
     owner = list(range(len(groups)))
 
     def find(i: int) -> int:
@@ -360,22 +404,71 @@ def infer_body(
             i = owner[i]
         return i
 
-    links = []
-    for quality, a, b, centre in sorted(candidates, key=lambda c: c[0]):
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            owner[ra] = rb
-            links.append((quality, a, b, centre))
-    # Orient each tree of the forest from its segment with most markers.
-    adjacent: dict[int, list[tuple[int, tuple]]] = {}
+    def component(k: int) -> list[int]:
+        return [i for i in range(len(groups)) if find(i) == find(k)]
+
+    def retarget(a: int, b: int) -> tuple[int, int]:
+        """The fit between the segments of a's and b's trees nearest the centre of (a, b).
+
+        A joint joins the two segments it sits between: when two trees are joined by a
+        fit between other segments of theirs (a shoulder fitted on forearm markers), the
+        joint is moved to the pair nearest the fitted centre.
+        """
+        centre = fits[(a, b)]["centre"]
+
+        def gap(k: int) -> float:
+            return float(np.nanmin(np.linalg.norm(seen_in[a][groups[k]] - centre, axis=-1)))
+
+        na, nb = min(component(a), key=gap), min(component(b), key=gap)
+        pairs = [pair for pair in ((na, nb), (nb, na)) if pair in fits]
+        if not pairs:
+            return a, b
+        return min(pairs, key=lambda pair: fits[pair]["quality"])
+
+    links: list[tuple[int, int]] = []  # (frame segment, other segment)
+    for (a, b), fit in sorted(fits.items(), key=lambda kv: kv[1]["quality"]):
+        if fit["quality"] >= max_residual:
+            break
+        if find(a) != find(b):
+            link = retarget(a, b)
+            owner[find(link[0])] = find(link[1])
+            links.append(link)
+    root = max(refs, key=lambda k: (len(groups[k]), -k))
+
+    # Trees that no good link joins to the root's (a shoulder that moves with its girdle
+    # fits no better than two segments that are not neighbours) are attached by the looser
+    # link (relative residual below 3 max_residual) whose centre is nearest to both
+    # segments, retargeted as above. A lone segment of one or two markers is not attached
+    # that way (a marker moving with the shoulder girdle has no joint of its own).
+    def substantial(k: int) -> bool:
+        tree = component(k)
+        return len(tree) > 1 or len(groups[k]) >= 3
+
+    while True:
+        options = [
+            (fit["reach"], a, b)
+            for (a, b), fit in fits.items()
+            if (find(a) == find(root)) != (find(b) == find(root))
+            and fit["quality"] < 3 * max_residual
+            and substantial(b if find(a) == find(root) else a)
+        ]
+        if not options:
+            break
+        _, a, b = min(options)
+        link = retarget(a, b)
+        owner[find(link[0])] = find(link[1])
+        links.append(link)
+    # Orient each tree of the forest from its root (the root's, then the largest segment).
+    adjacent: dict[int, list[tuple[int, tuple[int, int]]]] = {}
     for link in links:
-        adjacent.setdefault(link[1], []).append((link[2], link))
-        adjacent.setdefault(link[2], []).append((link[1], link))
+        adjacent.setdefault(link[0], []).append((link[1], link))
+        adjacent.setdefault(link[1], []).append((link[0], link))
     component_roots: list[int] = []
     joints: list[dict[str, Any]] = []
     seen: set[int] = set()
     names: set[str] = set()
-    for start in sorted(adjacent, key=lambda k: (-len(groups[k]), k)):
+    starts = sorted(adjacent, key=lambda k: (k != root, -len(groups[k]), k))
+    for start in starts:
         if start in seen:
             continue
         component_roots.append(start)
@@ -383,22 +476,25 @@ def infer_body(
         queue = [start]
         while queue:
             seg = queue.pop(0)
-            for other, (quality, a, _b, centre) in adjacent[seg]:
+            for other, (a, b) in adjacent[seg]:
                 if other in seen:
                     continue
                 seen.add(other)
                 queue.append(other)
-                name = _joint_name(centre, groups[a], refs[a], labels, names)
+                fit = fits[(a, b)]
                 joints.append(
                     {
-                        "name": name,
+                        "name": _joint_name(fit["centre"], groups[a], refs[a], labels, names),
                         "parent": seg,
                         "child": other,
                         "frame": a,
-                        "local": np.asarray(centre, dtype=float),
-                        "quality": float(quality),
+                        "local": np.asarray(fit["centre"], dtype=float),
+                        "quality": float(fit["quality"]),
+                        "hinge": fit["hinge"] < hinge_ratio,
                     }
                 )
+                if joints[-1]["hinge"]:
+                    _place_on_axis(joints, fit["axis"], groups, refs, p, poses)
     if not joints:
         raise KinelabError(
             f"{_where(ds)}: no two segments move about a common joint, so no body can be "
@@ -414,6 +510,39 @@ def infer_body(
         unattached=unattached,
         references=refs,
     )
+
+
+def _place_on_axis(
+    joints: list[dict[str, Any]],
+    axis: np.ndarray,
+    groups: list[list[int]],
+    refs: dict[int, np.ndarray],
+    p: np.ndarray,
+    poses: dict[int, tuple[np.ndarray, np.ndarray]],
+) -> None:
+    """Move the last joint (a hinge) along its axis into its parent segment's joint plane.
+
+    The parent segment's own joint (the one it hangs from), or its centroid for a root,
+    seen in the hinge's frame: its mean axial coordinate is the hinge centre's (a long
+    bone's two joint centres lie on its axis, perpendicular to a hinge at its end).
+    """
+    joint = joints[-1]
+    above = [j for j in joints[:-1] if j["child"] == joint["parent"]]
+    r, o = poses[joint["frame"]]
+    if above:
+        world = _world(above[0], p, poses)
+    elif joint["parent"] in poses:
+        world = poses[joint["parent"]][1]  # a root's frame origin: its centroid
+    else:
+        return
+    local = np.einsum("tji,tj->ti", r, world - o)
+    target = float(np.nanmean(local @ axis))
+    centre = joint["local"]
+    shift = target - float(centre @ axis)
+    # A larger move would leave the limb (a hinge centre lies within a limb's half-width,
+    # ~5 cm, of its markers): the parent's joint is then too uncertain to be used.
+    if np.isfinite(shift) and abs(shift) <= _MAX_AXIAL_SHIFT:
+        joint["local"] = centre + shift * axis
 
 
 def _joint_name(
@@ -478,9 +607,9 @@ def inferred_joint_centres(
     >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
     >>> joints = inferred_joint_centres(rec.positions)
     >>> list(joints.marker.values)
-    ['root', 'RFRM_root', 'LBHD_jc', 'RFRM_jc', 'RFHD', 'RUPA']
-    >>> joints.attrs["joint_model"], joints.attrs["skeleton_edges"][:2]
-    ('inferred', ['root>LBHD_jc', 'RFRM_root>RFRM_jc'])
+    ['root', 'C7_jc', 'RBAK_jc', 'RFRM_jc', 'RFHD', 'RFIN']
+    >>> joints.attrs["joint_model"], joints.attrs["skeleton_edges"][:3]
+    ('inferred', ['root>C7_jc', 'root>RBAK_jc', 'RBAK_jc>RFRM_jc'])
     """
     validate_positions(ds)
     if body is None:

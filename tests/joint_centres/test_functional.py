@@ -33,6 +33,7 @@ def test_rigid_segments_are_the_moving_parts(inferred):
     assert _segment_of(body, "RFIN") == {"RELB", "RFRM", "RWRA", "RWRB", "RFIN"}
     assert _segment_of(body, "LFIN") == {"LELB", "LFRM", "LWRA", "LWRB", "LFIN"}
     root = set(body.segments[body.roots[0]])
+    assert _segment_of(body, "RUPA") == {"RUPA"}
     assert {"C7", "STRN", "RASI", "LANK"} <= root  # the dancer's legs do not move
     assert body.unattached == ("RSHO",)  # moves with the shoulder girdle only
 
@@ -42,23 +43,36 @@ def _error_mm(joints, name, truth):
     return float(np.nanmedian(np.linalg.norm(diff, axis=1)))
 
 
+def _joint_carrying(body, marker):
+    (name,) = [j["name"] for j in body.joints if marker in body.segments[j["child"]]]
+    return name
+
+
 def test_joint_centres_are_near_the_true_centres(dancer, inferred):
     body, joints = inferred
     truth = dancer.joint_centres.position
-    by_child = {body.segments[j["child"]]: j["name"] for j in body.joints}
-    right = by_child[("RUPA",)]
-    left = by_child[("LSHO", "LUPA")]
-    head = by_child[("LFHD", "RFHD", "LBHD", "RBHD")]
-    # measured 32 mm (the hinge leaves the centre on the flexion axis, placed nearest the
-    # forearm markers' centroid, which is lateral) and 12 mm
-    assert _error_mm(joints, right, truth.sel(marker="RElbow").values) < 35.0
-    assert _error_mm(joints, left, truth.sel(marker="LElbow").values) < 15.0
-    # the nod pivot: 160 mm above the thorax centre, 15 mm behind it (measured 3.7 mm)
+    elbow, shoulder = _joint_carrying(body, "RFIN"), _joint_carrying(body, "RUPA")
+    head = _joint_carrying(body, "RFHD")
+    # measured 3.2 mm: the flexion axis fixes the elbow but for its place along the axis,
+    # which is taken from the shoulder's plane
+    assert _error_mm(joints, elbow, truth.sel(marker="RElbow").values) < 8.0
+    # measured 30 mm: the dancer's shoulder moves with the girdle (up to 4 cm), which no
+    # fixed centre in the trunk's frame follows
+    assert _error_mm(joints, shoulder, truth.sel(marker="RShoulder").values) < 40.0
+    # the nod pivot: 160 mm above the thorax centre, 15 mm behind it (measured 4.3 mm)
     pivot = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
     assert _error_mm(joints, head, pivot) < 8.0
     assert joints.attrs["joint_model"] == "inferred"
+
+
+def test_the_skeleton_hangs_the_right_arm_and_the_head_from_the_trunk(inferred):
+    body, joints = inferred
     sk = kinelab.Skeleton.from_attr(joints.attrs["skeleton_edges"])
-    assert sk.parent(head) == "root"
+    elbow, shoulder = _joint_carrying(body, "RFIN"), _joint_carrying(body, "RUPA")
+    head = _joint_carrying(body, "RFHD")
+    assert sk.parent(head) == "root" and sk.parent(shoulder) == "root"
+    assert sk.parent(elbow) == shoulder
+    assert sk.parent("RFIN") == elbow  # the hand's end point: farthest from the elbow
 
 
 def test_units_do_not_change_the_body(dancer, inferred):
