@@ -215,7 +215,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['animation_fps', 'body_max_reach', 'body_max_residual']
+        ['animation_fps', 'body_hinge_ratio', 'body_max_reach']
         """
         return asdict(self)
 
