@@ -129,6 +129,15 @@ class Settings:
         Trail drawn behind an active joint in the animations, the viewer and the player, s.
     animation_fps : float
         Frames per second of :func:`kinelab.animate` (its playback rate).
+    gif_fps : float
+        Frames per second of GIF animations (:func:`kinelab.viz.export.export_animation`,
+        ``kinelab animate``).
+    gif_dpi : float
+        Resolution of GIF animations, dots per inch.
+    mp4_fps : float
+        Frames per second of MP4 animations.
+    mp4_dpi : float
+        Resolution of MP4 animations, dots per inch.
     online_history : float
         Speed history the online segmenter keeps per joint, s.
     stream_timeout : float
@@ -198,6 +207,10 @@ class Settings:
     view: str = "front"
     trail: float = 0.3
     animation_fps: float = 25.0
+    gif_fps: float = 10.0
+    gif_dpi: float = 60.0
+    mp4_fps: float = 25.0
+    mp4_dpi: float = 100.0
     online_history: float = 4.0
     stream_timeout: float = 10.0
     publish_speed: float = 1.0

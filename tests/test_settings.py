@@ -23,6 +23,7 @@ from kinelab.pruning import chain_rule, prune, rule_parameters
 from kinelab.settings import DEFAULTS, PAPER, Settings
 from kinelab.speed import speed
 from kinelab.viz.animation import AttentionAnimator, animate
+from kinelab.viz.export import DEFAULTS as EXPORT_DEFAULTS
 from kinelab.viz.export import busiest_joints
 from kinelab.viz.figures import plot_pose
 from kinelab.viz.webgl import viewer_payload
@@ -182,6 +183,12 @@ def test_the_stream_replay_and_animate_commands_read_the_settings():
     assert parser.parse_args(["replay", "x.c3d", "--lsl", "mocap"]).speed == DEFAULTS.publish_speed
     args = parser.parse_args(["animate", "x.c3d", "--out", "a.gif"])
     assert (args.view, args.joints, args.cutoff) == (DEFAULTS.view, DEFAULTS.model, DEFAULTS.cutoff)
+    assert args.fps is None  # export_animation then takes the format's, from the settings
+    assert EXPORT_DEFAULTS == {
+        "html": {},
+        "gif": {"fps": DEFAULTS.gif_fps, "dpi": DEFAULTS.gif_dpi},
+        "mp4": {"fps": DEFAULTS.mp4_fps, "dpi": DEFAULTS.mp4_dpi},
+    }
 
 
 # ---------------------------------------------------------------- no default written twice

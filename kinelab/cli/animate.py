@@ -39,7 +39,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("input", help="recording (.c3d, .tsv, .csv, .trc, .bvh, .mat, .nc)")
     p.add_argument("--out", required=True, help="output file: .html, .gif or .mp4 (needs ffmpeg)")
     p.add_argument(
-        "--fps", type=float, help=".gif/.mp4: frames per second (default 10 gif, 25 mp4)"
+        "--fps",
+        type=float,
+        help=(
+            f".gif/.mp4: frames per second (default {DEFAULTS.gif_fps:g} gif, "
+            f"{DEFAULTS.mp4_fps:g} mp4)"
+        ),
     )
     p.add_argument("--dpi", type=float, help=".gif/.mp4: resolution of the frames")
     p.add_argument(

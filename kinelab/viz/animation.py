@@ -13,6 +13,7 @@ matplotlib is imported inside the functions only (``import kinelab`` stays pyplo
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 import operator
 from collections.abc import Iterable, Sequence
@@ -597,8 +598,9 @@ class AttentionAnimator:
         """An animator on a pyplot figure (for interactive backends and notebooks)."""
         import matplotlib.pyplot as plt
 
-        figsize = kwargs.pop("figsize", (6.4, 7.2))
-        dpi = kwargs.pop("dpi", 100.0)
+        own = inspect.signature(cls).parameters  # (the defaults written once, below)
+        figsize = kwargs.pop("figsize", own["figsize"].default)
+        dpi = kwargs.pop("dpi", own["dpi"].default)
         return cls(result, figure=plt.figure(figsize=figsize, dpi=dpi), **kwargs)
 
     def frame_at(self, t: float) -> int:

@@ -47,11 +47,12 @@ FIGURE_FILES = ("speed_bells.png", "timeline.png", "animation.html")
 #: File suffixes handled by :func:`export_animation` and the format they select.
 FORMATS = {".html": "html", ".htm": "html", ".gif": "gif", ".mp4": "mp4"}
 
-#: Default frames per second and resolution (dpi) of the GIF and MP4 formats.
-DEFAULTS = {
+#: Default frames per second and resolution (dpi) of the GIF and MP4 formats (from
+#: :data:`kinelab.settings.DEFAULTS`).
+DEFAULTS: dict[str, dict[str, float]] = {
     "html": {},
-    "gif": {"fps": 10.0, "dpi": 60.0},
-    "mp4": {"fps": 25.0, "dpi": 100.0},
+    "gif": {"fps": SETTINGS.gif_fps, "dpi": SETTINGS.gif_dpi},
+    "mp4": {"fps": SETTINGS.mp4_fps, "dpi": SETTINGS.mp4_dpi},
 }
 
 FFMPEG_MISSING = "ffmpeg not found; install it or use .html/.gif"
