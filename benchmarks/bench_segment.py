@@ -21,9 +21,11 @@ For each duration, in a fresh process, a synthetic dancer (``kinelab.synthetic_d
 - ``segment_chunked`` (``kinelab.pipeline``) on the dask-backed dataset
   ``ds.chunk({"marker": 5})``, sync scheduler: time and peak memory.
 
-Goals: ``segment`` within 1.5x one sosfiltfilt pass, peak memory < 3x the position array,
-and a flat time per minute of recording from 1 to 60 min (no super-linear step). The table
-prints the ratios; a JSON copy goes to benchmarks/_results/bench_segment.json.
+Goals (issue 16): ``segment`` within 1.0x one sosfiltfilt pass on recordings of up to 10 min,
+within 0.55x at 60 min with a peak memory below 1x the position array (below 3x on shorter
+ones), and a flat time per minute of recording from 1 to 60 min (no super-linear step). The
+table prints the ratios; a JSON copy goes to benchmarks/_results/bench_segment.json, which
+``benchmarks/summary.py`` reads.
 """
 
 from __future__ import annotations
@@ -161,6 +163,13 @@ def worker(minutes: float, repeats: int) -> None:
     print(json.dumps(report))
 
 
+def _goals(minutes: float) -> tuple[float, float]:
+    """(time ratio, peak memory ratio) goals of a recording of ``minutes`` (issue 16)."""
+    if minutes <= 10:
+        return 1.0, 3.0
+    return 0.55, (1.0 if minutes >= 30 else 3.0)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--minutes", type=float, nargs="+", default=[1.0, 10.0, 60.0])
@@ -222,11 +231,12 @@ def main(argv: list[str] | None = None) -> int:
             )
         header = ["what", "seconds", "x sosfiltfilt", "peak MB", "x positions"]
         print(table(rows, header))
-        ok_time = r["segment_ratio"] <= 1.5
-        ok_mem = r["segment_peak_mb"] < 3 * r["position_mb"]
+        time_goal, mem_goal = _goals(r["minutes"])
+        ok_time = r["segment_ratio"] <= time_goal
+        ok_mem = r["segment_peak_mb"] < mem_goal * r["position_mb"]
         print(
-            f"goals: time <= 1.5x sosfiltfilt: {'met' if ok_time else 'NOT met'}; "
-            f"peak < 3x positions: {'met' if ok_mem else 'NOT met'}"
+            f"goals: time <= {time_goal:g}x sosfiltfilt: {'met' if ok_time else 'NOT met'}; "
+            f"peak < {mem_goal:g}x positions: {'met' if ok_mem else 'NOT met'}"
         )
     if len(reports) > 1:
         first = reports[0]

@@ -5,10 +5,10 @@ Usage::
     python benchmarks/summary.py
 
 Reads what the benchmarks wrote to benchmarks/_results/ (bench_import.json,
-bench_segment.json, bench_figures.json, bench_viewer_fps.json; a missing one is said, not
-guessed) and prints each ratio with its goal and the 1-minute load average when it was
-measured: ratios are same-run medians, but a loaded machine still shifts them, so the load
-is part of the number.
+bench_segment.json, bench_figures.json, bench_viewer_fps.json, bench_online.json; a
+missing one is said, not guessed) and prints each ratio with its goal and the 1-minute load
+average when it was measured: ratios are same-run medians, but a loaded machine still
+shifts them, so the load is part of the number.
 """
 
 from __future__ import annotations
@@ -85,6 +85,23 @@ def rows() -> tuple[list[list[str]], list[str]]:
         )
     else:
         missing.append("bench_viewer_fps.json (python benchmarks/bench_viewer_fps.py)")
+    online = _read("bench_online.json")
+    replay = (online or {}).get("replay")
+    if replay:
+        load = _load(online)
+        minutes = f"{replay['duration_s'] / 60:g}"
+        what = "online replay vs offline segment (whole processes)"
+        out.append([what, minutes, f"{replay['replay_over_offline']:.2f}", "", load])
+        what = "online replay, times real time"
+        out.append([what, minutes, f"{replay['realtime_factor']:.0f}", "", load])
+        per_frame = online.get("per_frame") or {}
+        for chunk in (1, 10):
+            key = f"cpu_ms_per_frame_chunk{chunk}"
+            if key in per_frame:
+                what = f"online CPU ms per frame, {int(per_frame['joints'])} joints, chunk {chunk}"
+                out.append([what, "", f"{per_frame[key]:.3f}", "", load])
+    else:
+        missing.append("bench_online.json (python benchmarks/bench_online.py)")
     return out, missing
 
 
