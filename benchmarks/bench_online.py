@@ -24,8 +24,12 @@ hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the 
   (median), and agreement of the online bell boundaries with offline ``segment``
   (``placement="crossing"``, the offline rule; +-100 ms);
 - the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same,
-  with the labelled top-level segments as truth, and the predictions also against the
-  offline bell they were made for.
+  with the labelled top-level segments as truth (starts of movements: not of ``idle``
+  segments, nor the segment that starts at the recording's first frame), and the
+  predictions also against the offline bell they were made for;
+- the online Plug-in Gait joint centres (trial constants over the first
+  ``settings.online_calibration`` s) against the offline ones (constants over the whole
+  trial), on the long synthetic file and the real tennis serve.
 
 The numbers are also written to ``benchmarks/_results/bench_online.json``.
 """
@@ -110,6 +114,41 @@ def per_frame(frames: int) -> dict[str, float]:
         out[f"cpu_ms_per_frame_chunk{chunk}"] = 1000 * (time.process_time() - cpu0) / frames
         out[f"events_chunk{chunk}"] = float(n_events)
     return out
+
+
+def calibration_difference(ds: Any) -> dict[str, float]:
+    """Online joint centres (trial constants measured causally over the first
+    ``settings.online_calibration`` s, chunks of 1 s) against the offline ones (constants
+    over the whole recording): distances in mm over every joint and frame."""
+    import kinelab
+    from kinelab.joint_centres.plan import joint_plan
+    from kinelab.settings import DEFAULTS
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        offline = kinelab.joint_centres(ds)["position"].values
+    rate, units = float(ds.attrs["rate"]), str(ds.attrs["units"])
+    plan = joint_plan(
+        [str(m) for m in ds["marker"].values],
+        units=units,
+        attrs=ds.attrs,
+        calibration=int(round(DEFAULTS.online_calibration * rate)),
+    )
+    x = ds["position"].values
+    chunk = int(round(rate))
+    online = np.empty_like(offline)
+    for k in range(0, x.shape[0], chunk):
+        plan.calibrate(x[k : k + chunk])
+        online[k : k + chunk] = plan(x[k : k + chunk])
+    d = np.linalg.norm(online - offline, axis=-1) * (1.0 if units == "mm" else 1000.0)
+    d = d[np.isfinite(d)]
+    return {
+        "model": plan.joint_model,
+        "duration_s": x.shape[0] / rate,
+        "median_mm": float(np.median(d)),
+        "p99_mm": float(np.percentile(d, 99)),
+        "max_mm": float(np.max(d)),
+    }
 
 
 def synthetic(seeds: int) -> dict[str, Any]:
@@ -255,6 +294,34 @@ def main(argv: list[str] | None = None) -> int:
                 "ms/frame",
                 "CPU ms/frame",
                 "CPU / frame period",
+            ],
+        )
+    )
+
+    import kinelab
+
+    calib = {"synthetic PiG, " + path.name: calibration_difference(kinelab.load(path))}
+    tennis = args.data / "kineticstoolkit" / "kinematics_tennis_serve.c3d"
+    if tennis.exists():
+        calib["real PiG, " + tennis.name] = calibration_difference(kinelab.load(tennis))
+    report["calibration"] = calib
+    print()
+    print(
+        table(
+            [
+                [
+                    f"{name} ({v['duration_s']:.0f} s)",
+                    f"{v['median_mm']:.3f}",
+                    f"{v['p99_mm']:.3f}",
+                    f"{v['max_mm']:.3f}",
+                ]
+                for name, v in calib.items()
+            ],
+            [
+                "online joint centres vs offline (constants over the first 10 s)",
+                "median mm",
+                "p99 mm",
+                "max mm",
             ],
         )
     )

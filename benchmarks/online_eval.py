@@ -158,7 +158,10 @@ def score_labelled(
     Truth per labelled segment (``top`` level: parents, not their ``_part``\\ s): start and
     end frame; the peak is the maximum of the offline (zero-phase) hand speed inside it;
     the end point is the hand's position at the labelled end; the amplitude its
-    straight-line distance from the labelled start.
+    straight-line distance from the labelled start. The start F1 counts the starts of
+    movements only: not of ``idle`` segments (the hand at rest: their start is a movement's
+    end), nor of a segment that starts at the recording's first frame (its onset is not in
+    the recording; the online segmenter calls it an edge).
     """
     from kinelab import joint_centres, speed
 
@@ -169,9 +172,11 @@ def score_labelled(
     p = joints["position"].sel(marker=joint).values * (1e-3 if ds.attrs["units"] == "mm" else 1)
     v = speed(joints).sel(marker=joint).values
     t = joints["time"].values
-    starts = (top["start_frame"].to_numpy() - first) / rate
-    f1 = score_boundaries([e["time"] for e in of(events, "start", joint)], starts, 0.083)
-    f1_200 = score_boundaries([e["time"] for e in of(events, "start", joint)], starts, 0.2)
+    moves = top[(top["label"].astype(str) != "idle") & (top["start_frame"] > first)]
+    starts = (moves["start_frame"].to_numpy() - first) / rate
+    found = [e["time"] for e in of(events, "start", joint) if e.get("kind") != "edge"]
+    f1 = score_boundaries(found, starts, 0.083)
+    f1_200 = score_boundaries(found, starts, 0.2)
     peaks = of(events, "peak", joint)
     lat, end_err, pos_err = [], [], []
     a_all, b_all = top["start_frame"].to_numpy() - first, top["end_frame"].to_numpy() - first
@@ -209,6 +214,9 @@ def score_labelled(
         "bell_point_errors": bell_point,
         "start_f1_83ms": f1["f1"],
         "start_f1_200ms": f1_200["f1"],
+        "start_precision_83ms": f1["precision"],
+        "start_recall_83ms": f1["recall"],
+        "n_starts": int(len(starts)),
         "n_segments": int(len(top)),
         "n_scored": len(lat),
         "latencies": lat,

@@ -20,7 +20,12 @@ frames seen so far (running median and running weighted mean, causal) until
 ``calibration`` frames with a finite value have been seen for each constant, and stay fixed
 from then on (bounded memory). Before the first calibrated frame the hips (and what hangs
 on them) are NaN and the elbows use the per-frame axis, as offline without the upper-arm
-marker. ``benchmarks/bench_online.py`` measures the difference from the offline constants.
+marker. ``benchmarks/bench_online.py`` measures the difference from the offline constants:
+with the online segmenter's 10 s (1-s chunks), the pelvis size comes within 1 mm of its
+trial median (hips, knees, ankles within 1 mm), while the elbow axis, a weighted mean
+over the flexed frames, moves by a few degrees when the later frames flex the elbow
+differently: elbow centres up to 25 mm apart on the real tennis serve (p99 of all joints
+17 mm), 4.7 mm on a 10-minute synthetic dancer. Every other joint is unchanged.
 """
 
 from __future__ import annotations
