@@ -33,6 +33,7 @@ import xarray as xr
 
 from kinelab.errors import FileReadError, KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
+from kinelab.settings import DEFAULTS
 from kinelab.speed import valid_runs
 from kinelab.synthetic.reaches import score_boundaries, signed_errors
 
@@ -66,7 +67,7 @@ def movement_bounds(
     truth: pd.DataFrame,
     /,
     *,
-    joint: str = "RHand",
+    joint: str = DEFAULTS.eval_joint,
     joint_centres: xr.Dataset | None = None,
 ) -> pd.DataFrame:
     """Start and end (s) of one joint's true movements, as a speed-based method sees them.
@@ -128,7 +129,7 @@ def movement_boundaries(
     truth: pd.DataFrame,
     /,
     *,
-    joint: str = "RHand",
+    joint: str = DEFAULTS.eval_joint,
     joint_centres: xr.Dataset | None = None,
 ) -> np.ndarray:
     """Sorted unique boundary times (s) of :func:`movement_bounds` (starts and ends).
@@ -273,7 +274,7 @@ def labelled_boundaries(
     *,
     first_frame: int,
     rate: float,
-    level: str = "union",
+    level: str = DEFAULTS.eval_labelled_level,
 ) -> np.ndarray:
     """Boundary times (s) of labelled segments at one level of the labelling.
 
@@ -534,8 +535,8 @@ def coverage(
     truth: pd.DataFrame,
     /,
     *,
-    joints: Sequence[str] = ("RHand", "RWrist"),
-    truth_joint: str = "RHand",
+    joints: Sequence[str] = DEFAULTS.eval_hand,
+    truth_joint: str = DEFAULTS.eval_joint,
     kept_only: bool = True,
 ) -> dict[str, float]:
     """How much of the true movements the (kept) bells of some joints cover.
@@ -634,8 +635,8 @@ def evaluate_dancer(
     segmentation: Any,
     /,
     *,
-    tolerances: Sequence[float] = (0.05, 0.1),
-    hand: Sequence[str] = ("RHand", "RWrist"),
+    tolerances: Sequence[float] = DEFAULTS.eval_tolerances,
+    hand: Sequence[str] = DEFAULTS.eval_hand,
 ) -> dict[str, Any]:
     """Score a segmentation of a synthetic dancer against its truth.
 
@@ -732,7 +733,7 @@ def evaluate_labelled(
     *,
     first_frame: int,
     rate: float,
-    tolerances: Sequence[float] = (0.1, 0.2),
+    tolerances: Sequence[float] = DEFAULTS.eval_labelled_tolerances,
     levels: Sequence[str] = LEVELS,
 ) -> dict[str, dict[float, dict[str, float]]]:
     """Score found boundary times against labelled segments at several levels.
@@ -811,8 +812,8 @@ def evaluate_family(
     segmentation: Any,
     /,
     *,
-    tolerances: Sequence[float] = (0.05, 0.1),
-    hand: Sequence[str] = ("RHand", "RWrist"),
+    tolerances: Sequence[float] = DEFAULTS.eval_tolerances,
+    hand: Sequence[str] = DEFAULTS.eval_hand,
 ) -> dict[str, Any]:
     """Flat scores of one synthetic recording: boundaries, timing bias, pruning.
 

@@ -117,6 +117,17 @@ class Settings:
     body_hinge_ratio : float
         Step 1 (``"inferred"``): below this ratio of its smallest to largest singular
         value a joint fit is a hinge, placed in its parent joint's plane (fraction).
+    eval_joint : str
+        :mod:`kinelab.evaluation`: the joint whose true movements are scored (the
+        synthetic dancer's reaching hand).
+    eval_hand : tuple of str
+        :mod:`kinelab.evaluation`: the joints whose bells count for the hand.
+    eval_tolerances : (float, float)
+        :mod:`kinelab.evaluation`: boundary tolerances against the synthetic truth, s.
+    eval_labelled_tolerances : (float, float)
+        :mod:`kinelab.evaluation`: boundary tolerances against the labelled reaches, s.
+    eval_labelled_level : str
+        :mod:`kinelab.evaluation`: which labelled segments give boundaries (``"union"``).
     playback_speed : float
         GIF/MP4 animations: recording seconds per second of video (1 = real time,
         0.25 = slow motion).
@@ -202,6 +213,11 @@ class Settings:
     body_max_reach: float = 0.3
     body_regularisation: float = 0.02
     body_hinge_ratio: float = 0.1
+    eval_joint: str = "RHand"
+    eval_hand: tuple[str, ...] = ("RHand", "RWrist")
+    eval_tolerances: tuple[float, float] = (0.05, 0.1)
+    eval_labelled_tolerances: tuple[float, float] = (0.1, 0.2)
+    eval_labelled_level: str = "union"
     playback_speed: float = 1.0
     speed_bells_joints: int = 8
     view: str = "front"

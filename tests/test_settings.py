@@ -10,6 +10,15 @@ import pytest
 
 from kinelab.cli.main import build_parser
 from kinelab.decompose import decompose
+from kinelab.evaluation import (
+    coverage,
+    evaluate_dancer,
+    evaluate_family,
+    evaluate_labelled,
+    labelled_boundaries,
+    movement_boundaries,
+    movement_bounds,
+)
 from kinelab.extrema import PAPER as EXTREMA_PAPER
 from kinelab.extrema import find_extrema
 from kinelab.joint_centres import joint_centres, joint_centres_unchecked
@@ -121,6 +130,13 @@ READERS = [
         },
     ),
     (chain_rule, {"max_links": "max_links"}),
+    (movement_bounds, {"joint": "eval_joint"}),
+    (movement_boundaries, {"joint": "eval_joint"}),
+    (labelled_boundaries, {"level": "eval_labelled_level"}),
+    (coverage, {"joints": "eval_hand", "truth_joint": "eval_joint"}),
+    (evaluate_dancer, {"tolerances": "eval_tolerances", "hand": "eval_hand"}),
+    (evaluate_family, {"tolerances": "eval_tolerances", "hand": "eval_hand"}),
+    (evaluate_labelled, {"tolerances": "eval_labelled_tolerances"}),
     (segment_stream, {"timeout": "stream_timeout"}),
     (publish_recording, {"speed": "publish_speed"}),
 ]
@@ -216,18 +232,7 @@ LOCAL_DEFAULTS = {
     "online.OnlineSegmenter.__init__.units": "the unit of the frames pushed",
     "online.OnlineSegmenter.__init__.t0": "the time of the first frame pushed",
     "joint_centres.plan.joint_plan.units": "the unit of the frames the plan is applied to",
-    # the scoring protocol (docs/evaluation.md): fixed with the published accuracy numbers
-    "evaluation.movement_bounds.joint": "the truth's hand",
-    "evaluation.movement_boundaries.joint": "the truth's hand",
-    "evaluation.labelled_boundaries.level": "the protocol's label level",
-    "evaluation.segment_boundaries.join": "no joining unless asked",
-    "evaluation.coverage.joints": "the hand joints scored",
-    "evaluation.coverage.truth_joint": "the truth's hand",
-    "evaluation.evaluate_dancer.tolerances": "the protocol's tolerances",
-    "evaluation.evaluate_dancer.hand": "the hand joints scored",
-    "evaluation.evaluate_labelled.tolerances": "the protocol's tolerances",
-    "evaluation.evaluate_family.tolerances": "the protocol's tolerances",
-    "evaluation.evaluate_family.hand": "the hand joints scored",
+    "evaluation.segment_boundaries.join": "0: no joining of near boundaries unless asked",
     # the look of one figure (kinelab.viz.style holds the palette)
     "viz.style.progress_key.fontsize": "figure style",
     "viz.figures.plot_speed_bells.kept_alpha": "figure style",
@@ -307,7 +312,7 @@ def test_no_default_of_the_method_is_written_outside_the_settings():
     )
     stale = sorted(set(LOCAL_DEFAULTS) - set(found))
     assert not stale, f"LOCAL_DEFAULTS lists defaults that are gone: remove them: {stale}"
-    assert len(found) == len(LOCAL_DEFAULTS) > 20  # the scan reads the package
+    assert len(found) == len(LOCAL_DEFAULTS) > 10  # the scan reads the package
 
 
 def test_the_scan_sees_a_default_written_in_a_signature_or_an_option():
