@@ -222,23 +222,40 @@ class _Profiles:
         np.abs(m, out=m)
         self.m = m.reshape(_PHASES, count, length)
         self.mm = np.cumsum(self.m * self.m, axis=2)  # energy of each prefix
+        self._coarse: dict[tuple[int, int], np.ndarray] = {}
 
     def _grid(
-        self, s: np.ndarray, phases: np.ndarray, rows: np.ndarray, shifts: np.ndarray
+        self, s: np.ndarray, phases: np.ndarray | int, rows: np.ndarray, first: int, count: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """<m, s> and <m, m> of every (phase, duration row, onset sample) of the grid."""
+        """<m, s> and <m, m> of every (phase, duration row, onset sample) of the grid.
+
+        Onsets at the samples ``first .. first + count - 1`` (``phases`` an int: one phase,
+        the result without its axis).
+        """
         n = s.size
-        length = n - int(shifts[0])
+        length = n - first
         padded = np.zeros(n + length)
         padded[:n] = s
-        step = padded.strides[0]  # row i: s[shifts[0] + i:], zero-padded to ``length``
-        windows = np.lib.stride_tricks.as_strided(
-            padded[shifts[0] :], shape=(shifts.size, length), strides=(step, step)
-        )[shifts - shifts[0]]
-        m = self.m[phases[:, None], rows[None, :], :length]  # (phases, rows, length)
-        ms = m @ windows.T  # (phases, rows, onsets)
-        mm = self.mm[phases[:, None], rows[None, :]][:, :, n - 1 - shifts]
+        step = padded.itemsize  # row i: s[first + i:], zero-padded to ``length`` samples
+        windows = np.ndarray(
+            (count, length), buffer=padded, offset=first * step, strides=(step, step)
+        )
+        ends = n - 1 - np.arange(first, first + count)  # the prefix each onset sees
+        if isinstance(phases, int):
+            ms = self.m[phases, rows, :length] @ windows.T  # (rows, onsets)
+            mm = self.mm[phases, rows[:, None], ends[None, :]]
+        else:
+            ms = self.m[phases[:, None], rows[None, :], :length] @ windows.T
+            mm = self.mm[phases[:, None, None], rows[None, :, None], ends[None, None, :]]
         return ms, mm
+
+    def _rows(self, a: int, b: int) -> np.ndarray:
+        """_COARSE duration rows spread over ``a .. b - 1`` (cached)."""
+        rows = self._coarse.get((a, b))
+        if rows is None:
+            rows = np.unique(np.linspace(a, b - 1, _COARSE).round().astype(np.intp))
+            self._coarse[(a, b)] = rows
+        return rows
 
     def fit(
         self,
@@ -256,44 +273,54 @@ class _Profiles:
         a = int(np.searchsorted(self.ds, min(duration_range) * (1 - 1e-9)))
         b = int(np.searchsorted(self.ds, max(duration_range) * (1 + 1e-9), side="right"))
         a, b = min(a, self.ds.size - 1), max(b, a + 1)
-        rows = np.unique(np.linspace(a, b - 1, _COARSE).round().astype(np.intp))
+        rows = self._rows(a, b)
         ss = float(s @ s)
         # stage 1: every sample of the onset range, _COARSE durations
-        shifts = np.arange(i_lo, i_hi + 1)
-        ms, mm = self._grid(s, np.zeros(1, dtype=np.intp), rows, shifts)
-        k, amp, sse = _best(ms, mm, ss)
-        _, r, i = np.unravel_index(k, ms.shape)
-        best = (float(t[shifts[i]]), int(rows[r]), amp, sse)
+        ms, mm = self._grid(s, 0, rows, i_lo, i_hi - i_lo + 1)
+        r, i = np.unravel_index(_best(ms, mm), ms.shape)
+        i0 = i_lo + int(i)
+        best = (float(t[i0]), int(rows[r]), float(ms[r, i] / mm[r, i]) if ms[r, i] > 0 else 0.0)
+        gain = _gain(ms[r, i], mm[r, i])
         if refine:
             # stage 2: quarter-sample onsets two samples either way (onset and duration
             # trade off along a diagonal valley), the fine durations between the coarse
             # neighbours
             gap = max(1, (b - a) // (_COARSE - 1))
             fine = np.arange(max(a, best[1] - gap), min(b - 1, best[1] + gap) + 1)
-            i0 = int(shifts[i])
-            near = np.arange(max(i0 - 2, 0), min(i0 + 2, n - 1) + 1)
-            phases = np.arange(_PHASES)
-            ms, mm = self._grid(s, phases, fine, near)
-            onset = t[near][None, None, :] + (phases[:, None, None] / _PHASES) * dt
-            allowed = (onset >= lo - 1e-9) & (onset <= t[near[-1]])
-            allowed = np.broadcast_to(allowed, ms.shape)
-            k, amp, sse = _best(np.where(allowed, ms, 0.0), np.where(allowed, mm, 0.0), ss)
-            if sse < best[3]:
-                p, r, i = np.unravel_index(k, ms.shape)
-                best = (float(onset[p, 0, i]), int(fine[r]), amp, sse)
-        t0, row, amp, sse = best
-        return t0, float(self.ds[row]), amp, math.sqrt(max(ss + sse, 0.0) / max(1, n))
+            near0, near1 = max(i0 - 2, 0), min(i0 + 2, n - 1)
+            ms, mm = self._grid(s, _PHASE_INDEX, fine, near0, near1 - near0 + 1)
+            onset = t[near0 : near1 + 1][None, :] + _PHASE_OFFSET[:, None] * dt
+            allowed = (onset >= lo - 1e-9) & (onset <= t[near1])  # (phases, onsets)
+            k = _best(ms, mm, allowed[:, None, :])
+            p, r, i = np.unravel_index(k, ms.shape)
+            if _gain(ms[p, r, i], mm[p, r, i]) > gain and allowed[p, i]:
+                gain = _gain(ms[p, r, i], mm[p, r, i])
+                best = (float(onset[p, i]), int(fine[r]), float(ms[p, r, i] / mm[p, r, i]))
+        t0, row, amp = best
+        return t0, float(self.ds[row]), amp, math.sqrt(max(ss - gain, 0.0) / max(1, n))
 
 
-def _best(ms: np.ndarray, mm: np.ndarray, ss: float) -> tuple[int, float, float]:
-    """Flat index of the least-squares amplitude fit, its amplitude and sse − <s, s>."""
-    amp = ms / np.where(mm > 0, mm, np.inf)  # a zero profile: amplitude 0
-    np.maximum(amp, 0.0, out=amp)
-    sse = amp * mm
-    sse -= 2.0 * ms
-    sse *= amp
-    k = int(np.argmin(sse))
-    return k, float(amp.flat[k]), float(sse.flat[k])
+_PHASE_INDEX = np.arange(_PHASES)
+_PHASE_OFFSET = _PHASE_INDEX / _PHASES
+
+
+def _gain(ms: float, mm: float) -> float:
+    """How much a profile's least-squares fit (amplitude >= 0) lowers the sse, m²/s²."""
+    return float(ms) ** 2 / float(mm) if ms > 0 and mm > 0 else 0.0
+
+
+def _best(ms: np.ndarray, mm: np.ndarray, allowed: np.ndarray | None = None) -> int:
+    """Flat index of the cell whose fit lowers the sse most (an ``allowed`` mask applied).
+
+    With the amplitude ``max(<m,s>/<m,m>, 0)`` the sse falls by ``<m,s>² / <m,m>`` for a
+    positive ``<m,s>``, by nothing otherwise.
+    """
+    gain = np.maximum(ms, 0.0)
+    gain *= gain
+    gain /= np.maximum(mm, 1e-300)  # a zero profile has <m,s> = 0 too: no gain
+    if allowed is not None:
+        gain *= allowed
+    return int(np.argmax(gain))
 
 
 # ----------------------------------------------------------------------------- state
@@ -1036,23 +1063,26 @@ class OnlineSegmenter:
                     ch.max_cum = float(c[a + k])
 
     # ------------------------------------------------------------------ history & fits
-    def _window(self, j: int, first: int, last: int) -> tuple[np.ndarray, ...]:
-        """History of joint ``j`` between sample counts ``first..last`` (clipped to the ring)."""
+    def _window(self, j: int, first: int, last: int, which: str = "tscp") -> tuple[np.ndarray, ...]:
+        """History of joint ``j`` between sample counts ``first..last`` (clipped to the ring).
+
+        ``which``: the arrays returned, in this order, among ``t`` (times), ``s`` (speed),
+        ``c`` (cumulative distance), ``p`` (positions); views when the range does not wrap.
+        """
         first = max(first, last - self._H + 1, 0)
-        idx = np.arange(first, last + 1) % self._H
-        return (
-            self._hist_t[idx, j],
-            self._hist_s[idx, j],
-            self._hist_c[idx, j],
-            self._hist_p[idx, j],
-        )
+        a, b = first % self._H, last % self._H
+        index: slice | np.ndarray = slice(a, b + 1)
+        if b < a:  # wraps round the ring
+            index = np.arange(first, last + 1) % self._H
+        rings = {"t": self._hist_t, "s": self._hist_s, "c": self._hist_c, "p": self._hist_p}
+        return tuple(rings[w][index, j] for w in which)
 
     def _fit_inputs(
         self, j: int, bell: _Bell, n_now: int
     ) -> tuple[np.ndarray, np.ndarray, tuple[float, float], tuple[float, float]] | None:
         """The samples, onset range and duration range the fit of ``bell`` sees now."""
         lead = int(round(_LEAD * self.rate))
-        t, s, _, _ = self._window(j, bell.start_n - lead, n_now)
+        t, s = self._window(j, bell.start_n - lead, n_now, "ts")
         ok = np.isfinite(s)
         if ok.sum() < 4:
             return None
@@ -1137,12 +1167,12 @@ class OnlineSegmenter:
             bell.retry_t = now + 0.25 * (fit[0] + 0.5 * fit[1] + self.delay - now)
             return False
         bell.peaked = True
-        _, _, _, p = self._window(j, n_now, n_now)
+        (p,) = self._window(j, n_now, n_now, "p")
         p_now = p[0]
         if fit is not None:
             t0, dur, amp, _ = fit
             end = t0 + dur
-            tw, _, _, pw = self._window(j, bell.start_n - int(round(_LEAD * self.rate)), n_now)
+            tw, pw = self._window(j, bell.start_n - int(round(_LEAD * self.rate)), n_now, "tp")
             k = int(np.argmin(np.abs(tw - t0)))
             p0 = pw[k]
             chord = p_now - p0
@@ -1289,7 +1319,7 @@ def _first(mask: np.ndarray) -> int:
     """Index of the first True of a 1-D boolean array, -1 when none."""
     if not mask.size:
         return -1
-    k = int(np.argmax(mask))
+    k = int(mask.argmax())
     return k if mask[k] else -1
 
 
