@@ -322,7 +322,7 @@ def segment(
     >>> seg.attention_at(1.0), seg.attention_at(2.4), seg.attention_at(1.8)
     (['RHand'], ['LHand'], [])
     >>> seg.params["rule"], seg.params["rule_params"]
-    ('lineage', {'min_overlap': 0.5})
+    ('lineage', {'min_overlap': 0.5, 'distal_margin': 0.25})
 
     Notes
     -----

@@ -40,12 +40,17 @@ def test_vicon_c3d_events_round_trip_through_ezc3d(tmp_path):
     assert main(["segment", str(source), "--out", str(out), "--events", "--no-progress"]) == 0
     events = pd.read_csv(out / "events.csv", keep_default_na=False)
     assert tuple(events.columns) == EVENT_CSV_COLUMNS
-    assert len(events) == 12  # 6 kept bells on this box-handling task: a start and an end each
+    # 7 kept bells on this box-handling task, a start and an end each: 6 of the hand and
+    # wrist, and a 15 mm shoulder movement that a 17 mm trunk movement carries (the lineage
+    # rule's distal_margin gives that near tie to the shoulder; the trunk's bell is
+    # dependent on the elbow)
+    assert len(events) == 14
     assert sorted(events["frame"]) == _kept_frames(out)
-    assert set(events["context"]) == {"Right"} and set(events["joint"]) == {"RHand", "RWrist"}
+    assert set(events["context"]) == {"Right"}
+    assert set(events["joint"]) == {"RHand", "RWrist", "RShoulder"}
     assert (np.diff(events["time"]) >= 0).all()
     n, frames, contexts, labels, copy = _ezc3d_events(out / "events.c3d")
-    assert n == 12
+    assert n == 14
     np.testing.assert_array_equal(frames, events["frame"])
     assert contexts == events["context"].tolist() and labels == events["label"].tolist()
     # the rest of the file is the input's: points and the 38 analog channels
