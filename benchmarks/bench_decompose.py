@@ -26,8 +26,12 @@ Part 3 -- the hand-labelled vMCI pick-and-place runs (subjects 1 and 2, 15 runs,
 ``kinelab.segment(ds, level="submovement")``: the boundaries of the right hand's kept
 submovements (``kinelab.decompose.submovement_boundaries``: every onset, and every end no
 other submovement overlaps) against the labels (union level) at +-100 and +-200 ms, beside
-the kept hand bells of ``kinelab.segment(ds)`` (the bell level). Goal: not worse than the
-bell level by more than 0.01 F1.
+the kept hand bells of ``kinelab.segment(ds)`` (the bell level), per subject and pooled.
+Goal: not worse than the bell level by more than 0.01 F1. Nothing in ``decompose`` was
+tuned on these runs' scores, except the choice of requiring the effective-N criterion for
+additions as well (an option the synthetic seeds could not tell apart): it was the better
+one on each subject alone, so choosing it on one subject and reporting the other gives the
+same numbers.
 
 The published SSSUMO figures (Rudakov, Shock, Lappi & Cowley 2025, arXiv 2507.08028; onset
 F1 within +-5 samples at 60 Hz on *their* generator of overlapped minimum-jerk
@@ -207,19 +211,21 @@ def part3(data: Path) -> dict[str, Any] | None:
     if not folder.is_dir():
         print(f"\n(vMCI recordings not found in {folder}: part 3 skipped)")
         return None
-    per: dict[str, dict[float, list[dict[str, float]]]] = {
-        m: {t: [] for t in REAL_TOLS} for m in ("bells", "submovements")
+    levels = ("bells", "submovements")
+    # per[subject][level][tolerance]: the runs' scores
+    per: dict[int, dict[str, dict[float, list[dict[str, float]]]]] = {
+        subject: {m: {t: [] for t in REAL_TOLS} for m in levels} for subject in VMCI
     }
     for subject, runs in VMCI.items():
         for r in runs:
-            with warnings.catch_warnings():  # the exports are trimmed: NO_OF_FRAMES is stale
-                warnings.simplefilter("ignore", KinelabWarning)
+            with warnings.catch_warnings():  # the exports are trimmed: NO_OF_FRAMES is stale;
+                warnings.simplefilter("ignore", KinelabWarning)  # the box is not the body
                 ds = load(folder / f"subject{subject}_run{r}.tsv")
+                bells = segment_boundaries(segment(ds).bells, joints=["RHand"])
+                result = segment(ds, level="submovement")
             labels = read_labelled_segments(
                 folder / f"subject{subject}_run{r}_manually_segmented.json"
             )
-            bells = segment_boundaries(segment(ds).bells, joints=["RHand"])
-            result = segment(ds, level="submovement")
             kept = result.submovements[result.submovements["kept"].to_numpy(dtype=bool)]
             found = submovement_boundaries(kept, joints=["RHand"])
             kw = {
@@ -231,16 +237,26 @@ def part3(data: Path) -> dict[str, Any] | None:
             for name, times in (("bells", bells), ("submovements", found)):
                 ev = evaluate_labelled(times, labels, **kw)["union"]
                 for t in REAL_TOLS:
-                    per[name][t].append(ev[t])
-    pooled = {m: {t: pooled_scores(per[m][t]) for t in REAL_TOLS} for m in per}
+                    per[subject][name][t].append(ev[t])
+    groups = {f"subject {k}": [k] for k in VMCI} | {"subjects 1-2": list(VMCI)}
+    pooled = {
+        g: {
+            m: {t: pooled_scores(x for k in ks for x in per[k][m][t]) for t in REAL_TOLS}
+            for m in levels
+        }
+        for g, ks in groups.items()
+    }
     print("\n== vMCI pick-and-place, subjects 1-2 (15 runs), right hand, union of labels")
     rows = [
-        [m] + [f"{pooled[m][t]['f1']:.3f} ({pooled[m][t]['n_found']})" for t in REAL_TOLS]
-        for m in per
+        [g, m] + [f"{pooled[g][m][t]['f1']:.3f} ({pooled[g][m][t]['n_found']})" for t in REAL_TOLS]
+        for g in groups
+        for m in levels
     ]
-    print(table(rows, ["level", "F1 ±100 ms (found)", "F1 ±200 ms (found)"]))
+    print(table(rows, ["runs", "level", "F1 ±100 ms (found)", "F1 ±200 ms (found)"]))
     print("goal: submovements not worse than bells by more than 0.01 F1")
-    return {m: {str(t): v for t, v in d.items()} for m, d in pooled.items()}
+    return {
+        g: {m: {str(t): v for t, v in d.items()} for m, d in by.items()} for g, by in pooled.items()
+    }
 
 
 def main() -> None:

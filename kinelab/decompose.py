@@ -290,6 +290,8 @@ class _Settings:
     margin: float
     step: float
     bandwidth: float
+    max_path_ratio: float
+    max_total_ratio: float
 
 
 def decompose(
@@ -310,6 +312,8 @@ def decompose(
     penalty: float = DEFAULTS.fit_penalty,
     floor: float = DEFAULTS.fit_floor,
     min_amplitude: float = DEFAULTS.fit_min_amplitude,
+    max_path_ratio: float = DEFAULTS.fit_max_path_ratio,
+    max_total_ratio: float = DEFAULTS.fit_max_total_ratio,
     refits: int = DEFAULTS.fit_refits,
     tau: float = DEFAULTS.fit_tau,
     seed: int = 0,
@@ -349,6 +353,12 @@ def decompose(
         velocity's RMS is not evidence for another submovement.
     min_amplitude : float, default 0.005
         Submovements travelling less than this (m) are dropped.
+    max_path_ratio : float, default 1.25
+        Most a submovement may move, as a multiple of the path the joint travels during it
+        (the integral of the measured speed over its support; see Notes, *Admissible*).
+    max_total_ratio : float, default 1.5
+        Most the submovements of a fit may move together, as a multiple of the path the
+        joint travels over the fit's window.
     refits : int, default 3
         Refits per chunk for the confidence (0: confidence NaN).
     tau : float, default 0.04
@@ -391,26 +401,48 @@ def decompose(
     by a sine change of variables. The velocity is sampled at about ``fit_rate`` for the
     fit (the model is continuous in time, so onsets are not quantised to those samples).
 
+    **Admissible.** A fit is kept only if no submovement moves farther than
+    ``max_path_ratio`` times the path the joint travels over its support (the integral of
+    the measured speed from its onset to its end, both clipped to the chunk's window, against
+    the displacement the submovement makes inside the window), and all of them together no
+    farther than ``max_total_ratio`` times the path over the window. A sum of free
+    minimum-jerk terms can otherwise fit a smooth non-minimum-jerk bell with pairs of large
+    submovements in nearly opposite directions that cancel (on hand-labelled reaches:
+    pairs of 2 m submovements inside a 0.9 m movement), which no joint makes. A fit that
+    breaks a bound loses its worst offender (the largest ratio; for the total, the
+    smallest submovement) and is refitted until it keeps both. The defaults sit above the
+    truth of :func:`kinelab.overlapping_reaches` (seeds 0-39: largest single ratio 1.20;
+    total ratio 1.43 at the 99th percentile over bouts): overlapping submovements in
+    different directions do travel less than the sum of their amplitudes, but not much.
+
     **Starts.** One submovement per bell of :func:`kinelab.find_bells` (at its peak,
     duration from the half-maximum width of its speed, ``FWHM ≈ 0.541 D``), retried with
-    the durations scaled (``n_starts``) unless the first fit has R² ≥ 0.995; then one start
-    with a submovement at every peak of the speed or of one axis' ``|v|``, kept if it
-    lowers the criterion below.
+    the durations scaled (``n_starts``) unless the first fit has R² ≥ 0.995 (the best
+    admissible one is kept); then one start with a submovement at every peak of the speed
+    or of one axis' ``|v|``, kept if it is better by the criteria below.
 
     **How many.** Submovements are added one at a time while the criterion
-    ``N log(max(RSS, F) / N) + penalty · 5K · log N`` decreases (BIC on the residual sum of
-    squares ``RSS`` of ``K`` submovements with 5 parameters each), where ``N`` is the
-    number of independent velocity values — samples × 3 axes × the filter's share of the
-    band, ``min(1, 2·fit_cutoff / fit_rate)`` — and ``F = floor² · Σ|v|²`` a floor for
-    model error: a reach fitted to within ``floor`` of its RMS gets no second
-    submovement. The candidates of a round are the peak of the residual speed, the peak of
-    each axis of the residual, the speed's shoulders — inflections where the acceleration
-    keeps its sign, zero crossings of the jerk ``d²|v|/dt²`` (Novak et al. 2002): hidden
-    onsets inside one bell — and the split of the largest submovement into two; the one
-    whose linear fit is best is fitted from two starts (its durations, and durations read
-    from the speed again) and kept if the criterion drops. Then the weakest submovement
-    is removed while that lowers the criterion. Submovements whose peak lies outside the
-    chunk's own bells (context) or travelling less than ``min_amplitude`` are dropped.
+    ``C(K, N) = N log(max(RSS, F) / N) + penalty · 5K · log N`` decreases (BIC on the
+    residual sum of squares ``RSS`` of ``K`` submovements with 5 parameters each), where
+    ``N`` is the number of independent velocity values and ``F = floor² · Σ|v|²`` a floor
+    for model error: a reach fitted to within ``floor`` of its RMS gets no second
+    submovement. A submovement must lower the criterion twice: with ``N`` = samples × 3
+    axes × the filter's share of the band, ``min(1, 2·fit_cutoff / fit_rate)``, and with
+    ``N`` = the effective sample size of the richer fit's residual, ``3m (1 − ρ) / (1 + ρ)``
+    (``ρ`` its lag-one autocorrelation, at least 10): when the residual left is still smooth
+    the movement is not a sum of minimum-jerk profiles, and a further submovement that
+    fits that model error is not evidence of a further movement — real reaches with a long
+    deceleration are otherwise split into 3-5 submovements each. The candidates of a round
+    are the peak of the residual speed, the peak of each axis of the residual, the speed's
+    shoulders — inflections where the acceleration keeps its sign, zero crossings of the
+    jerk ``d²|v|/dt²`` (Novak et al. 2002): hidden onsets inside one bell — and the split
+    of the largest submovement into two; the one whose linear fit is best is fitted from
+    two starts (its durations, and durations read from the speed again) and kept if it is
+    admissible (after the repair above) and lowers both criteria. Then, while more
+    submovements remain than the bells the chunk started from, the one whose removal costs
+    least is removed if that lowers the criterion with ``N`` from the residual of the
+    richer fit. Submovements whose peak lies outside the chunk's own bells (context) or
+    travelling less than ``min_amplitude`` are dropped.
 
     **Confidence.** The chunk is refitted ``refits`` times from perturbed starting points
     (peak ± 20 ms, duration × e^{±0.15}) on resampled data: the fitted velocity plus its
@@ -447,6 +479,9 @@ def decompose(
     ):
         if not _finite(number) or float(number) < 0 or (name == "tau" and float(number) == 0):
             raise KinelabError(f"{name} must be a finite number >= 0, got {number!r}")
+    for name, number in (("max_path_ratio", max_path_ratio), ("max_total_ratio", max_total_ratio)):
+        if not (_finite(number) and float(number) >= 1):
+            raise KinelabError(f"{name} must be a finite number >= 1, got {number!r}")
     if fit_cutoff is not None and not (_finite(fit_cutoff) and 0 < float(fit_cutoff) < rate / 2):
         raise KinelabError(
             f"fit_cutoff must be between 0 and the Nyquist frequency {rate / 2:g} Hz, "
@@ -481,6 +516,8 @@ def decompose(
         margin=0.3,
         step=step,
         bandwidth=1.0 if fit_cutoff is None else min(1.0, 2.0 * float(fit_cutoff) * step / rate),
+        max_path_ratio=float(max_path_ratio),
+        max_total_ratio=float(max_total_ratio),
     )
     rng = np.random.default_rng(seed)
     from threadpoolctl import threadpool_limits
@@ -513,13 +550,17 @@ def decompose(
         penalty=float(penalty),
         floor=float(floor),
         min_amplitude=float(min_amplitude),
+        max_path_ratio=float(max_path_ratio),
+        max_total_ratio=float(max_total_ratio),
         refits=int(refits),
         tau=float(tau),
         seed=int(seed),
         method=(
             "sum of minimum-jerk velocity profiles fitted to the 3-D velocity per bell "
-            "group (Levenberg-Marquardt, bounded by a change of variables); number by BIC "
-            "with an error floor; confidence from refits on residual-shifted data"
+            "group (Levenberg-Marquardt, bounded by a change of variables); no submovement "
+            "moving farther than the path the joint travels meanwhile; number by BIC with an "
+            "error floor, also with N the effective sample size of the residual; confidence "
+            "from refits on residual-shifted data"
         ),
     )
 
@@ -959,6 +1000,34 @@ def _spans(groups: list[pd.DataFrame], finite: np.ndarray, margin: int) -> list[
     return out
 
 
+def _travelled(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Cumulative path length (m) of the joint at the samples ``t``: ∫ |v| dt, trapezoids."""
+    spd = np.sqrt(np.einsum("ic,ic->i", v, v))
+    return np.concatenate(([0.0], np.cumsum(0.5 * (spd[1:] + spd[:-1]) * np.diff(t))))
+
+
+def _path_ratio(
+    t: np.ndarray, travelled: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each submovement's displacement over the path the joint travels meanwhile, and the former.
+
+    Returns ``(ratio, displacement)``, shape (K,) each, both over the part of its support
+    ``[peak − D/2, peak + D/2]`` inside the window ``[t[0], t[-1]]``: the displacement is
+    ``|a| (x(s1) − x(s0))`` with the minimum-jerk position ``x(s) = 10 s³ − 15 s⁴ + 6 s⁵``,
+    the path the integral of the measured speed.
+    """
+    dur = p[:, 1]
+    start = p[:, 0] - 0.5 * dur
+    a = np.clip(start, t[0], t[-1])
+    b = np.clip(start + dur, t[0], t[-1])
+    s0 = (a - start) / dur
+    s1 = (b - start) / dur
+    done = s1**3 * (10.0 - 15.0 * s1 + 6.0 * s1 * s1) - s0**3 * (10.0 - 15.0 * s0 + 6.0 * s0 * s0)
+    disp = np.linalg.norm(p[:, 2:5], axis=1) * done
+    path = np.interp(b, t, travelled) - np.interp(a, t, travelled)
+    return disp / np.maximum(path, 1e-12), disp
+
+
 def _fit_chunk(
     t: np.ndarray,
     v: np.ndarray,
@@ -968,35 +1037,64 @@ def _fit_chunk(
     spd: np.ndarray,
     cfg: _Settings,
 ) -> tuple[np.ndarray, float, float]:
-    """Best sum of submovements for one window: (params (K, 5), RSS, R²)."""
+    """Best admissible sum of submovements for one window: (params (K, 5), RSS, R²)."""
     lo_d, hi_d = cfg.durations
     bounds = (float(t[0]), float(t[-1]), lo_d, hi_d)
     total = float(np.sum(v * v))
-    n_eff = max(3.0 * t.size * cfg.bandwidth, 10.0)
+    n_band = max(3.0 * t.size * cfg.bandwidth, 10.0)
     floor = cfg.floor**2 * total
+    travelled = _travelled(t, v)
 
-    def crit(rss: float, k: int) -> float:
-        return _criterion(rss, k, n_eff, floor, cfg.penalty)
+    def admissible(p: np.ndarray) -> bool:
+        ratio, disp = _path_ratio(t, travelled, p)
+        return bool(ratio.max() <= cfg.max_path_ratio) and float(
+            disp.sum()
+        ) <= cfg.max_total_ratio * float(travelled[-1])
+
+    def repaired(p: np.ndarray, rss: float) -> tuple[np.ndarray, float, bool]:
+        """Drop the worst offender (else the weakest) and refit until admissible."""
+        ok = admissible(p)
+        while not ok and len(p) > 1:
+            ratio = _path_ratio(t, travelled, p)[0]
+            if ratio.max() > cfg.max_path_ratio:
+                drop = int(np.argmax(ratio))
+            else:
+                drop = int(np.argmin(np.linalg.norm(p[:, 2:5], axis=1)))
+            rest = np.delete(p, drop, axis=0)
+            p, rss = _fit(t, v, rest[:, 0], rest[:, 1], bounds)
+            ok = admissible(p)
+        return p, rss, ok
+
+    def crit(rss: float, k: int, n: float = n_band) -> float:
+        return _criterion(rss, k, n, floor, cfg.penalty)
+
+    def better(p: np.ndarray, rss: float, q: np.ndarray, q_rss: float) -> bool:
+        """Whether ``p`` (more submovements) is better than ``q`` by both criteria."""
+        if crit(rss, len(p)) >= crit(q_rss, len(q)) - 1e-9:
+            return False
+        n = _independent_values(t, v, p, n_band)
+        return crit(rss, len(p), n) < crit(q_rss, len(q), n)
 
     scales = [1.0, 0.7, 1.4, 0.5, 2.0, 0.35, 2.8][: cfg.n_starts]
     best_p, best_rss = _fit(t, v, tc0, d0, bounds)
+    best_ok = admissible(best_p)
     for sc in scales[1:]:
-        if best_rss <= (1.0 - _GOOD_R2) * total:
+        if best_ok and best_rss <= (1.0 - _GOOD_R2) * total:
             break  # a first fit this good is not a poor local minimum
         p, rss = _fit(t, v, tc0, d0 * sc, bounds)
-        if rss < best_rss:
-            best_p, best_rss = p, rss
-    best_c = crit(best_rss, len(best_p))
+        ok = admissible(p)
+        if (ok, -rss) > (best_ok, -best_rss):
+            best_p, best_rss, best_ok = p, rss, ok
+    best_p, best_rss, _ = repaired(best_p, best_rss)
     # another start: a submovement at every peak of the speed or of one axis' |velocity|
     # (overlapping submovements in different directions peak apart on different axes)
     extra = [x for x in _axis_peaks(t, v) if np.all(np.abs(best_p[:, 0] - x) > 0.05)]
     if extra:
         peaks = np.sort(np.concatenate([best_p[:, 0], extra]))
         durs = np.array([_duration_at(t_all, spd, x, lo_d, hi_d) for x in peaks])
-        p, rss = _fit(t, v, peaks, durs, bounds)
-        cc = crit(rss, len(p))
-        if cc < best_c:
-            best_p, best_rss, best_c = p, rss, cc
+        p, rss, ok = repaired(*_fit(t, v, peaks, durs, bounds))
+        if ok and better(p, rss, best_p, best_rss):
+            best_p, best_rss = p, rss
     tried: list[float] = []
     candidates = list(_shoulders(t_all, spd))
     for _ in range(cfg.max_extra):
@@ -1038,31 +1136,54 @@ def _fit_chunk(
         if best_start < len(options):
             tried.append(options[best_start][0])
         # two starts: that one, and a fresh start at the same peaks with durations read
-        # from the speed again (Rohrer & Hogan 2003)
+        # from the speed again (Rohrer & Hogan 2003); the better admissible one counts
         fresh = np.array([_duration_at(t_all, spd, x, lo_d, hi_d) for x in peaks])
-        round_best: tuple[np.ndarray, float] | None = None
+        round_best: tuple[np.ndarray, float, tuple[bool, float]] | None = None
         for d_start in (durs, fresh):
             p, rss = _fit(t, v, peaks, d_start, bounds)
-            if round_best is None or rss < round_best[1]:
-                round_best = (p, rss)
+            key = (admissible(p), -rss)
+            if round_best is None or key > round_best[2]:
+                round_best = (p, rss, key)
         assert round_best is not None  # (two starts were fitted)
-        p, rss = round_best
-        cc = crit(rss, len(p))
-        if cc >= best_c - 1e-9:
+        p, rss, (ok, _) = round_best
+        if not ok:
+            p, rss, ok = repaired(p, rss)
+            ok = ok and len(p) > len(best_p)
+        if not (ok and better(p, rss, best_p, best_rss)):
             break
-        best_p, best_rss, best_c = p, rss, cc
-    # remove the weakest one if that is better
-    while len(best_p) > 1:
-        weakest = int(np.argmin(np.linalg.norm(best_p[:, 2:5], axis=1)))
-        rest = np.delete(best_p, weakest, axis=0)
+        best_p, best_rss = p, rss
+    # backward: remove the submovement that costs least while the criterion (N from the
+    # richer model's residual) prefers fewer; never fewer than the bells it started from
+    while len(best_p) > max(1, tc0.size):
+        problem = _Problem(t, v, bounds)
+        cost = [
+            float(np.sum(problem.fun(problem.to_free(np.delete(best_p, k, axis=0))) ** 2))
+            for k in range(len(best_p))
+        ]
+        rest = np.delete(best_p, int(np.argmin(cost)), axis=0)
         p, rss = _fit(t, v, rest[:, 0], rest[:, 1], bounds)
-        cc = crit(rss, len(p))
-        if cc < best_c:
-            best_p, best_rss, best_c = p, rss, cc
+        n = _independent_values(t, v, best_p, n_band)
+        if admissible(p) and crit(rss, len(p), n) < crit(best_rss, len(best_p), n):
+            best_p, best_rss = p, rss
         else:
             break
     r2 = 1.0 - best_rss / total if total > 0 else float("nan")
     return best_p, best_rss, r2
+
+
+def _independent_values(t: np.ndarray, v: np.ndarray, p: np.ndarray, n_band: float) -> float:
+    """Independent values in the residual of ``p``: ``3m (1 − ρ) / (1 + ρ)`` in [10, n_band].
+
+    ``ρ`` is the lag-one autocorrelation of the residual velocity, pooled over the axes
+    (the effective sample size of an AR(1) series): white noise keeps the filter's share of
+    all ``3m`` values, a smooth residual — model error, a movement that is not a sum of
+    minimum-jerk profiles — only a few.
+    """
+    r = v - _model(t, p)[0]
+    den = float(np.sum(r * r))
+    rho = float(np.sum(r[1:] * r[:-1])) / den if den > 0 else 0.0
+    rho = min(max(rho, 0.0), 1.0)
+    return max(10.0, min(n_band, 3.0 * t.size * (1.0 - rho) / (1.0 + rho)))
 
 
 def _onset_spread(

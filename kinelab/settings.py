@@ -86,6 +86,12 @@ class Settings:
         :func:`kinelab.decompose`: relative model-error floor (fraction of the velocity's RMS).
     fit_min_amplitude : float
         :func:`kinelab.decompose`: submovements travelling less are dropped, m.
+    fit_max_path_ratio : float
+        :func:`kinelab.decompose`: most a submovement may move, as a multiple of the path the
+        joint travels during it.
+    fit_max_total_ratio : float
+        :func:`kinelab.decompose`: most a fit's submovements may move together, as a multiple
+        of the path the joint travels over the fit's window.
     fit_refits : int
         :func:`kinelab.decompose`: refits per chunk for the confidence.
     fit_tau : float
@@ -201,6 +207,8 @@ class Settings:
     fit_penalty: float = 1.5
     fit_floor: float = 0.02
     fit_min_amplitude: float = 0.005
+    fit_max_path_ratio: float = 1.25
+    fit_max_total_ratio: float = 1.5
     fit_refits: int = 3
     fit_tau: float = 0.04
     joints_per_chunk: int = 4

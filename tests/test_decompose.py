@@ -230,3 +230,77 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
     assert main(["segment", str(src), "--out", str(plain)]) == 0
     assert not (plain / "submovements.csv").exists()
     assert "level" not in json.loads((plain / "params.json").read_text())
+
+
+# ------------------------------------------------------------------ the hand-labelled reaches
+# vMCI pick-and-place, subjects 1-2 (15 runs, 60 Hz), right hand, union of the labels, TP/FP/FN
+# pooled over runs; the hand's submovements (every onset, every end not overlapped) beside the
+# kept hand bells of the default pipeline. Measured 2026-12-22: submovements F1@200 0.642,
+# F1@100 0.456; bells 0.782 / 0.609. Before the fits were bounded
+# by the path travelled and the effective-N criterion: 0.353 / 0.276 (625 found; pairs of
+# 1-2 m submovements in opposite directions inside 0.9 m reaches). The goal, within
+# 0.01 of the bell level, is not met: real reaches are not sums of minimum-jerk profiles, so
+# a minimum-jerk onset of a reach with a slow start lies after the labelled one.
+VMCI_RUNS = [(1, r) for r in range(1, 10)] + [(2, r) for r in range(1, 7)]
+MIN_SUB_F1_200 = 0.60
+MIN_SUB_F1_100 = 0.42
+MAX_GAP_TO_BELLS_200 = 0.16
+
+
+@pytest.fixture(scope="module")
+def vmci_scores():
+    from kinelab.decompose import submovement_boundaries
+    from kinelab.evaluation import evaluate_labelled, read_labelled_segments, segment_boundaries
+    from tests.conftest import shared_file
+
+    per = {"bells": {0.1: [], 0.2: []}, "subs": {0.1: [], 0.2: []}}
+    ratios = []
+    for subject, run in VMCI_RUNS:
+        path = shared_file(f"vMCI_segmentation/subject{subject}_run{run}.tsv")
+        with pytest.warns(kinelab.KinelabWarning):  # trimmed export; the box is not the body
+            ds = kinelab.load(path)
+            result = kinelab.segment(ds)
+        labels = read_labelled_segments(
+            path.with_name(f"subject{subject}_run{run}_manually_segmented.json")
+        )
+        hand = result.joints.sel(marker=["RHand"])
+        subs = decompose(hand)
+        kw = {
+            "first_frame": int(ds.attrs["first_frame"]),
+            "rate": float(ds.attrs["rate"]),
+            "tolerances": (0.1, 0.2),
+            "levels": ("union",),
+        }
+        bells = segment_boundaries(result.bells, joints=["RHand"])
+        for key, found in (("bells", bells), ("subs", submovement_boundaries(subs))):
+            ev = evaluate_labelled(found, labels, **kw)["union"]
+            for tol in (0.1, 0.2):
+                per[key][tol].append(ev[tol])
+        # no submovement moves much farther than the hand travels meanwhile
+        t = result.speed["time"].values
+        travelled = np.concatenate(
+            ([0.0], np.cumsum(np.nan_to_num(result.speed.sel(marker="RHand").values)[1:]))
+        ) * (t[1] - t[0])
+        a = np.clip(subs["start"].to_numpy(), t[0], t[-1])
+        b = np.clip(subs["end"].to_numpy(), t[0], t[-1])
+        path_ = np.interp(b, t, travelled) - np.interp(a, t, travelled)
+        s0 = (a - subs["start"].to_numpy()) / subs["duration"].to_numpy()
+        s1 = (b - subs["start"].to_numpy()) / subs["duration"].to_numpy()
+        done = (10 - 15 * s1 + 6 * s1**2) * s1**3 - (10 - 15 * s0 + 6 * s0**2) * s0**3
+        ratios += list(subs["amplitude"].to_numpy() * done / path_)
+    f1 = {k: {tol: pooled_scores(v)["f1"] for tol, v in d.items()} for k, d in per.items()}
+    return f1, np.array(ratios)
+
+
+def test_real_reaches_have_no_cancelling_submovements(vmci_scores):
+    _, ratios = vmci_scores
+    # bounded at 1.25 on the fitted (10 Hz) velocity; the pipeline's 6 Hz speed differs a bit
+    assert ratios.max() <= 1.35, np.sort(ratios)[-5:]
+    assert ratios.max() > 0.8  # not vacuous: the largest submovements do travel the path
+
+
+def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
+    f1, _ = vmci_scores
+    assert f1["subs"][0.2] >= MIN_SUB_F1_200, f1
+    assert f1["subs"][0.1] >= MIN_SUB_F1_100, f1
+    assert f1["bells"][0.2] - f1["subs"][0.2] <= MAX_GAP_TO_BELLS_200, f1
