@@ -236,7 +236,7 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
 # vMCI pick-and-place, subjects 1-2 (15 runs, 60 Hz), right hand, union of the labels, TP/FP/FN
 # pooled over runs; the hand's submovements (every onset, every end not overlapped) beside the
 # kept hand bells of the default pipeline. Measured 2026-12-22: submovements F1@200 0.642,
-# F1@100 0.456; bells 0.782 / 0.609. Before the fits were bounded
+# F1@100 0.456; bells 0.785 / 0.613. Before the fits were bounded
 # by the path travelled and the effective-N criterion: 0.353 / 0.276 (625 found; pairs of
 # 1-2 m submovements in opposite directions inside 0.9 m reaches). The goal, within
 # 0.01 of the bell level, is not met: real reaches are not sums of minimum-jerk profiles, so
