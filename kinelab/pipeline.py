@@ -332,7 +332,7 @@ def segment(
     :func:`~kinelab.pruning.prune` (with the joint model's skeleton).
 
     **Cost.** Every stage is linear in the duration: joint centres are computed in blocks
-    of frames, speed one joint at a time, so the working memory beyond the joints and
+    of frames, speed a batch of joints at a time, so the working memory beyond the joints and
     speed arrays is a few blocks. On a 60 min × 39 marker × 120 Hz recording
     (``benchmarks/bench_segment.py``) the whole call takes 0.5-0.75 times one
     ``scipy.signal.sosfiltfilt`` pass (4th order) over the 117 marker channels, and its
