@@ -254,6 +254,8 @@ class _Profiles:
         rows = self._coarse.get((a, b))
         if rows is None:
             rows = np.unique(np.linspace(a, b - 1, _COARSE).round().astype(np.intp))
+            if len(self._coarse) >= 4096:  # bounded: a stream sees a few hundred ranges
+                self._coarse.clear()
             self._coarse[(a, b)] = rows
         return rows
 
