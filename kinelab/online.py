@@ -1309,9 +1309,9 @@ class OnlineSegmenter:
         times = self._hist_t[:, j]
         a = first % H
         head = min(size, H - a)
-        k = int(np.searchsorted(times[a : a + head], target))
+        k = int(times[a : a + head].searchsorted(target))
         if k == head and size > head:
-            k += int(np.searchsorted(times[: size - head], target))
+            k += int(times[: size - head].searchsorted(target))
         k = min(max(k, 0), size - 1)
         c0 = self._hist_c[(first + k) % H, j]
         return float(self._cum[j] - (c0 if np.isfinite(c0) else 0.0))
