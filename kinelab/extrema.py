@@ -691,16 +691,21 @@ def _merge(
     min_dist: float,
     prominence: float = 0.0,
 ) -> np.ndarray:
-    """Rules 4 and 5 on one run's candidates; return the mask of survivors."""
-    n = idx.size
-    alive = np.ones(n, dtype=bool)
-    prev = np.arange(-1, n - 1)
-    nxt = np.arange(1, n + 1)
-    nxt[-1] = -1
-    val = s[idx]
-    pos = cum[idx]
+    """Rules 4 and 5 on one run's candidates; return the mask of survivors.
 
-    def unlink(k: int | np.integer) -> None:
+    A loop over candidates, on Python lists (scalar access to a list is several times
+    faster than to an array; the floats and the comparisons are the same).
+    """
+    n = idx.size
+    alive = [True] * n
+    prev = list(range(-1, n - 1))
+    nxt = list(range(1, n + 1))
+    nxt[-1] = -1
+    val = s[idx].tolist()
+    pos = cum[idx].tolist()
+    kinds = kind.tolist()
+
+    def unlink(k: int) -> None:
         alive[k] = False
         p, q = prev[k], nxt[k]
         if p >= 0:
@@ -709,17 +714,17 @@ def _merge(
             prev[q] = p
 
     # Rule 4: dips from the shallowest up.
-    heap = [(-val[k], int(k)) for k in np.flatnonzero(kind == _MIN)]
+    heap = [(-val[k], k) for k in np.flatnonzero(kind == _MIN).tolist()]
     heapq.heapify(heap)
     while heap:
         _, k = heapq.heappop(heap)
         a, b = prev[k], nxt[k]
-        flanks = [f for f in (a, b) if f >= 0 and kind[f] == _MAX]
+        flanks = [f for f in (a, b) if f >= 0 and kinds[f] == _MAX]
         if not flanks:
             continue
         near = min(abs(pos[k] - pos[f]) for f in flanks) < min_dist
         if not near and prominence > 0:
-            sides = [val[f] for f in (a, b) if f >= 0 and kind[f] in (_MAX, _EDGE)]
+            sides = [val[f] for f in (a, b) if f >= 0 and kinds[f] in (_MAX, _EDGE)]
             lower = min(sides)
             near = len(sides) == 2 and lower - val[k] < prominence * lower
         if not near:
@@ -731,17 +736,17 @@ def _merge(
             peak = flanks[0]
             other = b if peak == a else a
             unlink(k)
-            if other >= 0 and kind[other] == _EDGE and val[other] >= val[peak]:
+            if other >= 0 and kinds[other] == _EDGE and val[other] >= val[peak]:
                 unlink(peak)
 
     # Rule 5: isolated small bells between rest/edge boundaries.
-    for top in np.flatnonzero(alive & (kind == _MAX)):
+    for top in [k for k in range(n) if alive[k] and kinds[k] == _MAX]:
         a, b = prev[top], nxt[top]
-        if a < 0 or b < 0 or kind[a] == _MIN or kind[b] == _MIN:
+        if a < 0 or b < 0 or kinds[a] == _MIN or kinds[b] == _MIN:
             continue
         if pos[b] - pos[a] < min_dist:
             unlink(top)
-            if kind[a] == _REST_END and kind[b] == _REST_START:
+            if kinds[a] == _REST_END and kinds[b] == _REST_START:
                 unlink(a)
                 unlink(b)
-    return alive
+    return np.array(alive, dtype=bool)
