@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -75,8 +76,15 @@ def long_file(minutes: float) -> Path:
     return path
 
 
-def whole_process(args: list[str]) -> float:
-    """Wall-clock seconds of ``python -m kinelab.cli ARGS`` (a fresh process)."""
+def whole_process(args: list[str]) -> tuple[float, float]:
+    """Wall-clock and CPU (user + system) seconds of ``python -m kinelab.cli ARGS``.
+
+    A fresh process; the CPU time says what the wall clock would be on an idle machine
+    (the benchmark machine is often shared).
+    """
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     result = subprocess.run(
         [sys.executable, "-m", "kinelab.cli", *args],
@@ -86,9 +94,11 @@ def whole_process(args: list[str]) -> float:
         timeout=3600,
     )
     elapsed = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if result.returncode != 0:
         raise RuntimeError(f"kinelab {' '.join(args)} failed: {result.stderr.strip()}")
-    return elapsed
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return elapsed, cpu
 
 
 def per_frame(frames: int) -> dict[str, float]:
@@ -239,22 +249,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-real", action="store_true")
     args = parser.parse_args(argv)
     args.minutes = min(10.0, max(args.minutes))
-    report: dict[str, Any] = {}
+    report: dict[str, Any] = {"loadavg": os.getloadavg()[0]}
 
     path = long_file(args.minutes)
     duration = args.minutes * 60.0
     out = DATA / "bench_online_events.jsonl"
     offline_dir = DATA / "bench_online_segment"
-    t_offline = whole_process(["segment", str(path), "--out", str(offline_dir)])
+    t_offline, cpu_offline = whole_process(["segment", str(path), "--out", str(offline_dir)])
     # the default chunk: settings.replay_chunk (1 s) of frames
-    t_replay = whole_process(["stream", str(path), "--replay", "--out", str(out)])
+    t_replay, cpu_replay = whole_process(["stream", str(path), "--replay", "--out", str(out)])
     n_events = sum(1 for _ in out.open())
     report["replay"] = {
         "file": path.name,
         "duration_s": duration,
         "stream_replay_s": t_replay,
+        "stream_replay_cpu_s": cpu_replay,
         "realtime_factor": duration / t_replay,
+        "realtime_factor_cpu": duration / cpu_replay,
         "segment_offline_s": t_offline,
+        "segment_offline_cpu_s": cpu_offline,
         "replay_over_offline": t_replay / t_offline,
         "events": n_events,
     }
@@ -265,14 +278,24 @@ def main(argv: list[str] | None = None) -> int:
                     "kinelab segment (offline baseline)",
                     f"{t_offline:.1f}",
                     f"{duration / t_offline:.0f}x",
+                    f"{cpu_offline:.1f}",
+                    f"{duration / cpu_offline:.0f}x",
                 ],
                 [
                     "kinelab stream --replay (default: 1 s chunks)",
                     f"{t_replay:.1f}",
                     f"{duration / t_replay:.0f}x",
+                    f"{cpu_replay:.1f}",
+                    f"{duration / cpu_replay:.0f}x",
                 ],
             ],
-            [f"{args.minutes:g} min, 39 markers, {RATE:g} Hz, whole process", "s", "real time"],
+            [
+                f"{args.minutes:g} min, 39 markers, {RATE:g} Hz, whole process",
+                "wall s",
+                "real time",
+                "CPU s",
+                "real time (CPU)",
+            ],
         )
     )
     pf = per_frame(args.frames)

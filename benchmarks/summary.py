@@ -92,14 +92,17 @@ def rows() -> tuple[list[list[str]], list[str]]:
         minutes = f"{replay['duration_s'] / 60:g}"
         what = "online replay vs offline segment (whole processes)"
         out.append([what, minutes, f"{replay['replay_over_offline']:.2f}", "", load])
-        what = "online replay, times real time"
-        out.append([what, minutes, f"{replay['realtime_factor']:.0f}", "", load])
+        what = "online replay, times real time (wall clock)"
+        out.append([what, minutes, f"{replay['realtime_factor']:.0f}", ">= 100", load])
+        if "realtime_factor_cpu" in replay:
+            what = "online replay, times real time (CPU time: an idle machine's wall clock)"
+            out.append([what, minutes, f"{replay['realtime_factor_cpu']:.0f}", ">= 100", load])
         per_frame = online.get("per_frame") or {}
         for chunk in (1, 10):
             key = f"cpu_ms_per_frame_chunk{chunk}"
             if key in per_frame:
                 what = f"online CPU ms per frame, {int(per_frame['joints'])} joints, chunk {chunk}"
-                out.append([what, "", f"{per_frame[key]:.3f}", "", load])
+                out.append([what, "", f"{per_frame[key]:.3f}", "<= 1", load])
     else:
         missing.append("bench_online.json (python benchmarks/bench_online.py)")
     return out, missing
