@@ -113,8 +113,8 @@ def speed(
        the run's two ends), then speed = Euclidean norm of the 3-D velocity.
 
     Runs are per joint. Joints are copied to metres a batch at a time (at least two
-    joints, more while the batch holds at most 200,000 values: all the joints of a
-    1-minute recording), in blocks of frames that stay in the cache; the joints of a batch
+    joints, more while the batch holds at most 50,000 values: recordings shorter than
+    70 s at 120 Hz), in blocks of frames that stay in the cache; the joints of a batch
     that are one run over the whole recording (the usual case) are filtered and
     differentiated together, in one ``sosfiltfilt`` call, the others run by run. The
     values are those of one joint at a time, bit for bit. The cost is linear in the size
@@ -260,9 +260,11 @@ def speed_unchecked(
 #: At least ``_GROUP_JOINTS``, more while they hold at most ``_BATCH_VALUES`` values; the
 #: joints of a batch that are one run over the whole recording are filtered in one
 #: ``sosfiltfilt`` call (its fixed cost paid once, not per joint). The working memory is a
-#: few copies of one batch, whatever the number of joints.
+#: few copies of one batch, whatever the number of joints. Larger batches were slower
+#: inside ``segment`` (1-min recording): their temporaries are fresh pages each call, and
+#: on a virtual machine a page fault costs more than the calls saved.
 _GROUP_JOINTS = 2
-_BATCH_VALUES = 200_000
+_BATCH_VALUES = 50_000
 _COPY_FRAMES = 4096
 
 

@@ -258,3 +258,23 @@ def test_copy_by_groups_of_joints_and_frames_gives_the_same_bits(monkeypatch):
     monkeypatch.setattr(kinematics, "_GROUP_JOINTS", 1)
     monkeypatch.setattr(kinematics, "_COPY_FRAMES", 7)
     np.testing.assert_array_equal(speed(gappy).values, default.values)
+
+
+@pytest.mark.parametrize("frames", [600, 9000])  # all joints in one batch / two per batch
+def test_joints_filtered_together_equal_each_joint_alone_bit_for_bit(frames):
+    # speed filters the joints of a batch that are one run in one sosfiltfilt call and the
+    # others run by run: every joint's speed is that of the joint alone, exactly
+    from kinelab.synthetic.dancer import synthetic_dancer
+
+    joints = synthetic_dancer(duration=frames / 100.0, rate=100.0, seed=4).joint_centres
+    xyz = joints["position"].values.copy()
+    xyz[frames // 3 : frames // 3 + 5, 1] = np.nan  # a bridged gap
+    xyz[frames // 2 : frames // 2 + 40, 4] = np.nan  # a long gap: two runs
+    xyz[:, 6] = np.nan  # never seen
+    names = [str(m) for m in joints["marker"].values]
+    ds = make_positions(xyz, names, 100.0, units="mm")
+    together = speed(ds)
+    assert np.isnan(together.values[:, 6]).all() and np.isnan(together.values[:, 4]).any()
+    for k, name in enumerate(names):
+        alone = speed(ds.isel(marker=[k]))
+        assert together.values[:, k].tobytes() == alone.values[:, 0].tobytes(), name
