@@ -647,3 +647,21 @@ def test_chain_keeps_a_superset_of_paper_and_widening_it_converges_to_paper(seed
     assert (previous["kept"] == paper["kept"]).all()
     assert (previous["dependent_on"] == paper["dependent_on"]).all()
     assert paper["kept"].sum() < prune(bells, speed, rule="chain", skeleton=line)["kept"].sum()
+
+
+def test_each_loser_depends_on_its_strongest_winner_ties_to_the_first_name():
+    from kinelab.pruning import _verdicts
+
+    index = pd.Index([10, 11, 12, 13])
+    losers = [np.array([0, 2, 0]), np.array([2, 0]), np.array([], dtype=int)]
+    winners = [
+        np.array(["RHand", "RElbow", "Head"], dtype=object),
+        np.array(["LHand", "RWrist"], dtype=object),
+        np.array([], dtype=object),
+    ]
+    strength = [np.array([0.3, 0.2, 0.5]), np.array([0.2, 0.5]), np.array([])]
+    out = _verdicts(index, losers, winners, strength)
+    assert out.index.equals(index)
+    assert out["kept"].tolist() == [False, True, False, True]
+    # row 0: Head and RWrist both 0.5, Head first by name; row 2: a tie at 0.2 -> LHand
+    assert out["dependent_on"].tolist() == ["Head", "", "LHand", ""]

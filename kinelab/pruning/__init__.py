@@ -516,7 +516,13 @@ def _travelled(speed: xr.DataArray, joints: list[str]) -> Callable[..., np.ndarr
     scipy.integrate (~0.5 s); missing speed counts as 0.
     """
     time = np.asarray(speed["time"].values, dtype=float)
-    values = np.nan_to_num(np.asarray(speed.sel(marker=joints).values, dtype=float), nan=0.0)
+    names = [str(m) for m in speed["marker"].values]
+    if len(set(names)) == len(names):  # columns by position: no xarray selection
+        column_of = {name: i for i, name in enumerate(names)}
+        picked = np.asarray(speed.values, dtype=float)[:, [column_of[j] for j in joints]]
+    else:
+        picked = np.asarray(speed.sel(marker=joints).values, dtype=float)
+    values = np.nan_to_num(picked, nan=0.0)
     if time.size > 1:
         steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
         cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
@@ -546,20 +552,16 @@ def _verdicts(
     kept = np.ones(n, dtype=bool)
     dependent_on = np.full(n, "", dtype=object)
     if losers:
-        table = pd.DataFrame(
-            {
-                "loser": np.concatenate(losers),
-                "winner": np.concatenate(winners),
-                "strength": np.concatenate(strength),
-            }
-        )
-        if len(table):
-            best = table.sort_values(
-                ["loser", "strength", "winner"], ascending=[True, False, True], kind="mergesort"
-            ).drop_duplicates("loser", keep="first")
-            pos = best["loser"].to_numpy(dtype=int)
-            kept[pos] = False
-            dependent_on[pos] = best["winner"].to_numpy(dtype=object)
+        loser = np.concatenate(losers).astype(int)
+        winner = np.concatenate(winners).astype(object)
+        score = np.concatenate(strength).astype(float)
+        if loser.size:
+            # by loser, then strength (highest first), then winner's name; stable
+            names, code = np.unique(winner, return_inverse=True)
+            order = np.lexsort((code, -score, loser))
+            first = order[np.r_[True, loser[order][1:] != loser[order][:-1]]]
+            kept[loser[first]] = False
+            dependent_on[loser[first]] = names[code[first]]
     return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=index)
 
 
