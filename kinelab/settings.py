@@ -120,9 +120,10 @@ class Settings:
     body_regularisation : float
         Step 1 (``"inferred"``): Tikhonov weight of the joint fit (times the largest
         singular value).
-    body_hinge_ratio : float
-        Step 1 (``"inferred"``): below this ratio of its smallest to largest singular
-        value a joint fit is a hinge, placed in its parent joint's plane (fraction).
+    body_axis_prior : float
+        Step 1 (``"inferred"``): standard deviation of the prior that places a joint
+        centre along its fit's weakest direction (a hinge's axis) in its parent joint's
+        plane, m.
     eval_joint : str
         :mod:`kinelab.evaluation`: the joint whose true movements are scored (the
         synthetic dancer's reaching hand).
@@ -220,7 +221,7 @@ class Settings:
     body_min_motion: float = 0.01
     body_max_reach: float = 0.3
     body_regularisation: float = 0.02
-    body_hinge_ratio: float = 0.1
+    body_axis_prior: float = 0.02
     eval_joint: str = "RHand"
     eval_hand: tuple[str, ...] = ("RHand", "RWrist")
     eval_tolerances: tuple[float, float] = (0.05, 0.1)
@@ -252,7 +253,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['animation_fps', 'body_hinge_ratio', 'body_max_reach']
+        ['animation_fps', 'body_axis_prior', 'body_max_reach']
         """
         return asdict(self)
 

@@ -127,6 +127,7 @@ READERS = [
             "min_motion": "body_min_motion",
             "max_reach": "body_max_reach",
             "regularisation": "body_regularisation",
+            "axis_prior": "body_axis_prior",
         },
     ),
     (chain_rule, {"max_links": "max_links"}),

@@ -74,9 +74,6 @@ INFERRED_NAME = "inferred"
 #: Frames used to fit (evenly spaced); more add time, not accuracy.
 _FIT_FRAMES = 3000
 
-#: Largest move of a hinge centre along its axis by :func:`_place_on_axis`, m.
-_MAX_AXIAL_SHIFT = 0.05
-
 
 @dataclass(frozen=True)
 class InferredBody:
@@ -259,15 +256,61 @@ def _segments(spread: np.ndarray, tolerance: float) -> list[list[int]]:
     return sorted(groups, key=lambda g: (-len(g), g[0]))
 
 
-def _fit_centre(
-    x: np.ndarray, regularisation: float, noise: float = 0.0
-) -> tuple[np.ndarray, float, float, float, np.ndarray] | None:
-    """Common sphere centre of ``x`` (T, k, 3, in a segment's frame).
+def _fit_frames(n: int) -> np.ndarray:
+    """Frames to fit: runs of three consecutive frames, evenly spaced, ``_FIT_FRAMES`` at most.
 
-    Returns the centre, the quality (the residual beyond the marker noise ``noise``, m,
-    relative to the motion), the motion (m), the ratio of the smallest to the largest
-    singular value (small for a hinge) and its direction (the hinge's axis).
+    Within a run, the second difference of a smooth signal is (almost) zero, so the runs
+    measure the white noise of a fit's residual (:func:`_white_noise`).
     """
+    runs = max(1, min(n // 3, _FIT_FRAMES // 3))
+    starts = np.linspace(0, n - 3, runs).round().astype(int) if n >= 3 else np.zeros(0, int)
+    return (starts[:, None] + np.arange(3)).ravel()
+
+
+def _white_noise(r: np.ndarray) -> float:
+    """Rms of the frame-to-frame (white) part of ``r`` (T, k), T in runs of 3 frames, m.
+
+    The second difference of white noise of variance σ² has variance 6σ²; a smooth
+    residual (two segments that are not neighbours) has almost none within 2 frames.
+    The median of its square (0.455 σ² for a normal distribution) resists fast moves.
+    """
+    d2 = (r[0::3] - 2.0 * r[1::3] + r[2::3]) ** 2
+    d2 = d2[np.isfinite(d2)]
+    if d2.size < 10:
+        return 0.0
+    return float(np.sqrt(np.median(d2) / 0.455 / 6.0))
+
+
+def _noise_covariance(x: np.ndarray) -> np.ndarray:
+    """Covariance (k, 3, 3) of each marker's white noise in ``x`` (T, k, 3, runs of 3), m².
+
+    From the second differences within runs (variance 6σ² for white noise): the pose
+    noise of a frame is anisotropic (a forearm's frame turns most about its long axis),
+    so it is estimated per marker and direction. Motion adds to it only in the directions
+    the marker accelerates in, which the data fix anyway.
+    """
+    d2 = x[0::3] - 2.0 * x[1::3] + x[2::3]  # (R, k, 3)
+    seen = np.isfinite(d2).all(axis=-1)
+    d2 = np.where(seen[..., None], d2, 0.0)
+    n = np.maximum(seen.sum(axis=0), 1)
+    return np.einsum("rki,rkj->kij", d2, d2) / (6.0 * n[:, None, None])
+
+
+def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
+    """Common sphere centre of ``x`` (T, k, 3, in a segment's frame; T in runs of 3 frames).
+
+    The algebraic sphere fit with Halvorsen's (2003) bias compensation: a marker's
+    noise of covariance Σ (:func:`_noise_covariance`) adds ``4 N Σ`` to ``AᵀA`` and
+    ``4 N Σ x̄`` to ``Aᵀy`` (N rows, mean position x̄); both are taken off. Returns
+    ``centre`` (regularised towards the frame's origin, m), ``quality`` (the residual
+    beyond its white noise, relative to the motion), ``motion`` (m), ``hinge`` (square
+    root of the ratio of the smallest to the largest compensated eigenvalue: small for a
+    hinge), ``axis`` (the weakest direction: a hinge's axis), and what
+    :func:`_place_on_axis` needs to place the centre along it: ``m_min`` (its compensated
+    eigenvalue, m²), ``b_min`` (the data's projection on it, m³) and ``sigma`` (rms
+    residual of the linear system, m²).
+    """
+    noise = _noise_covariance(x)  # (k, 3, 3)
     mean = np.nanmean(x, axis=0)
     a = 2.0 * (x - mean[None])
     sq = np.sum(x * x, axis=-1)
@@ -275,18 +318,42 @@ def _fit_centre(
     ok = np.isfinite(a).all(axis=-1) & np.isfinite(y)
     if ok.sum() < 20:
         return None
+    count = ok.sum(axis=0)  # rows of each marker
     a, y = a[ok], y[ok]
-    u, s, vt = np.linalg.svd(a, full_matrices=False)
-    if s[0] <= 0:
+    ata = a.T @ a - 4.0 * np.einsum("k,kij->ij", count, noise)
+    aty = a.T @ y - 4.0 * np.einsum("k,kij,kj->i", count, noise, np.nan_to_num(mean))
+    m, w = np.linalg.eigh(ata)  # ascending: the weakest direction first
+    if m[-1] <= 0:
         return None
-    lam = regularisation * s[0]
-    centre = vt.T @ ((s / (s**2 + lam**2)) * (u.T @ y))  # towards 0: the frame's centroid
+    b = w.T @ aty
+    # Movement along the weakest direction beyond the noise? The noise's share of that
+    # eigenvalue (``floor``) is known to a relative error of about sqrt(2 / runs) (its
+    # estimate from ``runs`` second differences); within three times that, the direction
+    # carries no information (a hinge's axis): its data are dropped, the prior decides.
+    floor = 4.0 * float(np.einsum("k,i,kij,j->", count, w[:, 0], noise, w[:, 0]))
+    runs = max(len(x) // 3, 1)
+    free = bool(m[0] <= 3.0 * np.sqrt(2.0 / runs) * floor)
+    m = np.maximum(m, 0.0)
+    if free:
+        m[0], b[0] = 0.0, 0.0
+    lam2 = regularisation**2 * m[-1]
+    centre = w @ (b / (m + lam2))  # towards 0: the frame's centroid
+    sigma = float(np.sqrt(np.mean((y - a @ centre) ** 2)))
     dist = np.linalg.norm(x - centre, axis=-1)
-    residual = float(np.sqrt(np.nanmean((dist - np.nanmean(dist, axis=0)) ** 2)))
+    resid = dist - np.nanmean(dist, axis=0)
+    residual = float(np.sqrt(np.nanmean(resid**2)))
     motion = float(np.sqrt(np.nanmean(np.sum((x - mean[None]) ** 2, axis=-1))))
-    excess = float(np.sqrt(max(residual**2 - noise**2, 0.0)))
-    quality = excess / motion if motion > 0 else np.inf
-    return centre, quality, motion, float(s[-1] / s[0]), vt[-1]
+    excess = float(np.sqrt(max(residual**2 - _white_noise(resid) ** 2, 0.0)))
+    return {
+        "centre": centre,
+        "quality": excess / motion if motion > 0 else np.inf,
+        "motion": motion,
+        "hinge": free,
+        "axis": w[:, 0],
+        "m_min": float(m[0]),
+        "b_min": float(b[0]),
+        "sigma": sigma,
+    }
 
 
 def infer_body(
@@ -298,7 +365,7 @@ def infer_body(
     min_motion: float = DEFAULTS.body_min_motion,
     max_reach: float = DEFAULTS.body_max_reach,
     regularisation: float = DEFAULTS.body_regularisation,
-    hinge_ratio: float = DEFAULTS.body_hinge_ratio,
+    axis_prior: float = DEFAULTS.body_axis_prior,
 ) -> InferredBody:
     """Infer rigid segments, their joint centres and the skeleton from marker motion.
 
@@ -321,10 +388,10 @@ def infer_body(
         Tikhonov weight of the fit (times the largest singular value): where a hinge's
         axis leaves the centre free, it goes where the axis passes nearest the frame
         segment's centroid.
-    hinge_ratio : float, default 0.1
-        A fit whose smallest singular value is below this fraction of the largest is a
-        hinge: its centre is moved along the axis to the plane of the joint its parent
-        segment hangs from (the shoulder for an elbow), where a long bone's two joints lie.
+    axis_prior : float, default 0.02
+        Standard deviation of the prior that places a joint centre along its fit's weakest
+        direction (a hinge's axis) in the plane of the joint its parent segment hangs from
+        (the shoulder for an elbow, where a long bone's two joints lie), m.
 
     Returns
     -------
@@ -352,15 +419,10 @@ def infer_body(
     validate_positions(ds)
     scale = _metres(ds)
     labels = [str(m) for m in ds["marker"].values]
-    step = max(1, ds.sizes["time"] // _FIT_FRAMES)
-    p = np.asarray(ds["position"].values[::step], dtype=float) * scale
+    p = np.asarray(ds["position"].values[_fit_frames(ds.sizes["time"])], dtype=float) * scale
     p = np.where(np.isfinite(p), p, np.nan)
     spread = _spread(p)
     groups = _segments(spread, rigid_tolerance)
-    # The distance noise of a rigid pair: its spread (5th-95th percentile, 3.29 standard
-    # deviations of a normal distribution), the median over the segments' pairs.
-    inside = [spread[i, j] for g in groups for i in g for j in g if i < j]
-    noise = float(np.median(inside)) / 3.29 if inside else 0.0
     refs = {}
     for k, g in enumerate(groups):
         if len(g) >= 3:
@@ -381,20 +443,28 @@ def infer_body(
         for b, g in enumerate(groups):
             if b == a:
                 continue
-            result = _fit_centre(local[:, g], regularisation, noise)
-            if result is None:
+            fit = _fit_centre(local[:, g], regularisation)
+            if fit is None:
                 continue
-            centre, quality, motion, hinge, axis = result
+            centre = fit["centre"]
             reach_a = float(np.min(np.linalg.norm(refs[a] - centre, axis=-1)))
             reach_b = float(np.nanmin(np.linalg.norm(seen_in[a][g] - centre, axis=-1)))
-            if motion > min_motion and max(reach_a, reach_b) < max_reach:
-                fits[(a, b)] = {
-                    "quality": quality,
-                    "centre": centre,
-                    "hinge": hinge,
-                    "axis": axis,
-                    "reach": max(reach_a, reach_b),
-                }
+            if fit["motion"] > min_motion and max(reach_a, reach_b) < max_reach:
+                fits[(a, b)] = {**fit, "reach": max(reach_a, reach_b)}
+
+    # Two segments that both carry a frame are fitted both ways: keep the fit in the frame
+    # whose pose is the better determined (the larger spread of its markers, sum of their
+    # squared distances to its centroid): the other's pose noise, times the lever arm to
+    # the far segment's markers, would be most of the fit's error (a head's four markers
+    # carrying a trunk and legs).
+    def spread_of(k: int) -> float:
+        return float(np.sum(refs[k] ** 2))
+
+    fits = {
+        (a, b): fit
+        for (a, b), fit in fits.items()
+        if (b, a) not in fits or (spread_of(a), -a) > (spread_of(b), -b)
+    }
     # Kruskal's minimum spanning forest over the good links, best fits first.
     owner = list(range(len(groups)))
 
@@ -490,11 +560,10 @@ def infer_body(
                         "frame": a,
                         "local": np.asarray(fit["centre"], dtype=float),
                         "quality": float(fit["quality"]),
-                        "hinge": fit["hinge"] < hinge_ratio,
+                        "hinge": fit["hinge"],
                     }
                 )
-                if joints[-1]["hinge"]:
-                    _place_on_axis(joints, fit["axis"], groups, refs, p, poses)
+                _place_on_axis(joints, fit, axis_prior, p, poses)
     if not joints:
         raise KinelabError(
             f"{_where(ds)}: no two segments move about a common joint, so no body can be "
@@ -514,17 +583,21 @@ def infer_body(
 
 def _place_on_axis(
     joints: list[dict[str, Any]],
-    axis: np.ndarray,
-    groups: list[list[int]],
-    refs: dict[int, np.ndarray],
+    fit: dict[str, Any],
+    axis_prior: float,
     p: np.ndarray,
     poses: dict[int, tuple[np.ndarray, np.ndarray]],
 ) -> None:
-    """Move the last joint (a hinge) along its axis into its parent segment's joint plane.
+    """Place the last joint along its fit's weakest direction, given its parent's joint.
 
-    The parent segment's own joint (the one it hangs from), or its centroid for a root,
-    seen in the hinge's frame: its mean axial coordinate is the hinge centre's (a long
-    bone's two joint centres lie on its axis, perpendicular to a hinge at its end).
+    A long bone's two joint centres lie on its axis, perpendicular to a hinge at its end
+    (the shoulder in the plane of the elbow's flexion): the parent segment's own joint
+    (the one it hangs from), or its centroid for a root, seen in this joint's frame, gives
+    a prior for the centre's coordinate along the fit's smallest singular direction (a
+    hinge's axis). The coordinate is the posterior mean of that prior (standard deviation
+    ``axis_prior``, m) and the data (its least-squares estimate, of variance
+    ``sigma² / s_min²``): a hinge's free axial place comes from the prior, a ball joint's
+    well-fitted one from the data.
     """
     joint = joints[-1]
     above = [j for j in joints[:-1] if j["child"] == joint["parent"]]
@@ -535,14 +608,15 @@ def _place_on_axis(
         world = poses[joint["parent"]][1]  # a root's frame origin: its centroid
     else:
         return
+    axis = fit["axis"]
     local = np.einsum("tji,tj->ti", r, world - o)
     target = float(np.nanmean(local @ axis))
+    if not np.isfinite(target):
+        return
+    mu2 = (fit["sigma"] / axis_prior) ** 2
+    along = (fit["b_min"] + mu2 * target) / (fit["m_min"] + mu2)  # the target for a hinge
     centre = joint["local"]
-    shift = target - float(centre @ axis)
-    # A larger move would leave the limb (a hinge centre lies within a limb's half-width,
-    # ~5 cm, of its markers): the parent's joint is then too uncertain to be used.
-    if np.isfinite(shift) and abs(shift) <= _MAX_AXIAL_SHIFT:
-        joint["local"] = centre + shift * axis
+    joint["local"] = centre + (along - float(centre @ axis)) * axis
 
 
 def _joint_name(
