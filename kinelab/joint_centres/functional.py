@@ -144,8 +144,8 @@ class InferredBody:
         >>> from kinelab.joint_centres.functional import infer_body
         >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
         >>> sk = infer_body(rec.positions).skeleton()
-        >>> [child for parent, child in sk.edges if parent == "root"]  # head pivot, shoulder
-        ['C7_jc', 'RBAK_jc']
+        >>> [child for parent, child in sk.edges if parent == "root"]  # shoulder, head pivot
+        ['RBAK_jc', 'C7_jc']
         """
         parent_joint = {k: self.root_name(k) for k in self.roots}
         edges = []
@@ -356,6 +356,48 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
     }
 
 
+def _carried_fit(
+    local: np.ndarray,
+    groups: list[list[int]],
+    a: int,
+    b: int,
+    fit: dict[str, Any],
+    seen: np.ndarray,
+    ref: np.ndarray,
+    regularisation: float,
+) -> dict[str, Any] | None:
+    """The fit of (a, b) with its centre carried by a lone marker at the joint, if better.
+
+    A joint can move in the frame segment: a shoulder moves with the shoulder girdle,
+    which carries one marker (the acromion's, ``SHO`` in Plug-in Gait, whose shoulder
+    centre is an offset from it in the thorax's frame). A marker alone in its segment and
+    nearer to the fitted centre than any marker of either segment is tried as the centre's
+    carrier: ``b``'s markers are fitted relative to it (``local`` minus its position).
+    The carried fit is kept when its quality is less than half the fixed one's.
+    """
+    centre = fit["centre"]
+    nearest = min(
+        float(np.min(np.linalg.norm(ref - centre, axis=-1))),
+        float(np.nanmin(np.linalg.norm(seen[groups[b]] - centre, axis=-1))),
+    )
+    lone = [g[0] for k, g in enumerate(groups) if len(g) == 1 and k not in (a, b)]
+    near = [i for i in lone if np.linalg.norm(seen[i] - centre) < nearest]
+    if not near:
+        return None
+    i = min(near, key=lambda i: float(np.linalg.norm(seen[i] - centre)))
+    relative = local[:, groups[b]] - local[:, i : i + 1]
+    carried = _fit_centre(relative, regularisation)
+    if carried is None or not carried["quality"] < fit["quality"] / 2:
+        return None
+    return {
+        **carried,
+        "centre": carried["centre"] + seen[i],  # the mean position in the frame
+        "b_min": carried["b_min"] + carried["m_min"] * float(seen[i] @ carried["axis"]),
+        "carrier": i,
+        "carrier_mean": seen[i].copy(),
+    }
+
+
 def infer_body(
     ds: xr.Dataset,
     /,
@@ -412,9 +454,11 @@ def infer_body(
     ('C7', 'T10', 'CLAV', 'STRN')
     >>> for j in body.joints:
     ...     print(j["name"], "carries", " ".join(body.segments[j["child"]]))
-    C7_jc carries LFHD RFHD LBHD RBHD
     RBAK_jc carries RUPA RELB
+    C7_jc carries LFHD RFHD LBHD RBHD
     RFRM_jc carries RFRM RWRA RWRB RFIN
+    >>> body.joints[0]["carrier"]  # the shoulder moves with the girdle's marker
+    'RSHO'
     """
     validate_positions(ds)
     scale = _metres(ds)
@@ -435,6 +479,7 @@ def infer_body(
             "inferred; name a joint model (--joints) or a mapping"
         )
     poses = {k: _poses(p[:, groups[k]], refs[k]) for k in refs}
+    column = {m: i for i, m in enumerate(labels)}
     fits: dict[tuple[int, int], dict[str, Any]] = {}
     seen_in: dict[int, np.ndarray] = {}  # frame segment -> mean local position of each marker
     for a, (r, o) in poses.items():
@@ -450,7 +495,12 @@ def infer_body(
             reach_a = float(np.min(np.linalg.norm(refs[a] - centre, axis=-1)))
             reach_b = float(np.nanmin(np.linalg.norm(seen_in[a][g] - centre, axis=-1)))
             if fit["motion"] > min_motion and max(reach_a, reach_b) < max_reach:
-                fits[(a, b)] = {**fit, "reach": max(reach_a, reach_b)}
+                fits[(a, b)] = {**fit, "reach": max(reach_a, reach_b), "carrier": None}
+                carried = _carried_fit(
+                    local, groups, a, b, fit, seen_in[a], refs[a], regularisation
+                )
+                if carried is not None:
+                    fits[(a, b)].update(carried)
 
     # Two segments that both carry a frame are fitted both ways: keep the fit in the frame
     # whose pose is the better determined (the larger spread of its markers, sum of their
@@ -561,16 +611,25 @@ def infer_body(
                         "local": np.asarray(fit["centre"], dtype=float),
                         "quality": float(fit["quality"]),
                         "hinge": fit["hinge"],
+                        "carrier": None if fit["carrier"] is None else labels[fit["carrier"]],
+                        "carrier_mean": fit.get("carrier_mean"),
                     }
                 )
-                _place_on_axis(joints, fit, axis_prior, p, poses)
+                _place_on_axis(joints, fit, axis_prior, p, poses, column)
     if not joints:
         raise KinelabError(
             f"{_where(ds)}: no two segments move about a common joint, so no body can be "
             "inferred; name a joint model (--joints) or a mapping"
         )
     ends = _end_points(joints, groups, labels, refs, p, poses)
-    unattached = tuple(labels[i] for k, g in enumerate(groups) if k not in seen for i in g)
+    carriers = {j["carrier"] for j in joints}
+    unattached = tuple(
+        labels[i]
+        for k, g in enumerate(groups)
+        if k not in seen
+        for i in g
+        if labels[i] not in carriers
+    )
     return InferredBody(
         segments=tuple(tuple(labels[i] for i in g) for g in groups),
         roots=tuple(component_roots),
@@ -587,6 +646,7 @@ def _place_on_axis(
     axis_prior: float,
     p: np.ndarray,
     poses: dict[int, tuple[np.ndarray, np.ndarray]],
+    column: dict[str, int],
 ) -> None:
     """Place the last joint along its fit's weakest direction, given its parent's joint.
 
@@ -603,7 +663,7 @@ def _place_on_axis(
     above = [j for j in joints[:-1] if j["child"] == joint["parent"]]
     r, o = poses[joint["frame"]]
     if above:
-        world = _world(above[0], p, poses)
+        world = _world(above[0], p, poses, column)
     elif joint["parent"] in poses:
         world = poses[joint["parent"]][1]  # a root's frame origin: its centroid
     else:
@@ -634,13 +694,14 @@ def _joint_name(
 
 def _end_points(joints, groups, labels, refs, p, poses) -> tuple[tuple[str, int, str], ...]:
     """The marker of each leaf segment farthest from the joint it hangs from."""
+    column = {m: i for i, m in enumerate(labels)}
     parents = {j["parent"] for j in joints}
     out = []
     for j in joints:
         leaf = j["child"]
         if leaf in parents:
             continue
-        world = _world(j, p, poses)
+        world = _world(j, p, poses, column)
         d = np.nanmedian(np.linalg.norm(p[:, groups[leaf]] - world[:, None, :], axis=-1), axis=0)
         if not np.isfinite(d).any():
             continue
@@ -649,9 +710,19 @@ def _end_points(joints, groups, labels, refs, p, poses) -> tuple[tuple[str, int,
     return tuple(out)
 
 
-def _world(joint: dict[str, Any], p: np.ndarray, poses: dict) -> np.ndarray:
+def _world(joint: dict[str, Any], p: np.ndarray, poses: dict, column: dict[str, int]) -> np.ndarray:
+    """A joint centre's trajectory (T, 3), m: fixed in its frame, or moved by its carrier.
+
+    A carried centre (:func:`_carried_fit`) follows its carrier marker's deviation from
+    its mean position in the frame (none where the carrier is not seen).
+    """
     r, o = poses[joint["frame"]]
-    return np.einsum("tij,j->ti", r, joint["local"]) + o
+    local = np.broadcast_to(joint["local"], o.shape)
+    if joint.get("carrier") is not None:
+        seen = np.einsum("tji,tj->ti", r, p[:, column[joint["carrier"]]] - o)
+        move = seen - joint["carrier_mean"]
+        local = local + np.where(np.isfinite(move), move, 0.0)
+    return np.einsum("tij,tj->ti", r, local) + o
 
 
 def inferred_joint_centres(
@@ -681,9 +752,9 @@ def inferred_joint_centres(
     >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
     >>> joints = inferred_joint_centres(rec.positions)
     >>> list(joints.marker.values)
-    ['root', 'C7_jc', 'RBAK_jc', 'RFRM_jc', 'RFHD', 'RFIN']
+    ['root', 'RBAK_jc', 'C7_jc', 'RFRM_jc', 'RFHD', 'RFIN']
     >>> joints.attrs["joint_model"], joints.attrs["skeleton_edges"][:3]
-    ('inferred', ['root>C7_jc', 'root>RBAK_jc', 'RBAK_jc>RFRM_jc'])
+    ('inferred', ['root>RBAK_jc', 'root>C7_jc', 'RBAK_jc>RFRM_jc'])
     """
     validate_positions(ds)
     if body is None:
@@ -691,7 +762,10 @@ def inferred_joint_centres(
     scale = _metres(ds)
     labels = [str(m) for m in ds["marker"].values]
     index = {m: i for i, m in enumerate(labels)}
-    missing = [m for g in body.segments for m in g if m not in index]
+    needed = [m for g in body.segments for m in g] + [
+        j["carrier"] for j in body.joints if j.get("carrier") is not None
+    ]
+    missing = [m for m in needed if m not in index]
     if missing:
         raise KinelabError(f"{_where(ds)}: the inferred body needs markers {missing[:5]}")
     p = np.asarray(ds["position"].values, dtype=float) * scale
@@ -707,8 +781,9 @@ def inferred_joint_centres(
         sources.append(f"{names[-1]}={'+'.join(body.segments[k])}")
     for j in body.joints:
         names.append(j["name"])
-        data.append(_world(j, p, poses))
-        sources.append(f"{j['name']}=centre({'+'.join(body.segments[j['frame']])})")
+        data.append(_world(j, p, poses, index))
+        carrier = "" if j.get("carrier") is None else f"; moved by {j['carrier']}"
+        sources.append(f"{j['name']}=centre({'+'.join(body.segments[j['frame']])}{carrier})")
     for name, _, marker in body.ends:
         names.append(name)
         data.append(p[:, index[marker]])

@@ -35,7 +35,7 @@ def test_rigid_segments_are_the_moving_parts(inferred):
     root = set(body.segments[body.roots[0]])
     assert _segment_of(body, "RUPA") == {"RUPA"}
     assert {"C7", "STRN", "RASI", "LANK"} <= root  # the dancer's legs do not move
-    assert body.unattached == ("RSHO",)  # moves with the shoulder girdle only
+    assert body.unattached == ()  # RSHO carries the shoulder centre (the girdle)
 
 
 def _error_mm(joints, name, truth):
@@ -53,12 +53,13 @@ def test_joint_centres_are_near_the_true_centres(dancer, inferred):
     truth = dancer.joint_centres.position
     elbow, shoulder = _joint_carrying(body, "RFIN"), _joint_carrying(body, "RUPA")
     head = _joint_carrying(body, "RFHD")
-    # measured 3.2 mm: the flexion axis fixes the elbow but for its place along the axis,
+    # measured 3.4 mm: the flexion axis fixes the elbow but for its place along the axis,
     # which is taken from the shoulder's plane
     assert _error_mm(joints, elbow, truth.sel(marker="RElbow").values) < 8.0
-    # measured 30 mm: the dancer's shoulder moves with the girdle (up to 4 cm), which no
-    # fixed centre in the trunk's frame follows
-    assert _error_mm(joints, shoulder, truth.sel(marker="RShoulder").values) < 40.0
+    # measured 0.8 mm: the shoulder moves with the girdle (up to 4 cm), and so with RSHO,
+    # which carries its centre (30 mm when the centre was fixed in the trunk's frame)
+    assert _error_mm(joints, shoulder, truth.sel(marker="RShoulder").values) < 5.0
+    assert next(j for j in body.joints if j["name"] == shoulder)["carrier"] == "RSHO"
     # the nod pivot: 160 mm above the thorax centre, 15 mm behind it (measured 4.3 mm)
     pivot = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
     assert _error_mm(joints, head, pivot) < 8.0
@@ -85,19 +86,30 @@ def test_units_do_not_change_the_body(dancer, inferred):
     np.testing.assert_allclose(again.position.values * 1000.0, joints.position.values, atol=1e-6)
 
 
-def test_segment_with_the_inferred_body_keeps_the_head_nods(dancer, inferred):
-    body, _ = inferred
-    seg = kinelab.segment(dancer.positions, model="inferred")
+def _nods_kept(dancer, seg, joint):
+    """Fraction of the true head nods whose peak lies in a kept bell of ``joint``."""
     kept = seg.segments
+    mine = kept[kept["joint"] == joint]
+    nods = dancer.truth[dancer.truth["joint"] == "Head"]["peak"].to_numpy()
+    inside = [bool(((mine["start"] <= t) & (mine["end"] >= t)).any()) for t in nods]
+    return float(np.mean(inside))
+
+
+@pytest.mark.parametrize("rule", ["lineage", "chain"])
+def test_the_inferred_skeleton_keeps_the_head_nods_as_plug_in_gait_does(dancer, inferred, rule):
+    body, _ = inferred
     # the head segment's end point: its marker farthest from the pivot
     (head_end,) = [n for n, k, _ in body.ends if "RFHD" in body.segments[k]]
     assert head_end in {"LFHD", "RFHD", "LBHD", "RBHD"}
-    nods = dancer.truth[dancer.truth["joint"] == "Head"]
-    mine = kept[kept["joint"] == head_end]
-    inside = [
-        bool(((mine["start"] <= t) & (mine["end"] >= t)).any()) for t in nods["peak"].to_numpy()
-    ]
-    assert np.mean(inside) >= 0.9, np.mean(inside)
+    inferred_share = _nods_kept(
+        dancer, kinelab.segment(dancer.positions, model="inferred", rule=rule), head_end
+    )
+    rule_based = _nods_kept(
+        dancer, kinelab.segment(dancer.positions, model="plug-in-gait", rule=rule), "Head"
+    )
+    # measured 1.0 and 1.0 (20 nod halves) with either rule
+    assert inferred_share >= rule_based - 0.05, (inferred_share, rule_based)
+    assert inferred_share >= 0.9
 
 
 def test_no_body_without_three_rigid_markers():
