@@ -109,18 +109,20 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
         & (b < c)
     )
     parts: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    steps = np.diff(times)
     for k in np.flatnonzero(np.bincount(code[:-2][ok], minlength=uniq.size)):
         mine = np.flatnonzero(ok & (code[:-2] == k))
         s = values[:, column_of[str(uniq[k])]]
         finite = np.isfinite(s)
-        nan_before = np.concatenate(([0], np.cumsum(~finite)))
+        filled = s
+        if not finite.all():  # refuse bells across NaN; NaN counts as 0 in the distance
+            nan_before = np.concatenate(([0], np.cumsum(~finite)))
+            mine = mine[nan_before[c[mine] + 1] - nan_before[a[mine]] == 0]
+            if not mine.size:
+                continue
+            filled = np.where(finite, s, 0.0)
         ja, jc = a[mine], c[mine]
-        mine = mine[nan_before[jc + 1] - nan_before[ja] == 0]
-        if not mine.size:
-            continue
-        ja, jc = a[mine], c[mine]
-        filled = np.where(finite, s, 0.0)
-        cum = np.concatenate(([0.0], np.cumsum(0.5 * (filled[1:] + filled[:-1]) * np.diff(times))))
+        cum = np.concatenate(([0.0], np.cumsum(0.5 * (filled[1:] + filled[:-1]) * steps)))
         parts.append((str(uniq[k]), mine, s[b[mine]], cum[jc] - cum[ja], np.full(mine.size, k)))
     if parts:
         rows = np.concatenate([p[1] for p in parts])
