@@ -35,6 +35,7 @@ from kinelab.speed import valid_runs
 __all__ = [
     "EVENT_TYPES",
     "OnlineSegmenter",
+    "butter2",
     "event_json",
     "fit_minimum_jerk",
     "online_defaults",
@@ -188,6 +189,141 @@ def _quintic(u: np.ndarray) -> np.ndarray:
     return x
 
 
+def butter2(cutoff: float, rate: float, /) -> np.ndarray:
+    """The 2nd-order Butterworth low-pass as one second-order section, without scipy.signal.
+
+    ``scipy.signal.butter(2, cutoff, output="sos", fs=rate)`` (bilinear transform with a
+    prewarped cut-off), in closed form: importing ``scipy.signal`` costs about a second,
+    more than a whole replay of a minute-long recording.
+
+    Parameters
+    ----------
+    cutoff : float
+        Cut-off frequency, Hz (below ``rate / 2``).
+    rate : float
+        Sampling rate, Hz.
+
+    Returns
+    -------
+    numpy.ndarray, shape (1, 6)
+        ``[[b0, b1, b2, 1, a1, a2]]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy.signal import butter
+    >>> bool(np.allclose(butter2(6.0, 100.0), butter(2, 6.0, output="sos", fs=100.0)))
+    True
+    """
+    k = math.tan(math.pi * float(cutoff) / float(rate))
+    norm = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+    b0 = k * k * norm
+    a1 = 2.0 * (k * k - 1.0) * norm
+    a2 = (1.0 - math.sqrt(2.0) * k + k * k) * norm
+    return np.array([[b0, 2.0 * b0, b0, 1.0, a1, a2]])
+
+
+def _group_delay(sos: np.ndarray, frequency: float, rate: float) -> float:
+    """Group delay of the cascade ``sos`` at ``frequency`` (Hz), samples."""
+    w = 2.0 * math.pi * frequency / rate
+    z = np.exp(-1j * w * np.arange(3))
+    k = np.arange(3)
+    delay = 0.0
+    for row in np.asarray(sos, dtype=np.float64):
+        b, a = row[:3], row[3:]
+        delay += float(np.real((k * b) @ z / (b @ z)) - np.real((k * a) @ z / (a @ z)))
+    return delay
+
+
+def _steady_state(sos: np.ndarray) -> np.ndarray:
+    """Transposed direct form II states (sections, 2) of a unit step in steady state.
+
+    ``scipy.signal.sosfilt_zi``: each section's states for its steady input (the gain of
+    the sections before it).
+    """
+    out = np.empty((len(sos), 2))
+    gain_in = 1.0
+    for q, (b0, b1, b2, _, a1, a2) in enumerate(np.asarray(sos, dtype=np.float64)):
+        gain = gain_in * (b0 + b1 + b2) / (1.0 + a1 + a2)
+        out[q, 1] = b2 * gain_in - a2 * gain
+        out[q, 0] = b1 * gain_in - a1 * gain + out[q, 1]
+        gain_in = gain
+    return out
+
+
+def _sosfilt_rows(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``scipy.signal.sosfilt(sos, x, axis=-1)`` from zero states.
+
+    The recurrence sample by sample, vectorised over the rows (the profile table: a few
+    hundred samples, once per stream).
+    """
+    y = np.array(x, dtype=np.float64, copy=True)
+    for b0, b1, b2, _, a1, a2 in np.asarray(sos, dtype=np.float64):
+        z1 = np.zeros(y.shape[:-1])
+        z2 = np.zeros(y.shape[:-1])
+        for i in range(y.shape[-1]):
+            v = y[..., i].copy()
+            out = b0 * v + z1
+            z1 = b1 * v - a1 * out + z2
+            z2 = b2 * v - a2 * out
+            y[..., i] = out
+    return y
+
+
+class _BlockFilter:
+    """One second-order section over blocks of ``n`` samples, from a state, without a loop.
+
+    The section is linear and time-invariant: a block's outputs are the convolution of its
+    inputs with the impulse response (computed with numpy's FFT) plus the responses to the
+    initial states, and its final states a fixed linear map of inputs and initial states.
+    The responses are found once per block length by running the recurrence on an impulse
+    and on unit states (the numbers of ``scipy.signal.sosfilt`` up to rounding). A matrix
+    product of the whole map would be simpler, but large enough for the BLAS library to
+    start threads, which on a busy machine cost more than the filter.
+    """
+
+    def __init__(self, sos: np.ndarray) -> None:
+        if len(sos) != 1:
+            raise KinelabError("the online filter is one second-order section (order 2)")
+        self.sos = np.asarray(sos, dtype=np.float64)
+        self._maps: dict[int, tuple[Any, ...]] = {}
+
+    def _map(self, n: int) -> tuple[Any, ...]:
+        maps = self._maps.get(n)
+        if maps is None:
+            b0, b1, b2, _, a1, a2 = self.sos[0]
+            # columns: a unit impulse at sample 0, a unit initial z1, a unit initial z2
+            x = np.zeros((n, 3))
+            x[0, 0] = 1.0
+            z1, z2 = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+            y = np.empty((n, 3))
+            states = np.empty((2, n))  # the impulse's states after samples 0 .. n - 1
+            for i in range(n):
+                out = b0 * x[i] + z1
+                z1 = b1 * x[i] - a1 * out + z2
+                z2 = b2 * x[i] - a2 * out
+                y[i] = out
+                states[:, i] = z1[0], z2[0]
+            size = 1 << (2 * n - 1).bit_length()  # no wrap-around in the FFT product
+            impulse = np.fft.rfft(y[:, 0], size)
+            from_input = np.ascontiguousarray(states[:, ::-1])  # final states per input
+            from_states = np.stack((z1[1:], z2[1:]))  # final states per initial state
+            if len(self._maps) >= 8:  # bounded: a stream uses a few block lengths
+                self._maps.clear()
+            maps = self._maps[n] = (size, impulse, y[:, 1:].copy(), from_input, from_states)
+        return maps
+
+    def __call__(self, x: np.ndarray, zi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Filter ``x`` (n, ...) along its first axis from states ``zi`` (2, ...)."""
+        n = x.shape[0]
+        size, impulse, y_states, from_input, from_states = self._map(n)
+        flat, z = x.reshape(n, -1), zi.reshape(2, -1)
+        y = np.fft.irfft(impulse[:, None] * np.fft.rfft(flat, size, axis=0), size, axis=0)
+        y = y[:n] + y_states @ z
+        zf = from_input @ flat + from_states @ z
+        return y.reshape(x.shape), zf.reshape(zi.shape)
+
+
 class _Profiles:
     """Filtered minimum-jerk speed profiles of unit amplitude, tabled once.
 
@@ -212,9 +348,7 @@ class _Profiles:
         u = (k[None, None, :] - phase) / (self.rate * self.ds[None, :, None])
         x = _quintic(u.reshape(_PHASES * count, length))
         if sos is not None:
-            from scipy.signal import sosfilt
-
-            x = sosfilt(sos, x, axis=-1)
+            x = _sosfilt_rows(sos, x)
         m = np.empty_like(x)
         m[:, 0] = 0.0
         np.subtract(x[:, 1:], x[:, :-1], out=m[:, 1:])
@@ -418,8 +552,9 @@ class OnlineSegmenter:
     axis.
 
     **Causal speed.** Per joint, the positions (metres) go through a Butterworth low-pass
-    of the offline order (2) and cut-off, run forwards only (``scipy.signal.sosfilt`` with
-    its state carried from chunk to chunk, started in steady state at a run's first
+    of the offline order (2) and cut-off, run forwards only (the recurrence of
+    ``scipy.signal.sosfilt``, as a linear map per block, :func:`butter2`; its state carried
+    from chunk to chunk, started in steady state at a run's first
     position), then a backward difference and the norm. Its magnitude response is the
     square root of the offline zero-phase filter's, and it lags: the group delay at low
     frequency is ``√2 / (2π f_c)`` (37.5 ms at 6 Hz) plus half a sample — :attr:`delay`.
@@ -542,13 +677,12 @@ class OnlineSegmenter:
         self.placement = placement
         self.calibration = positive(calibration, "calibration", "s")
         self._model, self.joints, self.joint_model = self._resolve_model(model, kind)
-        from scipy.signal import butter, group_delay, sos2tf, sosfilt_zi
-
-        self._sos = butter(2, self.cutoff, btype="low", output="sos", fs=self.rate)
-        _, gd = group_delay(sos2tf(self._sos), w=[min(0.5, self.cutoff / 10)], fs=self.rate)
-        self.delay = float((gd[0] + 0.5) / self.rate)
+        self._sos = butter2(self.cutoff, self.rate)  # scipy.signal's, without its import
+        gd = _group_delay(self._sos, min(0.5, self.cutoff / 10), self.rate)
+        self.delay = float((gd + 0.5) / self.rate)
         self._sos_rows = [tuple(float(v) for v in row) for row in self._sos]
-        self._zi0 = sosfilt_zi(self._sos)  # (sections, 2): steady state for a unit input
+        self._zi0 = _steady_state(self._sos)  # (sections, 2): steady state for a unit input
+        self._block_filter = _BlockFilter(self._sos)
         self._warm = max(3, math.ceil(0.5 * self.rate / self.cutoff))
         self._max_missing = int(math.floor(self.max_gap * self.rate + 1e-9))
         self._dt = 1.0 / self.rate
@@ -802,8 +936,6 @@ class OnlineSegmenter:
         self, cols: np.ndarray, pos: np.ndarray, times: np.ndarray, events: list[dict[str, Any]]
     ) -> None:
         """Feed ``pos`` (n, k, 3 metres, NaN-free) of joints ``cols`` at ``times``."""
-        from scipy.signal import sosfilt
-
         n = pos.shape[0]
         fresh = self._run[cols] == 0
         if fresh.any():
@@ -814,8 +946,9 @@ class OnlineSegmenter:
         if n <= _SHORT:
             y = self._biquads(pos, cols)
         else:
-            y, zf = sosfilt(self._sos, pos, axis=0, zi=self._zi[:, :, cols])
-            self._zi[:, :, cols] = zf
+            zi = self._zi[0]  # (2, J, 3), a view of the one section's states
+            y, zf = self._block_filter(pos, zi[:, cols])
+            zi[:, cols] = zf
         prev = self._last_y[cols]
         vel = np.empty_like(y)
         vel[0] = y[0] - prev

@@ -194,6 +194,25 @@ def test_replaying_a_file_gives_the_events_of_pushing_its_frames():
     assert len(replayed) > 20 and replayed == pushed
 
 
+def test_replay_does_not_import_scipy_signal():
+    """Importing scipy.signal costs about a second: the online path has its own filter."""
+    code = (
+        "import sys;"
+        "from kinelab.synthetic.reaches import Reach, reach_positions;"
+        "from kinelab.online import stream_dataset;"
+        "ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0);"
+        "seg, events = stream_dataset(ds);"
+        "assert [e['type'] for e in events if e['type'] != 'attention'] == "
+        "['start', 'peak', 'end'], events;"
+        "print('scipy.signal' in sys.modules)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
+
+
 @pytest.mark.skipif(not SHARED_DATA.is_dir(), reason="../shared/data is absent")
 def test_real_labelled_reaches():
     with warnings.catch_warnings():
