@@ -752,9 +752,8 @@ def _markers_model(ds: xr.Dataset) -> xr.Dataset:
 _Getter = Callable[[str], np.ndarray]
 
 
-def _plug_in_gait(
-    ds: xr.Dataset, resolve: _Resolver, measurements: Mapping[str, float] | None
-) -> xr.Dataset:
+def _pig_measurements(measurements: Mapping[str, float] | None) -> dict[str, float]:
+    """:data:`PIG_MEASUREMENTS` with ``measurements`` (mm) checked and applied on top."""
     params = dict(PIG_MEASUREMENTS)
     if measurements is not None:
         unknown = sorted(set(measurements) - set(PIG_MEASUREMENTS))
@@ -771,6 +770,13 @@ def _plug_in_gait(
             if not np.isfinite(value_f) or value_f < 0:
                 raise KinelabError(f"measurement {key!r} must be a number >= 0 mm, got {value!r}")
             params[key] = value_f
+    return params
+
+
+def _plug_in_gait(
+    ds: xr.Dataset, resolve: _Resolver, measurements: Mapping[str, float] | None
+) -> xr.Dataset:
+    params = _pig_measurements(measurements)
     ok = {j: not _missing(req, resolve) for j, req in _PIG_REQUIRES.items()}
     skipped = [(j, _missing(req, resolve)) for j, req in _PIG_REQUIRES.items() if not ok[j]]
     _report(ds, PIG_NAME, skipped, computed=[j for j in ok if ok[j]])

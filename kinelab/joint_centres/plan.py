@@ -40,7 +40,6 @@ from kinelab.errors import KinelabError, MissingMarkersError
 from kinelab.joint_centres import (
     _PIG_REQUIRES,
     MARKERS_NAME,
-    PIG_MEASUREMENTS,
     PIG_NAME,
     _dot,
     _elbow_frame,
@@ -48,6 +47,7 @@ from kinelab.joint_centres import (
     _load_mapping,
     _missing,
     _norm,
+    _pig_measurements,
     _PigRules,
     choose_model,
     label_resolver,
@@ -171,15 +171,7 @@ class _PlugInGait:
         measurements: Mapping[str, float] | None,
         limit: int | None,
     ) -> None:
-        params = dict(PIG_MEASUREMENTS)
-        if measurements is not None:
-            unknown = sorted(set(measurements) - set(PIG_MEASUREMENTS))
-            if unknown:
-                raise KinelabError(
-                    f"unknown Plug-in Gait measurement(s) {', '.join(unknown)}; "
-                    f"known: {', '.join(PIG_MEASUREMENTS)}"
-                )
-            params.update({k: float(v) for k, v in measurements.items()})
+        params = _pig_measurements(measurements)  # checked as offline
         self.resolve = label_resolver(list(labels))
         ok = {j: not _missing(req, self.resolve) for j, req in _PIG_REQUIRES.items()}
         self.names = [j for j in _PIG_REQUIRES if ok[j]]

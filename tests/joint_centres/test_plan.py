@@ -116,3 +116,20 @@ def test_mapping_markers_and_bad_input():
         joint_plan(["a"], model="plug-in-gait")
     with pytest.raises(KinelabError, match="calibration"):
         joint_plan(["a"], model="markers", calibration=0)
+
+
+@pytest.mark.parametrize(
+    ("measurements", "message"),
+    [
+        ({"knee_width": -5.0}, "measurement 'knee_width' must be a number >= 0 mm"),
+        ({"knee_width": "wide"}, "measurement 'knee_width' must be a number >= 0 mm"),
+        ({"shoe_size": 42.0}, "unknown Plug-in Gait measurement"),
+    ],
+)
+def test_plan_checks_measurements_as_offline(measurements, message):
+    ds = synthetic_dancer(duration=1.0).positions
+    labels = [str(m) for m in ds["marker"].values]
+    with pytest.raises(KinelabError, match=message):
+        joint_plan(labels, model="plug-in-gait", measurements=measurements)
+    with pytest.raises(KinelabError, match=message):
+        joint_centres(ds, model="plug-in-gait", measurements=measurements)
