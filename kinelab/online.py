@@ -524,6 +524,12 @@ class OnlineSegmenter:
         Time of the first frame, s.
     kind : str, optional
         ``"joints"`` when the channels already are joints (a dataset's ``attrs["kind"]``).
+    attrs : dict, optional
+        The recording's attrs, for what ``model="auto"`` reads besides the labels:
+        ``kind``, ``format`` (``"bvh"``: BVH joint names recognised) and ``joint_model``.
+    absent : sequence of str, optional
+        Channels known to hold no sample (a file's empty columns): left out of the choice
+        of the model, as :func:`kinelab.joint_centres` leaves them out.
     calibration : float, default :attr:`kinelab.settings.Settings.online_calibration`
         Plug-in Gait's trial constants (pelvis width and depth, elbow axes) are measured
         from the frames seen so far until each has this many seconds of valid frames, then
@@ -642,6 +648,8 @@ class OnlineSegmenter:
         t0: float = 0.0,
         kind: str | None = None,
         calibration: float = DEFAULTS.online_calibration,
+        attrs: dict[str, Any] | None = None,
+        absent: Sequence[str] = (),
     ) -> None:
         defaults = online_defaults()
         self.markers = [str(m) for m in markers]
@@ -676,7 +684,12 @@ class OnlineSegmenter:
             raise KinelabError(f"placement must be 'onset' or 'crossing', got {placement!r}")
         self.placement = placement
         self.calibration = positive(calibration, "calibration", "s")
-        self._model, self.joints, self.joint_model = self._resolve_model(model, kind)
+        attrs = {k: v for k, v in (attrs or {}).items() if k in ("kind", "format", "joint_model")}
+        if kind is not None:
+            attrs["kind"] = kind
+        self._model, self.joints, self.joint_model = self._resolve_model(
+            model, attrs, [str(m) for m in absent]
+        )
         self._sos = butter2(self.cutoff, self.rate)  # scipy.signal's, without its import
         gd = _group_delay(self._sos, min(0.5, self.cutoff / 10), self.rate)
         self.delay = float((gd + 0.5) / self.rate)
@@ -737,7 +750,9 @@ class OnlineSegmenter:
         Parameters
         ----------
         ds : xarray.Dataset
-            A position dataset (only its labels and attrs are used).
+            A position dataset: its labels, rate, units and attrs, and (in memory) which
+            channels hold no sample at all (``absent``), so that ``model="auto"`` chooses
+            the joints :func:`kinelab.joint_centres` would. No frame is pushed.
         **settings
             Keyword arguments of :class:`OnlineSegmenter`.
 
@@ -749,22 +764,31 @@ class OnlineSegmenter:
 
         validate_positions(ds)
         settings.setdefault("units", str(ds.attrs["units"]))
-        settings.setdefault("kind", ds.attrs.get("kind"))
+        settings.setdefault("attrs", dict(ds.attrs))
+        position = ds["position"]
+        if isinstance(position.data, np.ndarray):  # the file's empty channels (as offline)
+            empty = ~np.isfinite(position.values).any(axis=(0, 2))
+            labels = [str(m) for m in ds["marker"].values]
+            settings.setdefault("absent", [m for m, e in zip(labels, empty, strict=True) if e])
         settings.setdefault("t0", float(ds["time"].values[0]) if ds.sizes["time"] else 0.0)
         return cls([str(m) for m in ds["marker"].values], rate=float(ds.attrs["rate"]), **settings)
 
-    def _resolve_model(self, model: Any, kind: str | None) -> tuple[Any, list[str], str]:
+    def _resolve_model(
+        self, model: Any, attrs: dict[str, Any], absent: Sequence[str]
+    ) -> tuple[Any, list[str], str]:
         """The joint model compiled once for the stream's labels (:func:`joint_plan`)."""
-        if (isinstance(model, str) and model == _FRAMEWISE) or (
-            kind == "joints" and isinstance(model, str) and model == "auto"
-        ):
+        if isinstance(model, str) and model == _FRAMEWISE:
             return None, list(self.markers), _FRAMEWISE
         from kinelab.joint_centres.plan import joint_plan
 
         limit = max(1, int(round(self.calibration * self.rate)))
-        attrs = {"kind": kind} if kind else {}
         plan = joint_plan(
-            self.markers, model=model, units=self.units, attrs=attrs, calibration=limit
+            self.markers,
+            model=model,
+            units=self.units,
+            attrs=attrs,
+            absent=absent,
+            calibration=limit,
         )
         if plan.joint_model == _FRAMEWISE:
             return None, list(plan.joints), _FRAMEWISE

@@ -194,6 +194,23 @@ def test_replaying_a_file_gives_the_events_of_pushing_its_frames():
     assert len(replayed) > 20 and replayed == pushed
 
 
+@pytest.mark.parametrize(
+    "relative", ["bvh11/131_01.bvh", "UE_ADLdatabase/ADL001FR1.csv", "ezc3d-testFiles/Vicon.c3d"]
+)
+def test_a_recording_streamed_gets_the_offline_joints(relative):
+    """BVH names recognised, empty channels left out of the model choice, as offline."""
+    from kinelab import joint_centres, load
+    from tests.conftest import shared_file
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = load(shared_file(relative))
+        offline = joint_centres(ds)
+    seg = OnlineSegmenter.for_dataset(ds)
+    assert seg.joint_model == offline.attrs["joint_model"]
+    assert seg.joints == [str(m) for m in offline["marker"].values]
+
+
 def test_replay_does_not_import_scipy_signal():
     """Importing scipy.signal costs about a second: the online path has its own filter."""
     code = (

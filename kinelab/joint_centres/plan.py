@@ -408,6 +408,7 @@ def joint_plan(
     units: str = "mm",
     measurements: Mapping[str, float] | None = None,
     attrs: Mapping[str, Any] | None = None,
+    absent: Sequence[str] = (),
     calibration: int | None = None,
 ) -> JointPlan:
     """Compile a joint model for a list of marker labels, once, into a :class:`JointPlan`.
@@ -428,6 +429,10 @@ def joint_plan(
         The recording's attrs, for what ``model="auto"`` reads besides the labels:
         ``kind`` (``"joints"``: the channels already are joints), ``format`` (``"bvh"``)
         and ``joint_model``.
+    absent : sequence of str, optional
+        Labels known to hold no sample (a file's empty columns): ``model="auto"`` leaves
+        them out of the choice of a recognised marker set, as :func:`kinelab.joint_centres`
+        does for a recording (a live stream cannot know; its joints from them are NaN).
     calibration : int, optional
         Frames with a finite value after which each trial constant stops taking frames
         (see the module notes); None: every frame given to :meth:`JointPlan.calibrate`.
@@ -472,16 +477,20 @@ def joint_plan(
     limit = None if calibration is None else int(calibration)
     keep = ("kind", "format", "joint_model")
     kept = {k: attrs[k] for k in keep if attrs is not None and k in attrs}
+    kept["_absent"] = [str(m) for m in absent]
     name, node = _compile(labels, model, units, measurements, kept, limit)
     return JointPlan(labels, name, node)
 
 
 def _probe(labels: Sequence[str], units: str, attrs: dict[str, Any]) -> Any:
+    """One frame with these labels (NaN for the absent ones) for the model choice."""
     from kinelab.model.positions import make_positions
 
-    return make_positions(
-        np.zeros((1, len(labels), 3)), list(labels), 100.0, units=units, attrs=attrs
-    )
+    absent = set(attrs.get("_absent", ()))
+    frame = np.zeros((1, len(labels), 3))
+    frame[:, [i for i, m in enumerate(labels) if m in absent], :] = np.nan
+    attrs = {k: v for k, v in attrs.items() if k != "_absent"}
+    return make_positions(frame, list(labels), 100.0, units=units, attrs=attrs)
 
 
 def _compile(

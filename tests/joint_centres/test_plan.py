@@ -58,6 +58,26 @@ def test_same_joints_as_offline_on_real_recordings(relative, keywords, model):
     )
 
 
+def test_absent_labels_are_left_out_of_the_choice_as_offline():
+    """UE-ADL: anatomical markers empty in the motion trials; offline ignores them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = load(shared_file("UE_ADLdatabase/ADL001FR1.csv"))
+    x = ds["position"].values
+    absent = [
+        str(m)
+        for m, e in zip(ds["marker"].values, ~np.isfinite(x).any(axis=(0, 2)), strict=True)
+        if e
+    ]
+    assert absent  # the file has empty columns
+    offline, blind = offline_and_plan(ds)
+    assert blind.joints != [str(m) for m in offline["marker"].values]  # labels alone differ
+    plan = joint_plan([str(m) for m in ds["marker"].values], units="mm", absent=absent)
+    assert plan.joints == [str(m) for m in offline["marker"].values]
+    plan.calibrate(x)
+    np.testing.assert_allclose(plan(x), offline["position"].values, atol=1e-9)
+
+
 def test_same_joints_as_offline_on_the_synthetic_dancer_and_two_subjects():
     ds = synthetic_dancer(duration=6.0, rate=100.0, seed=3).positions
     offline, plan = offline_and_plan(ds)
