@@ -1,15 +1,21 @@
 """Accuracy of the inferred body (``--joints inferred``) on synthetic dancers with known truth.
 
-Run ``python benchmarks/inferred_body_accuracy.py``: for six dancers (rates 60-200 Hz, marker
-noise 0.5-2 mm, 0-10 occlusion gaps per minute, head nods and left-hand reaches), the median
-distance (mm) of each inferred joint centre to the true one, joints identified by the segment
-they carry: the right elbow (the forearm's joint), the right shoulder (the upper arm's), the
-head's nod pivot (160 mm above the thorax centre, 15 mm behind it). "not found" where the
-inferred skeleton has no such joint.
+Run ``python benchmarks/inferred_body_accuracy.py`` (add ``--held-out`` for six more dancers
+that were not looked at while the method was developed): for each dancer (rates 60-200 Hz,
+marker noise 0.5-2 mm, 0-10 occlusion gaps per minute, head nods and left-hand reaches), the
+median distance (mm) of each inferred joint centre to the true one, joints identified by the
+segments they join: the right elbow (the forearm's joint), the right shoulder (the upper
+arm's), the head's nod pivot (160 mm above the thorax centre, 15 mm behind it), the left
+elbow (between the left forearm and the segment of LUPA) and the left shoulder (between the
+segment of LUPA and the trunk); "not found" where the inferred skeleton has no such joint.
+Then the share of the true head nods whose peak lies in a kept bell of the head's joint with
+the ``chain`` rule, inferred skeleton / Plug-in Gait's (issue 11: "its chain rule keeps the
+head nods as the rule-based skeleton does").
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import sys
 import warnings
@@ -31,6 +37,36 @@ CASES = [  # seed, duration (s), rate (Hz), noise (mm), gaps per minute
     (5, 90.0, 200.0, 2.0, 5.0),
 ]
 
+#: Dancers first run after the method was written (2026-12-22): reported apart.
+HELD_OUT = [
+    (11, 60.0, 100.0, 1.0, 5.0),
+    (12, 60.0, 120.0, 0.5, 0.0),
+    (13, 45.0, 60.0, 2.0, 10.0),
+    (14, 90.0, 100.0, 1.5, 0.0),
+    (15, 60.0, 200.0, 1.0, 10.0),
+    (16, 30.0, 100.0, 0.5, 5.0),
+]
+
+HEADER = [
+    "seed",
+    "s",
+    "Hz",
+    "noise mm",
+    "gaps/min",
+    "R elbow",
+    "R shoulder",
+    "nod pivot",
+    "L elbow",
+    "L shoulder",
+    "nods kept",
+]
+
+
+def _nods_kept(rec, seg, joint: str) -> float:
+    kept = seg.segments[seg.segments["joint"] == joint]
+    peaks = rec.truth[rec.truth["joint"] == "Head"]["peak"].to_numpy()
+    return float(np.mean([((kept["start"] <= t) & (kept["end"] >= t)).any() for t in peaks]))
+
 
 def errors(seed: int, duration: float, rate: float, noise: float, gaps: float) -> list[str]:
     import kinelab
@@ -48,38 +84,61 @@ def errors(seed: int, duration: float, rate: float, noise: float, gaps: float) -
     joints = functional.inferred_joint_centres(rec.positions, body)
     truth = rec.joint_centres.position
     pivot = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
-    targets = {
-        "RFIN": truth.sel(marker="RElbow").values,  # the joint the forearm hangs from
-        "RUPA": truth.sel(marker="RShoulder").values,
-        "RFHD": pivot,
+
+    def seg(marker: str) -> int:
+        return next(k for k, s in enumerate(body.segments) if marker in s)
+
+    def between(first: set[int], second: set[int]) -> list[str]:
+        return [
+            j["name"]
+            for j in body.joints
+            if (j["parent"] in first and j["child"] in second)
+            or (j["parent"] in second and j["child"] in first)
+        ]
+
+    carries = {  # the joint each segment hangs from
+        m: [j["name"] for j in body.joints if m in body.segments[j["child"]]]
+        for m in ("RFIN", "RUPA", "RFHD")
+    }
+    if seg("RUPA") == seg("RFIN"):  # only where the upper arm is a segment of its own
+        carries["RUPA"] = []
+    trunk = {seg("C7")}
+    found = {
+        "RElbow": carries["RFIN"],
+        "RShoulder": carries["RUPA"],
+        "pivot": carries["RFHD"],
+        "LElbow": between({seg("LWRA")}, {seg("LUPA")}) if seg("LWRA") != seg("LUPA") else [],
+        "LShoulder": between({seg("LUPA")}, trunk) if seg("LUPA") not in trunk else [],
     }
     out = []
-    for marker, true in targets.items():
-        found = [j["name"] for j in body.joints if marker in body.segments[j["child"]]]
-        if marker == "RUPA":  # only where the upper arm is a segment of its own
-            found = [
-                j["name"]
-                for j in body.joints
-                if marker in body.segments[j["child"]] and "RFIN" not in body.segments[j["child"]]
-            ]
-        if not found:
+    for target, names in found.items():
+        if not names:
             out.append("not found")
             continue
-        diff = joints.position.sel(marker=found[0]).values - true
+        true = pivot if target == "pivot" else truth.sel(marker=target).values
+        diff = joints.position.sel(marker=names[0]).values - true
         out.append(f"{np.nanmedian(np.linalg.norm(diff, axis=1)):.1f}")
+    (head_end,) = [n for n, k, _ in body.ends if "RFHD" in body.segments[k]] or ["?"]
+    inferred = kinelab.segment(rec.positions, model="inferred", rule="chain")
+    rule_based = kinelab.segment(rec.positions, model="plug-in-gait", rule="chain")
+    out.append(
+        f"{_nods_kept(rec, inferred, head_end):.2f}/{_nods_kept(rec, rule_based, 'Head'):.2f}"
+    )
     return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--held-out", action="store_true", help="the held-out dancers")
+    args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    rows = [[*map(str, case), *errors(*case)] for case in CASES]
+    cases = HELD_OUT if args.held_out else CASES
+    rows = [[*map(str, case), *errors(*case)] for case in cases]
+    print(table(rows, HEADER))
     print(
-        table(
-            rows,
-            ["seed", "s", "Hz", "noise mm", "gaps/min", "R elbow", "R shoulder", "nod pivot"],
-        )
+        "median distance to the true centre, mm; nods kept: share of the true head nods in "
+        "a kept bell of the head's joint (chain rule), inferred / Plug-in Gait"
     )
-    print("median distance to the true centre, mm")
     return 0
 
 

@@ -527,12 +527,13 @@ def infer_body(
     def component(k: int) -> list[int]:
         return [i for i in range(len(groups)) if find(i) == find(k)]
 
-    def retarget(a: int, b: int) -> tuple[int, int]:
+    def retarget(a: int, b: int, limit: float) -> tuple[int, int]:
         """The fit between the segments of a's and b's trees nearest the centre of (a, b).
 
         A joint joins the two segments it sits between: when two trees are joined by a
         fit between other segments of theirs (a shoulder fitted on forearm markers), the
-        joint is moved to the pair nearest the fitted centre.
+        joint is moved to the pair nearest the fitted centre, if their fit is good enough
+        for this stage (``limit``): else a head near a shoulder could carry an arm.
         """
         centre = fits[(a, b)]["centre"]
 
@@ -540,44 +541,96 @@ def infer_body(
             return float(np.nanmin(np.linalg.norm(seen_in[a][groups[k]] - centre, axis=-1)))
 
         na, nb = min(component(a), key=gap), min(component(b), key=gap)
-        pairs = [pair for pair in ((na, nb), (nb, na)) if pair in fits]
-        if not pairs:
-            return a, b
-        return min(pairs, key=lambda pair: fits[pair]["quality"])
+        pairs = [
+            pair for pair in ((na, nb), (nb, na)) if pair in fits and fits[pair]["quality"] < limit
+        ]
+        if pairs:
+            return min(pairs, key=lambda pair: fits[pair]["quality"])
+        if {na, nb} != {a, b}:  # the segments the joint sits between fit no joint: place it
+            link = place(na, nb)
+            if link is not None:
+                return link
+        return a, b
 
+    def nearest(i: int, j: int) -> tuple[float, int, int]:
+        """The markers of segments i and j that keep their distance best, and its spread.
+
+        Across a joint, points near it keep their distance (a shoulder marker and the
+        trunk's); a hand resting by the thigh does not, once it reaches.
+        """
+        sub = spread[np.ix_(groups[i], groups[j])]
+        mi, mj = np.unravel_index(int(np.argmin(sub)), sub.shape)
+        return float(sub[mi, mj]), groups[i][mi], groups[j][mj]
+
+    def place(i: int, j: int) -> tuple[int, int] | None:
+        """A joint placed (not fitted) between segments i and j, in a frame of theirs.
+
+        At the marker, of the two that keep their distance best (:func:`nearest`), on the
+        segment with fewer markers (a limb's proximal marker, not the trunk's), fixed in
+        the frame of the other segment where it has one.
+        """
+        _, mi, mj = nearest(i, j)
+        marker, other = (mi, j) if len(groups[i]) < len(groups[j]) else (mj, i)
+        mine = i if other == j else j
+        frame = other if other in refs else mine if mine in refs else None
+        apart = float(np.nanmedian(np.linalg.norm(p[:, mi] - p[:, mj], axis=-1)))
+        if frame is None or not apart < max_reach:  # a joint is near both segments
+            return None
+        r, o = poses[frame]
+        local = np.einsum("tji,tj->ti", r, p[:, marker] - o)
+        link = (frame, mine if frame == other else other)
+        placed[link] = {"centre": np.nanmean(local, axis=0), "placed": True}
+        return link
+
+    placed: dict[tuple[int, int], dict[str, Any]] = {}  # links without a fit
     links: list[tuple[int, int]] = []  # (frame segment, other segment)
     for (a, b), fit in sorted(fits.items(), key=lambda kv: kv[1]["quality"]):
         if fit["quality"] >= max_residual:
             break
         if find(a) != find(b):
-            link = retarget(a, b)
+            link = retarget(a, b, max_residual)
             owner[find(link[0])] = find(link[1])
             links.append(link)
     root = max(refs, key=lambda k: (len(groups[k]), -k))
 
     # Trees that no good link joins to the root's (a shoulder that moves with its girdle
-    # fits no better than two segments that are not neighbours) are attached by the looser
-    # link (relative residual below 3 max_residual) whose centre is nearest to both
-    # segments, retargeted as above. A lone segment of one or two markers is not attached
-    # that way (a marker moving with the shoulder girdle has no joint of its own).
+    # fits no better than two segments that are not neighbours; a limb that hardly moves
+    # about its proximal joint fits it not at all) hang from the root's tree where they are
+    # nearest to it: at the pair of segments, one of each tree, whose nearest markers are
+    # nearest (median distance over the trial), a joint joining the segments it sits
+    # between. Their fit is used when it is loose but acceptable (relative residual below 3
+    # max_residual); else the joint is the distal segment's marker nearest the proximal
+    # one, fixed in a frame (no functional centre: "placed", not fitted). A lone segment
+    # of one or two markers is not attached that way (a marker moving with the shoulder
+    # girdle has no joint of its own).
     def substantial(k: int) -> bool:
         tree = component(k)
         return len(tree) > 1 or len(groups[k]) >= 3
 
     while True:
-        options = [
-            (fit["reach"], a, b)
-            for (a, b), fit in fits.items()
-            if (find(a) == find(root)) != (find(b) == find(root))
-            and fit["quality"] < 3 * max_residual
-            and substantial(b if find(a) == find(root) else a)
-        ]
-        if not options:
+        options = sorted(
+            (nearest(i, j)[0], i, j)
+            for i in range(len(groups))
+            for j in range(len(groups))
+            if find(i) == find(root)
+            and find(j) != find(root)
+            and substantial(j)
+            and (i in refs or j in refs)
+        )
+        chosen: tuple[int, int] | None = None
+        for _, i, j in options:
+            good = [
+                pair
+                for pair in ((i, j), (j, i))
+                if pair in fits and fits[pair]["quality"] < max_residual
+            ]
+            chosen = min(good, key=lambda pair: fits[pair]["quality"]) if good else place(i, j)
+            if chosen is not None:
+                break
+        if chosen is None:
             break
-        _, a, b = min(options)
-        link = retarget(a, b)
-        owner[find(link[0])] = find(link[1])
-        links.append(link)
+        owner[find(chosen[0])] = find(chosen[1])
+        links.append(chosen)
     # Orient each tree of the forest from its root (the root's, then the largest segment).
     adjacent: dict[int, list[tuple[int, tuple[int, int]]]] = {}
     for link in links:
@@ -601,7 +654,7 @@ def infer_body(
                     continue
                 seen.add(other)
                 queue.append(other)
-                fit = fits[(a, b)]
+                fit = placed[(a, b)] if (a, b) in placed else fits[(a, b)]
                 joints.append(
                     {
                         "name": _joint_name(fit["centre"], groups[a], refs[a], labels, names),
@@ -609,13 +662,15 @@ def infer_body(
                         "child": other,
                         "frame": a,
                         "local": np.asarray(fit["centre"], dtype=float),
-                        "quality": float(fit["quality"]),
-                        "hinge": fit["hinge"],
-                        "carrier": None if fit["carrier"] is None else labels[fit["carrier"]],
+                        "quality": float(fit.get("quality", np.nan)),
+                        "hinge": fit.get("hinge", False),
+                        "placed": fit.get("placed", False),
+                        "carrier": None if fit.get("carrier") is None else labels[fit["carrier"]],
                         "carrier_mean": fit.get("carrier_mean"),
                     }
                 )
-                _place_on_axis(joints, fit, axis_prior, p, poses, column)
+                if not fit.get("placed"):
+                    _place_on_axis(joints, fit, axis_prior, p, poses, column)
     if not joints:
         raise KinelabError(
             f"{_where(ds)}: no two segments move about a common joint, so no body can be "

@@ -76,6 +76,22 @@ def test_the_skeleton_hangs_the_right_arm_and_the_head_from_the_trunk(inferred):
     assert sk.parent("RFIN") == elbow  # the hand's end point: farthest from the elbow
 
 
+def test_the_rarely_moving_left_arm_hangs_from_the_trunk_by_its_upper_arm(dancer, inferred):
+    body, joints = inferred
+    truth = dancer.joint_centres.position
+    sk = kinelab.Skeleton.from_attr(joints.attrs["skeleton_edges"])
+    upper = _segment_of(body, "LUPA")
+    assert upper == {"LSHO", "LUPA"}  # the upper arm hardly moves about the girdle
+    (shoulder,) = [j for j in body.joints if set(body.segments[j["child"]]) == upper]
+    (elbow,) = [j for j in body.joints if "LFIN" in body.segments[j["child"]]]
+    # no joint fits the still shoulder: it is placed at LSHO, 45 mm above the true centre
+    assert shoulder["placed"] and sk.parent(shoulder["name"]) == "root"
+    assert sk.parent(elbow["name"]) == shoulder["name"] and sk.parent("LFIN") == elbow["name"]
+    # measured 30 mm (the elbow's axial place comes from the placed shoulder's plane)
+    assert _error_mm(joints, elbow["name"], truth.sel(marker="LElbow").values) < 40.0
+    assert _error_mm(joints, shoulder["name"], truth.sel(marker="LShoulder").values) < 60.0
+
+
 def test_units_do_not_change_the_body(dancer, inferred):
     _, joints = inferred
     metres = dancer.positions.copy()
@@ -117,3 +133,43 @@ def test_no_body_without_three_rigid_markers():
     ds = make_positions(rng.normal(size=(200, 2, 3)) * 100, ["a", "b"], 100.0)
     with pytest.raises(KinelabError, match="no rigid segment of 3 markers"):
         infer_body(ds)
+
+
+def _two_free_bodies(rate=100.0, seconds=20.0):
+    """Two rigid bodies of 4 markers, 1 m apart, turning and moving independently."""
+    t = np.arange(int(rate * seconds)) / rate
+    shape = np.array([[0, 0, 0], [80, 0, 0], [0, 60, 0], [0, 0, 70]], float)
+    bodies = []
+    for k, (f, phase) in enumerate([(0.3, 0.0), (0.17, 1.3)]):
+        angle = 0.8 * np.sin(2 * np.pi * f * t + phase)
+        c, s = np.cos(angle), np.sin(angle)
+        rot = np.zeros((len(t), 3, 3))
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = c, -s, s, c, 1
+        move = np.stack([1000.0 * k + 200 * np.sin(t * (0.5 + k)), 100 * np.cos(t), 0 * t], 1)
+        bodies.append(np.einsum("tij,mj->tmi", rot, shape) + move[:, None, :])
+    data = np.concatenate(bodies, axis=1) + np.random.default_rng(1).normal(0, 0.5, (len(t), 8, 3))
+    return make_positions(data, [f"m{i}" for i in range(8)], rate)
+
+
+def test_no_body_when_no_two_segments_share_a_joint(tmp_path):
+    ds = _two_free_bodies()
+    with pytest.raises(KinelabError, match="no two segments move about a common joint"):
+        infer_body(ds)
+    from kinelab.cli import main
+
+    path = kinelab.save(ds, tmp_path / "free.nc")
+    assert main(["segment", str(path), "--joints", "inferred", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_a_real_serve_too_deformable_for_rigid_segments_fails_in_one_line(tmp_path, capsys):
+    # Plug-in Gait on a tennis serve (50 Hz, 22 s): skin movement moves trunk marker pairs by
+    # 18-45 mm and the elbow marker by 54 mm against the wrist's, beyond the 12 mm tolerance
+    from kinelab.cli import main
+    from tests.conftest import shared_file
+
+    path = shared_file("kineticstoolkit/kinematics_tennis_serve.c3d")
+    out = tmp_path / "serve"
+    assert main(["segment", str(path), "--joints", "inferred", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "kinematics_tennis_serve.c3d" in err[0], err
+    assert "no body can be inferred" in err[0]
