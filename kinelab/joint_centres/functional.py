@@ -12,44 +12,68 @@ that does not move relative to either, their joint centre. :func:`infer_body` fi
    markers in every frame) and a common centre of the spheres they move on is fitted by
    linear least squares (the algebraic sphere fit of Gamage & Lasenby 2002, *J. Biomech.*
    35, 87-93, a functional joint centre like Ehrig et al.'s SCoRE, 2006, *J. Biomech.* 39,
-   2798-2809). A hinge (elbow, knee, a head nod) leaves the centre free along its axis;
-   Tikhonov regularisation towards *A*'s marker centroid (``regularisation`` times the
-   largest singular value) then places it where the axis passes nearest that centroid.
-   The fit's quality is its residual (rms of each marker's distance to the centre about
-   its mean) divided by the rms movement of *B* in *A*'s frame: 0 for a perfect ball or
-   hinge joint, about 0.2-0.4 for segments that are not neighbours.
-3. **Skeleton.** Links whose quality is below ``max_residual``, whose relative movement
+   2798-2809) with Halvorsen's bias compensation (2003, *J. Biomech.* 36, 999-1008): the
+   noise of each marker in *A*'s frame (its covariance, from second differences within
+   runs of three consecutive frames, which is how the frames are sampled) is taken off the
+   normal equations. Without it, noise along a hinge's axis pulls the centre to the
+   markers' own plane. Two segments that both have frames are fitted in the one whose
+   pose is the better determined (the larger spread of its markers). The fit's quality is
+   its residual (rms of each marker's distance to the centre about its mean) beyond the
+   residual's white (frame-to-frame) noise, divided by the rms movement of *B* in *A*'s
+   frame: 0 for a ball or hinge joint at any noise level, about 0.1-0.4 for segments that
+   are not neighbours.
+3. **Carried centres.** A joint can move in its frame segment: a shoulder moves with the
+   shoulder girdle. A marker alone in its segment and nearer to the fitted centre than any
+   marker of either segment (an acromion marker, ``SHO`` in Plug-in Gait, whose rule also
+   offsets the shoulder from it in the thorax's frame) is tried as the centre's carrier:
+   *B* is fitted relative to it, and the carried fit is kept when it halves the residual.
+4. **Skeleton.** Links whose quality is below ``max_residual``, whose relative movement
    exceeds ``min_motion`` and whose centre lies within ``max_reach`` of both segments form
    a minimum spanning forest (Kruskal, best fits first). Each link is moved to the pair of
    segments of the two trees it joins that lie nearest its centre (a joint joins the two
-   segments it sits between). Trees still apart from the root's (the segment with most
-   markers) are then attached by the looser link (quality below three times
-   ``max_residual``) whose centre is nearest both segments: a shoulder that moves with
-   its girdle fits about as badly as two segments that are not neighbours, so the residual
-   alone cannot tell them apart, the joint's proximity can. A lone marker that no good link
-   reaches is left out (:attr:`InferredBody.unattached`). The residual is taken beyond the
-   marker noise, estimated from the rigid pairs' distance spread.
-4. **Hinges.** Where the fit's smallest singular value is below ``hinge_ratio`` of the
-   largest, the centre is moved along the hinge axis to the plane of the joint the parent
-   segment hangs from (an elbow to its shoulder's plane: a long bone's two joint centres
-   lie on its axis), by at most 5 cm.
+   segments it sits between), by their fit if it is good, else by a *placed* joint (see
+   below). Trees still apart from the root's (the segment with most markers) hang from it
+   where their markers keep their distance best (the smallest distance spread of a marker
+   pair across the two trees: across a joint, points near it do; a hand resting by the
+   thigh does not once it reaches): by that pair's fit when it is good, else by a placed
+   joint, the distal segment's marker of that pair, fixed in the proximal segment's frame,
+   if it lies within ``max_reach`` of the other segment (a limb that hardly moves about
+   its proximal joint fits none: the dancer's left shoulder). A lone segment of one or
+   two markers is not attached that way, and a segment no link reaches is left out
+   (:attr:`InferredBody.unattached`; a carrier is not).
+5. **Place along the weakest direction.** Where the compensated eigenvalue of the weakest
+   direction lies within the noise (three times the relative error of the noise estimate,
+   sqrt(2 / runs)), the data say nothing there: a hinge's axis. The centre's coordinate
+   along that direction is then the posterior mean of the data and a prior (standard
+   deviation ``axis_prior``): the plane of the joint the parent segment hangs from (an
+   elbow in its shoulder's plane: a long bone's two joint centres lie on its axis,
+   perpendicular to a hinge at its end), or the root's centroid.
 
 The joints of the result are each tree's root centroid (``"root"`` for the body's), one
 centre per link (named after the frame segment's marker nearest to it, e.g. ``"RELB_jc"``)
 and, for each segment at the end of a chain, its marker farthest from the joint it hangs
 from (named as that marker: the hand's or the head's end point, where the movement is seen).
 
-Accuracy (``python benchmarks/inferred_body_accuracy.py``, six synthetic dancers, 60-200 Hz,
-0.5-2 mm noise, 0-10 gaps per minute, head nods and left-hand reaches; median distance to
-the true centre): the head's nod pivot 3-7 mm; the right elbow 3-5 mm at 0.5 mm noise and
-no gaps, 32-48 mm with gaps or 1.5-2 mm noise (the place along the axis is then off), and
-in one of the six (60 Hz, 1 mm) the upper arm is left out and the forearm hangs from the
-trunk (179 mm); the right shoulder 27-34 mm (it moves with the shoulder girdle, up to
-4 cm, which no centre fixed in the trunk's frame follows). Limits: segments that do not move
-relative to each other during a trial are one segment (the dancer's still legs are part of
-the trunk; a hand rigid with its forearm is one segment), and a limb that moves rarely is
-not resolved (the dancer's left arm: its upper-arm marker stays rigid with the girdle's
-and the chain is attached at the forearm). Functional methods need the joints to move.
+Accuracy (``python benchmarks/inferred_body_accuracy.py``, 2026-12-22, six synthetic
+dancers, 60-200 Hz, 0.5-2 mm noise, 0-10 gaps per minute, head nods and left-hand reaches;
+median distance to the true centre): the right shoulder 0.8-3.4 mm (carried by RSHO; 26-34
+mm when it was fixed in the trunk's frame), the right elbow 1.4-9.7 mm, the head's nod
+pivot 3.1-5.0 mm; the rarely moving left arm: the shoulder is placed at LSHO (50-53 mm: the
+marker is 45 mm above the centre) and the elbow, whose place along its axis comes from
+there, 10-69 mm. With the ``chain`` rule the head's end point keeps every true head nod
+(20/20 in each dancer, as Plug-in Gait's ``Head``). Six dancers not looked at while the
+method was developed (``--held-out``): right shoulder 0.8-3.4 mm, right elbow 0.7-16 mm,
+nod pivot 3.0-5.7 mm, head nods all kept; left elbow 4-47 mm, left shoulder 49-55 mm in
+four, 290 mm or not found in the other two. On the shared ``ezc3d-testFiles/Vicon.c3d``
+(ISB upper-limb landmarks, 5.8 s) the inferred joints nearest the rule-based centres are
+16 mm from the right shoulder, 39 mm from the elbow and 28 mm from the wrist. Limits:
+segments that do not move relative to each other during a trial are one segment (the dancer's still legs are part of the trunk;
+a hand rigid with its forearm is one segment); a real recording whose markers slide on the
+skin by more than ``rigid_tolerance`` gives no segments (a tennis serve in Plug-in Gait:
+trunk pairs 18-45 mm), and then :func:`infer_body` raises a one-line error; a carried
+centre is exact on the synthetic dancer (its RSHO is a fixed offset from the shoulder in
+the trunk's axes) and only approximate on a real scapula. Functional methods need the
+joints to move.
 """
 
 from __future__ import annotations
@@ -88,12 +112,16 @@ class InferredBody:
         body's root (the largest segment of all that any link reaches).
     joints : tuple of dict
         One per link: ``name``, ``parent`` and ``child`` (segment indices), ``frame``
-        (the segment whose markers carry the centre), ``local`` (the centre in that
-        segment's frame, m), ``quality`` (relative residual, see the module notes).
+        (the segment whose markers carry the centre), ``local`` (the centre's mean position
+        in that segment's frame, m), ``quality`` (relative residual, see the module notes;
+        NaN for a placed joint), ``hinge`` (True where the weakest direction was free and
+        placed by the prior), ``placed`` (True for a joint placed at a marker, not fitted),
+        ``carrier`` (the label of the marker whose movement in the frame the centre
+        follows, or None) and ``carrier_mean`` (that marker's mean position in the frame).
     ends : tuple of (str, int, str)
         ``(name, segment, marker)`` of each chain's end point.
     unattached : tuple of str
-        Markers of segments no link reaches (left out).
+        Markers of segments no link reaches (left out; a joint's carrier is not).
     references : dict
         Segment index → reference marker coordinates (m) of its frame, centred.
     """
