@@ -61,19 +61,19 @@ mm when it was fixed in the trunk's frame), the right elbow 1.4-9.7 mm, the head
 pivot 3.1-5.0 mm; the rarely moving left arm: the shoulder is placed at LSHO (50-53 mm: the
 marker is 45 mm above the centre) and the elbow, whose place along its axis comes from
 there, 10-69 mm. With the ``chain`` rule the head's end point keeps every true head nod
-(20/20 in each dancer, as Plug-in Gait's ``Head``). Six dancers not looked at while the
+(all of them in each dancer, as Plug-in Gait's ``Head``). Six dancers not looked at while the
 method was developed (``--held-out``): right shoulder 0.8-3.4 mm, right elbow 0.7-16 mm,
 nod pivot 3.0-5.7 mm, head nods all kept; left elbow 4-47 mm, left shoulder 49-55 mm in
 four, 290 mm or not found in the other two. On the shared ``ezc3d-testFiles/Vicon.c3d``
 (ISB upper-limb landmarks, 5.8 s) the inferred joints nearest the rule-based centres are
 16 mm from the right shoulder, 39 mm from the elbow and 28 mm from the wrist. Limits:
-segments that do not move relative to each other during a trial are one segment (the dancer's still legs are part of the trunk;
-a hand rigid with its forearm is one segment); a real recording whose markers slide on the
-skin by more than ``rigid_tolerance`` gives no segments (a tennis serve in Plug-in Gait:
-trunk pairs 18-45 mm), and then :func:`infer_body` raises a one-line error; a carried
-centre is exact on the synthetic dancer (its RSHO is a fixed offset from the shoulder in
-the trunk's axes) and only approximate on a real scapula. Functional methods need the
-joints to move.
+segments that do not move relative to each other during a trial are one segment (the
+dancer's still legs are part of the trunk; a hand rigid with its forearm is one segment); a
+real recording whose markers slide on the skin by more than ``rigid_tolerance`` gives no
+segments (a tennis serve in Plug-in Gait: trunk pairs 18-45 mm), and then
+:func:`infer_body` raises a one-line error; a carried centre is exact on the synthetic
+dancer (its RSHO is a fixed offset from the shoulder in the trunk's axes) and only
+approximate on a real scapula. Functional methods need the joints to move.
 """
 
 from __future__ import annotations
