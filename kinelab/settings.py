@@ -170,6 +170,10 @@ class Settings:
     replay_chunk : float
         ``kinelab stream --replay`` pushes this many seconds of frames at a time, s
         (event times do not depend on it; only ``emitted_at`` does).
+    viewer_predictions : bool
+        The WebGL viewer and the notebook player also show, from the peak of each movement
+        until it ends, where and when the online segmenter predicts it lands
+        (:func:`kinelab.viz.webgl.predictions_payload`; ``kinelab animate --predictions``).
 
     Examples
     --------
@@ -241,6 +245,7 @@ class Settings:
     publish_speed: float = 1.0
     online_calibration: float = 10.0
     replay_chunk: float = 1.0
+    viewer_predictions: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (field name → value).

@@ -85,8 +85,8 @@ READERS = [
     ),
     (animate, {"fps": "animation_fps", "view": "view", "trail": "trail"}),
     (plot_pose, {"view": "view"}),
-    (viewer_payload, {"view": "view", "trail": "trail"}),
-    (AttentionPlayer, {"view": "view", "trail": "trail"}),
+    (viewer_payload, {"view": "view", "trail": "trail", "predictions": "viewer_predictions"}),
+    (AttentionPlayer, {"view": "view", "trail": "trail", "predictions": "viewer_predictions"}),
     (busiest_joints, {"n": "speed_bells_joints"}),
     (
         decompose,
@@ -200,6 +200,7 @@ def test_the_stream_replay_and_animate_commands_read_the_settings():
     assert parser.parse_args(["replay", "x.c3d", "--lsl", "mocap"]).speed == DEFAULTS.publish_speed
     args = parser.parse_args(["animate", "x.c3d", "--out", "a.gif"])
     assert (args.view, args.joints, args.cutoff) == (DEFAULTS.view, DEFAULTS.model, DEFAULTS.cutoff)
+    assert args.predictions is DEFAULTS.viewer_predictions
     assert args.fps is None  # export_animation then takes the format's, from the settings
     assert EXPORT_DEFAULTS == {
         "html": {},

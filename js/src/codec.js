@@ -124,3 +124,26 @@ export function viewVector(azimDeg, elevDeg) {
 export function formatTime(t) {
   return `${t.toFixed(2)} s`;
 }
+
+/**
+ * The predictions shown at time t (s): indices of those with emitted_at <= t < shown_until
+ * (the movement's end, else its predicted end), written into `out` (an Int32Array, filled
+ * in order up to its length); returns how many. `predictions` holds one list per key as
+ * kinelab.viz.webgl.predictions_payload sends them; null or empty: none. Allocates nothing.
+ */
+export function activePredictions(predictions, t, out) {
+  if (!predictions || !predictions.emitted_at) return 0;
+  const emitted = predictions.emitted_at;
+  const until = predictions.shown_until;
+  let count = 0;
+  // sorted by emitted_at: stop at the first one not yet emitted
+  for (let k = 0; k < emitted.length && emitted[k] <= t; k++) {
+    if (t < until[k] && count < out.length) out[count++] = k;
+  }
+  return count;
+}
+
+/** Time left until a predicted end (s), never below 0: "0.32 s". */
+export function timeLeft(predictedEnd, t) {
+  return `${Math.max(0, predictedEnd - t).toFixed(2)} s`;
+}

@@ -28,6 +28,7 @@ async function render({ model, el }) {
     ...model.get("payload"),
     bells: model.get("bells"),
     speed: model.get("speed"),
+    predictions: model.get("predictions"),
     view: model.get("view") || model.get("payload").view,
   };
   let viewer;
@@ -45,6 +46,7 @@ async function render({ model, el }) {
   const onBells = () => viewer.setBells(model.get("bells"));
   const onSpeed = async () => viewer.setSpeed(await decodeBlock(model.get("speed")));
   const onView = () => viewer.setView(model.get("view"));
+  const onPredictions = () => viewer.setPredictions(model.get("predictions"));
   const onSeek = () => {
     const t = model.get("time");
     if (Math.abs(t - viewer.time) > 1e-9) {
@@ -56,6 +58,7 @@ async function render({ model, el }) {
   model.on("change:bells", onBells);
   model.on("change:speed", onSpeed);
   model.on("change:view", onView);
+  model.on("change:predictions", onPredictions);
   model.on("change:time", onSeek);
   model.on("change:playing", onPlaying);
   el.kinelabViewer = viewer;
@@ -63,6 +66,7 @@ async function render({ model, el }) {
     model.off("change:bells", onBells);
     model.off("change:speed", onSpeed);
     model.off("change:view", onView);
+    model.off("change:predictions", onPredictions);
     model.off("change:time", onSeek);
     model.off("change:playing", onPlaying);
     viewer.dispose();

@@ -26,12 +26,14 @@ import {
 } from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import {
+  activePredictions,
   bellAt,
   bellState,
   decodeBlock,
   formatTime,
   frameAt,
   progressColour,
+  timeLeft,
   timelineRows,
   viewVector,
 } from "./codec.js";
@@ -47,6 +49,7 @@ const CSS = `
 .klv-label{position:absolute;left:0;top:0;pointer-events:none;font-size:11px;font-weight:600;white-space:nowrap;
   text-shadow:0 0 3px #fff,0 0 3px #fff;will-change:transform}
 .klv-label.klv-removed{color:#777!important;font-weight:400;font-style:italic}
+.klv-label.klv-predicted{font-weight:400;font-variant-numeric:tabular-nums}
 .klv-tip{position:absolute;pointer-events:none;background:rgba(255,255,255,.92);border:1px solid #bbb;
   padding:2px 5px;border-radius:3px;white-space:nowrap;display:none}
 .klv-side{width:150px;display:flex;flex-direction:column;gap:4px}
@@ -213,6 +216,7 @@ export class Viewer {
     this.tip = el("div", "klv-tip", this.stage);
     this.labels = [];
     this.removedLabels = [];
+    this.predictedLabels = [];
 
     const side = el("div", "klv-side", main);
     const views = el("div", "klv-group", side);
@@ -357,6 +361,19 @@ export class Viewer {
     this.trail.frustumCulled = false;
     scene.add(this.trail);
 
+    // predicted landing points: a 3-D cross each (three segments), in the joint's colour
+    this.predictionCapacity = Math.max(1, 2 * this.J);
+    this._predicted = new Int32Array(this.predictionCapacity);
+    this._predictedCount = 0;
+    const crossGeo = new BufferGeometry();
+    crossGeo.setAttribute("position", new BufferAttribute(new Float32Array(this.predictionCapacity * 18), 3));
+    crossGeo.setAttribute("color", new BufferAttribute(new Float32Array(this.predictionCapacity * 18), 3));
+    crossGeo.setDrawRange(0, 0);
+    this.crosses = new LineSegments(crossGeo, new LineBasicMaterial({ vertexColors: true }));
+    this.crosses.frustumCulled = false;
+    scene.add(this.crosses);
+    this.predictions = d.predictions && d.predictions.emitted_at ? d.predictions : null;
+
     this.jointColours = d.colours.map((h) => new Color(h));
     this.lut = d.lut.map((h) => new Color(h));
     this.grey = new Color(d.grey);
@@ -500,6 +517,12 @@ export class Viewer {
   setBells(bells) {
     this.bells = bells;
     this._layoutPanels();
+    this.dirty = true;
+  }
+
+  /** Replace the predictions (kinelab.viz.webgl.predictions_payload; null or {} for none). */
+  setPredictions(predictions) {
+    this.predictions = predictions && predictions.emitted_at ? predictions : null;
     this.dirty = true;
   }
 
@@ -975,6 +998,37 @@ export class Viewer {
     this.trail.geometry.attributes.position.needsUpdate = true;
     this.trail.geometry.attributes.color.needsUpdate = true;
 
+    // predicted landing points of the movements past their peak and not yet ended
+    const now = this.t0 + i / this.rate;
+    const shown = activePredictions(this.predictions, now, this._predicted);
+    if (shown || this._predictedCount) {
+      const cpos = this.crosses.geometry.attributes.position.array;
+      const ccol = this.crosses.geometry.attributes.color.array;
+      const arm = this.radius * 2.5;
+      const where = this.predictions ? this.predictions.position : null;
+      for (let k = 0; k < shown; k++) {
+        const q = this._predicted[k];
+        const p = where[q];
+        const colour = this.jointColours[this.predictions.joint[q]];
+        for (let axis = 0; axis < 3; axis++) {
+          for (let end = 0; end < 2; end++) {
+            const o = 18 * k + 6 * axis + 3 * end;
+            cpos[o] = p[0];
+            cpos[o + 1] = p[1];
+            cpos[o + 2] = p[2];
+            cpos[o + axis] += end ? arm : -arm;
+            ccol[o] = colour.r;
+            ccol[o + 1] = colour.g;
+            ccol[o + 2] = colour.b;
+          }
+        }
+      }
+      this.crosses.geometry.setDrawRange(0, 6 * shown);
+      this.crosses.geometry.attributes.position.needsUpdate = true;
+      this.crosses.geometry.attributes.color.needsUpdate = true;
+    }
+    this._predictedCount = shown;
+
     this.renderer.render(this.scene, this.camera);
 
     // labels of the active joints (text only), hover tip, clock, timeline and speed panel
@@ -1014,6 +1068,27 @@ export class Viewer {
       if (this.removedLabels[k].style.display !== "none") this.removedLabels[k].style.display = "none";
     }
     this.removedJoints = removed;
+    for (let k = 0; k < shown; k++) {
+      const q = this._predicted[k];
+      const j = this.predictions.joint[q];
+      let label = this.predictedLabels[k];
+      if (!label) {
+        label = el("div", "klv-label klv-predicted", this.labelLayer);
+        this.predictedLabels.push(label);
+      }
+      const p = this.predictions.position[q];
+      const s = this._v.set(p[0], p[1], p[2]).project(this.camera);
+      if (label.style.display) label.style.display = "";
+      label.style.transform = `translate(${(((s.x + 1) / 2) * width + 8).toFixed(1)}px,${(((1 - s.y) / 2) * height + 2).toFixed(1)}px)`;
+      setText(label, `${d.joints[j]} ${timeLeft(this.predictions.predicted_end[q], now)}`);
+      if (label.kinelabJoint !== j) {
+        label.kinelabJoint = j;
+        label.style.color = d.colours[j];
+      }
+    }
+    for (let k = shown; k < this.predictedLabels.length; k++) {
+      if (this.predictedLabels[k].style.display !== "none") this.predictedLabels[k].style.display = "none";
+    }
     if (this.hovered >= 0) {
       const s = this.speed[this.hovered * n + i];
       this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 && d.subject[this.hovered] >= 0 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
@@ -1056,6 +1131,12 @@ export class Viewer {
       target: this.controls.target.toArray(),
       active: (this.activeJoints || []).map((j) => this.data.joints[j]),
       removed: (this.removedJoints || []).map((j) => this.data.joints[j]),
+      predicted: Array.from(this._predicted.subarray(0, this._predictedCount), (q, k) => ({
+        index: q,
+        joint: this.data.joints[this.predictions.joint[q]],
+        position: this.predictions.position[q],
+        label: this.predictedLabels[k] ? this.predictedLabels[k].textContent : "",
+      })),
       showRemoved: this.showRemoved,
       bells: this.bells.start.length,
       ...this.stats,

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from kinelab.cli.segment import add_segment_options, segment_options, show_progress
-from kinelab.errors import OutputError
+from kinelab.errors import KinelabError, OutputError
 from kinelab.settings import DEFAULTS
 
 __all__ = ["register"]
@@ -58,6 +58,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=DEFAULTS.view,
         help="front, back, side, left, top, or AZIMUTH,ELEVATION (default %(default)s)",
     )
+    p.add_argument(
+        "--predictions",
+        action=argparse.BooleanOptionalAction,
+        default=DEFAULTS.viewer_predictions,
+        help=(
+            ".html: also draw, from each movement's peak until it ends, where and when the "
+            "online segmenter predicts it lands (default: %(default)s)"
+        ),
+    )
     p.add_argument("--start", type=float, help="first time shown, s")
     p.add_argument("--stop", type=float, help="last time shown, s")
     add_segment_options(p)
@@ -83,10 +92,13 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         raise OutputError(f"{str(out)!r}: choose an output ending in {', '.join(SUFFIXES)}")
     if not out.parent.is_dir():
         raise OutputError(f"{str(out)!r}: folder {str(out.parent)!r} does not exist")
+    html = out.suffix.lower() in (".html", ".htm")
+    if args.predictions and not html:
+        raise KinelabError(f"{str(out)!r}: --predictions applies to the .html viewer only")
     ds = load(path, **({"format": args.format} if args.format else {}))
     result = segment(ds, **segment_options(args))
     # the HTML viewer also draws the markers left out of the joints (props), faint
-    extra: dict[str, Any] = {"markers": ds} if out.suffix.lower() in (".html", ".htm") else {}
+    extra: dict[str, Any] = {"markers": ds, "predictions": args.predictions} if html else {}
     written = export_animation(
         result,
         out,

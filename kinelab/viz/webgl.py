@@ -16,6 +16,9 @@ and a step (:data:`POSITION_STEP`, 0.5 mm: the rounding error is at most 0.25 mm
 coded along time and deflated (zlib, base64); the browser inflates it with its native
 ``DecompressionStream``. Speeds (1 mm/s steps), skeleton edges, every bell (kept and
 removed), the subject of each joint, props, joint colours and the named views go with it.
+With ``predictions=True`` the peak events of the online segmenter (:mod:`kinelab.online`,
+run over the joints) go too (:func:`predictions_payload`): the viewer draws each predicted
+landing point, with the time left, from the peak's emission until the movement ends.
 
 Size: about 0.4 MB per recorded minute for 39 raw markers at 100 Hz with 0.5 mm noise
 (the noise dominates what is left after delta coding), 0.15 MB for 20 joint centres, plus
@@ -47,6 +50,8 @@ __all__ = [
     "viewer_payload",
     "bells_payload",
     "speed_payload",
+    "predictions_payload",
+    "display_matrix",
     "decode_channels",
     "viewer_html",
     "write_viewer_html",
@@ -321,6 +326,177 @@ def speed_payload(
     return _encode_channels(values.T, SPEED_STEP)
 
 
+def display_matrix(result: Any, /) -> np.ndarray:
+    """The rotation from a result's data axes to the viewer's display frame (z up).
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        ``matrix @ p`` is the data-frame point ``p`` (m) in the display frame of
+        :func:`viewer_payload` (:func:`kinelab.viz.scene.display_frame` of its joints).
+
+    Examples
+    --------
+    >>> import numpy as np, kinelab
+    >>> seg = kinelab.segment(kinelab.synthetic_dancer(duration=1.0).positions)
+    >>> m = display_matrix(seg)
+    >>> m.shape, bool(np.allclose(m @ m.T, np.eye(3)))
+    ((3, 3), True)
+    """
+    from kinelab.viz.scene import display_frame
+
+    _check(result)
+    joints = result.joints
+    units = str(joints.attrs.get("units", "m"))
+    if units not in _UNITS_TO_METRES:
+        raise KinelabError(f"joints dataset has unknown units {units!r}")
+    pos = np.asarray(joints["position"].transpose("time", "marker", "axis").values, float)
+    matrix, _ = display_frame(_names(result), pos * _UNITS_TO_METRES[units])
+    return np.asarray(matrix, dtype=float)
+
+
+def _online_settings(result: Any) -> dict[str, Any]:
+    """The segmentation's settings that apply to :class:`kinelab.online.OnlineSegmenter`.
+
+    Numbers of ``result.params`` (cutoff, max gap, fixed thresholds, placement, the
+    ``"paper"``/``"none"`` rule and its overlap); the thresholds calibrated per joint
+    (``"auto"``) and the other rules take the online defaults
+    (:func:`kinelab.online.online_defaults`).
+    """
+    params = result.params
+
+    def number(key: str) -> float | None:
+        value = params.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return None
+        return float(value) if math.isfinite(value) else None
+
+    settings: dict[str, Any] = {
+        key: number(key) for key in ("cutoff", "max_gap", "rest_speed", "min_distance")
+    }
+    placement = dict(params.get("extrema") or {}).get("placement")
+    if placement in ("onset", "crossing"):
+        settings["placement"] = placement
+    if params.get("rule") in ("paper", "none"):
+        settings["rule"] = params["rule"]
+        overlap = dict(params.get("rule_params") or {}).get("min_overlap")
+        if isinstance(overlap, int | float) and not isinstance(overlap, bool):
+            settings["min_overlap"] = float(overlap)
+    return {k: v for k, v in settings.items() if v is not None}
+
+
+def predictions_payload(
+    result: Any,
+    /,
+    names: Sequence[str] | None = None,
+    matrix: np.ndarray | None = None,
+    start: float | None = None,
+    stop: float | None = None,
+) -> dict[str, Any]:
+    """Where and when each movement will end, as predicted live at its peak, for the viewer.
+
+    Runs :func:`kinelab.online.stream_dataset` over the result's joint centres (the joints
+    as channels, ``model="markers"``), with the segmentation's settings where they apply
+    to the online segmenter (cutoff, max gap, fixed thresholds, placement; thresholds
+    calibrated per joint take the online defaults, :func:`kinelab.online.online_defaults`),
+    and keeps each ``peak`` event with the ``end`` of the same movement.
+
+    Parameters
+    ----------
+    result : kinelab.segmentation.Segmentation
+        The segmentation (not modified).
+    names : sequence of str, optional
+        Joint order of the viewer; default: the result's joints. Peaks of joints not in
+        ``names`` are left out.
+    matrix : numpy.ndarray, shape (3, 3), optional
+        Rotation from the data axes to the viewer's display frame
+        (:func:`kinelab.viz.scene.display_frame`); default: the identity.
+    start, stop : float, optional
+        Only predictions shown in this window (s) are sent; default: all.
+
+    Returns
+    -------
+    dict
+        One list per key, one item per peak event, sorted by ``emitted_at``: ``joint``
+        (index into ``names``), ``time`` (the peak, s), ``emitted_at`` (s, the recording
+        time at which the segmenter knew it), ``predicted_end`` (s), ``position`` (the
+        predicted end point, [x, y, z] in m in the display frame), ``end`` (the
+        movement's end as the segmenter found it, s; None when it never ended) and
+        ``shown_until`` (``end``, else ``predicted_end``: the viewer draws the prediction
+        while ``emitted_at <= t < shown_until``); plus ``params``, the segmenter's settings
+        (:attr:`kinelab.online.OnlineSegmenter.params`).
+
+    Examples
+    --------
+    >>> from kinelab import segment
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], noise=0.0005)
+    >>> p = predictions_payload(segment(ds))
+    >>> p["joint"], round(p["predicted_end"][0], 1), [round(v, 1) + 0.0 for v in p["position"][0]]
+    ([0], 1.3, [0.3, 0.0, 1.0])
+    >>> p["emitted_at"][0] < p["predicted_end"][0] <= p["shown_until"][0] + 0.05
+    True
+    """
+    from kinelab.online import stream_dataset
+
+    _check(result)
+    names = _names(result) if names is None else [str(n) for n in names]
+    index = {n: i for i, n in enumerate(names)}
+    rotation = np.eye(3) if matrix is None else np.asarray(matrix, dtype=float)
+    if rotation.shape != (3, 3):
+        raise KinelabError(f"matrix must be a 3 x 3 rotation, got shape {rotation.shape}")
+    joints = result.joints
+    units = str(joints.attrs.get("units", "m"))
+    if units not in _UNITS_TO_METRES:
+        raise KinelabError(f"joints dataset has unknown units {units!r}")
+    if units not in ("m", "mm"):  # the online segmenter reads m and mm
+        joints = joints.assign(position=joints["position"] * _UNITS_TO_METRES[units])
+        joints.attrs = {**result.joints.attrs, "units": "m"}
+    segmenter, events = stream_dataset(joints, model="markers", **_online_settings(result))
+    peaks: list[dict[str, Any]] = []
+    open_peak: dict[str, dict[str, Any]] = {}
+    for ev in events:  # one per event, not per sample
+        if ev["type"] == "peak":
+            peak = dict(ev, end=None)
+            peaks.append(peak)
+            open_peak[ev["joint"]] = peak
+        elif ev["type"] == "end" and ev["joint"] in open_peak:
+            open_peak.pop(ev["joint"])["end"] = float(ev["time"])
+    out: dict[str, Any] = {
+        k: []
+        for k in ("joint", "time", "emitted_at", "predicted_end", "position", "end", "shown_until")
+    }
+    out["params"] = {
+        k: v for k, v in segmenter.params.items() if isinstance(v, int | float | str | bool)
+    }
+    lo = -math.inf if start is None else float(start)
+    hi = math.inf if stop is None else float(stop)
+    chosen = [
+        p
+        for p in peaks
+        if p["joint"] in index
+        and math.isfinite(p["predicted_end"])
+        and np.isfinite(p["predicted_position"]).all()
+    ]
+    for p in sorted(chosen, key=lambda p: (p["emitted_at"], index[p["joint"]])):
+        until = p["end"] if p["end"] is not None else p["predicted_end"]
+        if until < lo or p["emitted_at"] > hi or until <= p["emitted_at"]:
+            continue
+        where = rotation @ np.asarray(p["predicted_position"], dtype=float)
+        out["joint"].append(index[p["joint"]])
+        for key in ("time", "emitted_at", "predicted_end"):
+            out[key].append(round(float(p[key]), 4))
+        out["position"].append([round(float(v), 4) for v in where])
+        out["end"].append(None if p["end"] is None else round(float(p["end"]), 4))
+        out["shown_until"].append(round(float(until), 4))
+    return out
+
+
 def viewer_payload(
     result: Any,
     /,
@@ -334,6 +510,7 @@ def viewer_payload(
     autoplay: bool = False,
     step: float = POSITION_STEP,
     markers: Any = None,
+    predictions: bool = DEFAULTS.viewer_predictions,
 ) -> dict[str, Any]:
     """Everything the WebGL viewer shows, as one JSON-serialisable dict.
 
@@ -364,6 +541,11 @@ def viewer_payload(
         out of the joints (``result.params["excluded_markers"]``: props, sync and reference
         markers) are then shown too, as props:
         faint, without bones, bells or speed. It must have the result's frames.
+    predictions : bool, default False
+        Also send the live predictions of where and when each movement ends (key
+        ``predictions``, :func:`predictions_payload`, in the display frame): the viewer
+        draws a cross at each predicted landing point in the joint's colour, labelled with
+        the time left, from the peak's emission until the movement ends.
 
     Returns
     -------
@@ -375,7 +557,8 @@ def viewer_payload(
         j, m), ``speed`` (one channel per joint, m/s), ``bells`` (:func:`bells_payload`),
         ``views`` ({name: [azimuth, elevation]} in degrees), ``view``, ``axes`` (data axis
         shown along display x, y, z), ``lut`` (bell-progress colours, start → end),
-        ``grey``, ``trail`` (s), ``follow``, ``autoplay``.
+        ``grey``, ``trail`` (s), ``follow``, ``autoplay``; with ``predictions``, also
+        ``predictions`` (:func:`predictions_payload`).
 
     Notes
     -----
@@ -466,7 +649,7 @@ def viewer_payload(
             np.vstack([decode_channels(speed), np.full((len(left_out), display.shape[0]), np.nan)]),
             SPEED_STEP,
         )
-    return {
+    payload = {
         "format": "kinelab-viewer",
         "version": 1,
         "title": source,
@@ -497,6 +680,15 @@ def viewer_payload(
         "follow": bool(follow),
         "autoplay": bool(autoplay),
     }
+    if predictions:
+        payload["predictions"] = predictions_payload(
+            result,
+            names,
+            matrix,  # the predicted positions are in m, as the display frame
+            float(times[frames.start]),
+            float(times[frames.stop - 1]),
+        )
+    return payload
 
 
 def _prefix(label: str) -> str:

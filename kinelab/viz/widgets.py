@@ -47,9 +47,10 @@ def viewer_widget_class() -> type:
         A subclass of :class:`anywidget.AnyWidget` whose ``_esm`` is the viewer bundle,
         with synchronised traits ``payload`` (positions, skeleton, colours, views: sent
         once), ``bells`` (:func:`kinelab.viz.webgl.bells_payload`), ``speed``
-        (:func:`kinelab.viz.webgl.speed_payload`), ``view`` (a named view), ``time`` (s:
-        set from Python to seek; set by the browser when playback pauses or the user
-        seeks, never per frame) and ``playing``.
+        (:func:`kinelab.viz.webgl.speed_payload`), ``predictions``
+        (:func:`kinelab.viz.webgl.predictions_payload`, empty when not shown), ``view``
+        (a named view), ``time`` (s: set from Python to seek; set by the browser when
+        playback pauses or the user seeks, never per frame) and ``playing``.
 
     Raises
     ------
@@ -66,6 +67,7 @@ def viewer_widget_class() -> type:
         payload = traitlets.Dict().tag(sync=True)
         bells = traitlets.Dict().tag(sync=True)
         speed = traitlets.Dict().tag(sync=True)
+        predictions = traitlets.Dict().tag(sync=True)
         view = traitlets.Unicode("front").tag(sync=True)
         time = traitlets.Float(0.0).tag(sync=True)
         playing = traitlets.Bool(False).tag(sync=True)
@@ -90,6 +92,10 @@ class AttentionPlayer:
         First and last time shown, in s; default: the whole recording.
     follow : bool, optional
         Camera follows the body; default: when the body travels more than 1 m.
+    predictions : bool, default False
+        Also show where and when each movement is predicted to end, from its peak until it
+        ends (:func:`kinelab.viz.webgl.predictions_payload`; recomputed with the new
+        settings when a research control re-segments).
 
     Attributes
     ----------
@@ -110,7 +116,8 @@ class AttentionPlayer:
         Everything, laid out; displaying the player displays it.
     sent : dict
         How many times each synchronised trait was replaced after the first display
-        (``{"payload": 0, "bells": n, "speed": m}``): a rule change sends bells only.
+        (``{"payload": 0, "bells": n, "speed": m, "predictions": k}``): a rule change
+        sends bells only (and the predictions when they are shown).
 
     Notes
     -----
@@ -134,7 +141,7 @@ class AttentionPlayer:
     True
     >>> player.rule.value = "none"               # keep every bell: re-segments
     >>> player.result.params["rule"], player.sent
-    ('none', {'payload': 0, 'bells': 1, 'speed': 0})
+    ('none', {'payload': 0, 'bells': 1, 'speed': 0, 'predictions': 0})
     >>> player.rest_speed_auto.value, player.rest_speed.disabled  # the default: "auto"
     (True, True)
     >>> player.rest_speed.value = 0.05           # a fixed threshold: re-segments
@@ -152,11 +159,12 @@ class AttentionPlayer:
         start: float | None = None,
         stop: float | None = None,
         follow: bool | None = None,
+        predictions: bool = DEFAULTS.viewer_predictions,
     ) -> None:
         import ipywidgets as widgets
 
         from kinelab.pruning import rules
-        from kinelab.viz.webgl import viewer_payload
+        from kinelab.viz.webgl import display_matrix, viewer_payload
 
         for needed in ("joints", "bells", "speed", "skeleton", "params"):
             if not hasattr(result, needed):
@@ -167,9 +175,14 @@ class AttentionPlayer:
         self.result = result
         self._busy = False  # True while controls are set programmatically
         payload = viewer_payload(
-            result, view=view, trail=trail, start=start, stop=stop, follow=follow
-        )
+            result, view=view, trail=trail, start=start, stop=stop, follow=follow,
+            predictions=predictions,
+        )  # fmt: skip
         bells, speed = payload.pop("bells"), payload.pop("speed")
+        self._predictions = bool(predictions)
+        shown = payload.pop("predictions", {})
+        # the display frame of the payload, for predictions recomputed after a re-segmentation
+        self._matrix = display_matrix(result) if predictions else None
         self._names = list(payload["joints"])
         times = np.asarray(result.joints["time"].values, dtype=float)
         first = int(np.searchsorted(times, payload["t0"] - 1e-9))
@@ -179,11 +192,12 @@ class AttentionPlayer:
             payload=payload,
             bells=bells,
             speed=speed,
+            predictions=shown,
             view=payload["view"],
             time=float(payload["t0"]),
         )
         self.viewer.layout.width = "100%"
-        self.sent = {"payload": 0, "bells": 0, "speed": 0}
+        self.sent = {"payload": 0, "bells": 0, "speed": 0, "predictions": 0}
         for trait in self.sent:
             self.viewer.observe(self._count, names=trait)
 
@@ -358,7 +372,7 @@ class AttentionPlayer:
     def _resegment(self, settings: dict[str, Any]) -> Any:
         from kinelab.pipeline import segment
         from kinelab.pruning import rule_parameters
-        from kinelab.viz.webgl import bells_payload, speed_payload
+        from kinelab.viz.webgl import bells_payload, predictions_payload, speed_payload
 
         old = self.result
         params = old.params
@@ -384,6 +398,10 @@ class AttentionPlayer:
         if speed_changed:
             self.viewer.speed = speed_payload(new, self._names, self._frames)
         self.viewer.bells = bells_payload(new, self._names, *self._window)
+        if self._predictions:
+            self.viewer.predictions = predictions_payload(
+                new, self._names, self._matrix, *self._window
+            )
         self._report()
         return new
 

@@ -75,3 +75,34 @@ def test_animate_html_draws_the_props_left_out_of_the_joints(tmp_path, capsys):
     props = [j for j, prop in enumerate(data["prop"]) if prop]
     assert {data["joints"][j] for j in props} == {"Stick1", "Stick2", "Sync"}
     assert not set(props) & set(data["bells"]["joint"])  # drawn, never an attention point
+
+
+def test_animate_html_with_predictions(tmp_path, capsys):
+    import json
+
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    reaches = [
+        Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RHand",)),
+        Reach(2.0, 0.6, (0, 0.2, 0), ("RHand",)),
+    ]
+    ds = reach_positions(reaches, joints=["RHand", "Head"], noise=5e-4)
+    path = kinelab.save(ds, tmp_path / "reaches.nc")
+    out = tmp_path / "reaches.html"
+    assert main(["animate", str(path), "--out", str(out), "--predictions", "--no-progress"]) == 0
+    text = out.read_text(encoding="utf-8")
+    data = json.loads(text.split('id="kinelab-viewer-data">', 1)[1].split("</script>", 1)[0])
+    pred = data["predictions"]
+    assert [data["joints"][j] for j in pred["joint"]] == ["RHand", "RHand"]
+    for k, reach in enumerate(reaches):
+        assert abs(pred["predicted_end"][k] - (reach.t0 + reach.duration)) < 0.04
+    plain = tmp_path / "plain.html"
+    assert main(["animate", str(path), "--out", str(plain), "--no-progress"]) == 0
+    text = plain.read_text(encoding="utf-8")
+    data = json.loads(text.split('id="kinelab-viewer-data">', 1)[1].split("</script>", 1)[0])
+    assert "predictions" not in data
+    capsys.readouterr()
+    gif = tmp_path / "reaches.gif"
+    assert main(["animate", str(path), "--out", str(gif), "--predictions"]) == 2
+    assert "--predictions applies to the .html viewer only" in capsys.readouterr().err
+    assert not gif.exists()

@@ -238,3 +238,102 @@ def test_markers_left_out_of_the_joints_are_shown_as_props():
         viewer_payload(seg_one, markers=one.isel(time=slice(0, 100)))
     with pytest.raises(KinelabError, match="position dataset"):
         viewer_payload(seg_one, markers=seg_one.bells)
+
+
+# ----------------------------------------------------------------------------- predictions
+@pytest.fixture(scope="module")
+def reaches():
+    """12 separate minimum-jerk reaches of RHand (Head still), segmented as by default."""
+    from benchmarks.online_eval import separate_reaches
+
+    ds, truth = separate_reaches(21)
+    return ds, truth, kinelab.segment(ds)
+
+
+def test_no_predictions_unless_asked(reaches):
+    _, _, seg = reaches
+    assert "predictions" not in viewer_payload(seg)
+
+
+def test_predictions_are_sent_with_their_numbers_on_synthetic_reaches(reaches):
+    ds, truth, seg = reaches
+    p = viewer_payload(seg, predictions=True)
+    pred = p["predictions"]
+    names = p["joints"]
+    assert {names[j] for j in pred["joint"]} == {"RHand"}  # the still head never predicts
+    assert len(pred["emitted_at"]) == len(truth)
+    assert pred["emitted_at"] == sorted(pred["emitted_at"])
+    matrix = webgl.display_matrix(seg)
+    times = ds["time"].values
+    hand = ds["position"].sel(marker="RHand").values  # m, data frame
+    end_errors, point_errors = [], []
+    for k, reach in enumerate(truth):
+        end = reach.t0 + reach.duration
+        # emitted after the true peak (causal) and before the movement ends
+        assert reach.peak_time <= pred["emitted_at"][k] < end
+        assert pred["time"][k] <= pred["emitted_at"][k]
+        end_errors.append(abs(pred["predicted_end"][k] - end))
+        # the landing point in the display frame: the hand where the reach ended, rotated
+        at_end = matrix @ hand[int(np.argmin(np.abs(times - end)))]
+        amplitude = float(np.linalg.norm(reach.displacement))
+        point_errors.append(np.linalg.norm(np.asarray(pred["position"][k]) - at_end) / amplitude)
+        # shown until the movement's end as the segmenter found it (within 0.1 s of the truth)
+        assert pred["end"][k] is not None and abs(pred["end"][k] - end) < 0.1
+        assert pred["shown_until"][k] == pred["end"][k] > pred["emitted_at"][k]
+    # the online segmenter's tolerances (tests/test_online.py, issue 14)
+    assert np.mean(end_errors) <= 0.040, end_errors
+    assert np.median(point_errors) <= 0.10, point_errors
+    # the same numbers as the segmenter's peak events on the joints, rotated to the display
+    _, events = kinelab.online.stream_dataset(seg.joints, model="markers")
+    peaks = [e for e in events if e["type"] == "peak"]
+    np.testing.assert_allclose(
+        pred["predicted_end"], [e["predicted_end"] for e in peaks], atol=1e-4
+    )
+    np.testing.assert_allclose(
+        pred["position"], [matrix @ e["predicted_position"] for e in peaks], atol=1e-4
+    )
+    assert pred["params"]["cutoff"] == seg.params["cutoff"]
+    assert pred["params"]["placement"] == seg.params["extrema"]["placement"]
+
+
+def test_predictions_in_millimetres_are_in_the_viewer_metres(reaches):
+    ds, _, seg_m = reaches
+    mm = ds.assign(position=ds["position"] * 1000.0)
+    mm.attrs = {**ds.attrs, "units": "mm"}
+    a = viewer_payload(seg_m, predictions=True)["predictions"]
+    b = viewer_payload(kinelab.segment(mm), predictions=True)["predictions"]
+    assert len(a["position"]) == len(b["position"])
+    np.testing.assert_allclose(a["position"], b["position"], atol=2e-4)  # m, both
+    decoded = decode_channels(viewer_payload(seg_m)["positions"])
+    assert np.nanmax(np.abs(decoded)) < 3.0  # the payload's positions are in m too
+
+
+def test_a_window_sends_the_predictions_shown_in_it(reaches):
+    _, truth, seg = reaches
+    start, stop = truth[3].t0, truth[6].t0
+    pred = viewer_payload(seg, start=start, stop=stop, predictions=True)["predictions"]
+    assert pred["emitted_at"] and all(
+        u >= start and e <= stop
+        for e, u in zip(pred["emitted_at"], pred["shown_until"], strict=True)
+    )
+    assert len(pred["emitted_at"]) == 3  # reaches 3, 4 and 5
+
+
+@needs_bundle
+def test_hostile_labels_in_the_predictions_stay_json_data():
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    ds = reach_positions(
+        [Reach(0.5, 0.8, (0.3, 0.0, 0.0), (HOSTILE,))], joints=[HOSTILE, "Head&<b>"], noise=5e-4
+    )
+    ds.attrs["source"] = f"{HOSTILE}.c3d"
+    p = viewer_payload(kinelab.segment(ds), predictions=True)
+    page = viewer_html(p)
+    _, rest = page.split('<script type="application/json" id="kinelab-viewer-data">')
+    data, _ = rest.split("</script>", 1)
+    assert "<" not in data and ">" not in data and "&" not in data
+    decoded = json.loads(data)
+    pred = decoded["predictions"]
+    assert [decoded["joints"][j] for j in pred["joint"]] == [HOSTILE]  # by index: data
+    assert all(isinstance(v, float) for v in pred["position"][0])
+    assert json.dumps(pred).isascii() and "script" not in json.dumps(pred)

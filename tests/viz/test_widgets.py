@@ -100,7 +100,7 @@ def test_a_rule_change_sends_only_the_new_bells(player, result):
     speed = player.viewer.speed
     player.rule.value = "none"
     assert player.result.params["rule"] == "none"
-    assert player.sent == {"payload": 0, "bells": 1, "speed": 0}
+    assert player.sent == {"payload": 0, "bells": 1, "speed": 0, "predictions": 0}
     assert player.viewer.payload is payload and player.viewer.speed is speed
     assert sum(player.viewer.bells["kept"]) == len(player.result.bells) > len(result.segments)
     assert_timeline_matches(player)
@@ -110,7 +110,7 @@ def test_a_rule_change_sends_only_the_new_bells(player, result):
 def test_a_cutoff_change_sends_the_new_speed_and_bells(player, result):
     player.cutoff.value = 4.0
     assert player.result.params["cutoff"] == 4.0
-    assert player.sent == {"payload": 0, "bells": 1, "speed": 1}
+    assert player.sent == {"payload": 0, "bells": 1, "speed": 1, "predictions": 0}
     np.testing.assert_allclose(
         decode_channels(player.viewer.speed), player.result.speed.values.T, atol=0.0005 + 1e-9
     )
@@ -150,7 +150,7 @@ def test_a_failed_resegmentation_keeps_the_result_and_reports(result):
     assert returned is result
     assert "Nyquist" in player.status.value
     assert player.cutoff.value == 6.0
-    assert player.sent == {"payload": 0, "bells": 0, "speed": 0}
+    assert player.sent == {"payload": 0, "bells": 0, "speed": 0, "predictions": 0}
 
 
 def test_recompute_sets_the_controls(player):
@@ -210,3 +210,22 @@ def test_the_player_displays_as_one_widget_box(player):
     assert "application/vnd.jupyter.widget-view+json" in bundle
     assert player.viewer in player.widget.children
     assert "AttentionPlayer: 20 joints" in repr(player)
+
+
+def test_predictions_are_sent_apart_and_follow_a_resegmentation(result):
+    from kinelab.viz.webgl import predictions_payload, viewer_payload
+
+    player = AttentionPlayer(result, predictions=True)
+    sent = player.viewer.predictions
+    assert "predictions" not in player.viewer.payload  # its own trait, replaced on demand
+    assert sent == viewer_payload(result, predictions=True)["predictions"]
+    assert len(sent["emitted_at"]) >= 4  # the dancer's reaches and nods
+    assert AttentionPlayer(result).viewer.predictions == {}  # not asked: nothing sent
+    player.cutoff.value = 4.0  # the online segmenter runs with the new cut-off
+    assert player.sent["predictions"] == 1
+    again = player.viewer.predictions
+    assert again["params"]["cutoff"] == 4.0
+    assert again == predictions_payload(
+        player.result, player.viewer.payload["joints"], player._matrix, *player._window
+    )
+    assert again["predicted_end"] != sent["predicted_end"]
