@@ -66,6 +66,40 @@ def test_joint_centres_are_near_the_true_centres(dancer, inferred):
     assert joints.attrs["joint_model"] == "inferred"
 
 
+@pytest.mark.parametrize(
+    ("seed", "duration", "rate", "noise", "gaps", "limits"),
+    [
+        # the upper arm is {RUPA, RELB}, 2 markers (measured 3.6, 1.6, 3.5 mm; the elbow was
+        # 179 mm before the noise-compensated fit and quality)
+        (1, 60.0, 60.0, 1.0, 0.0, (10.0, 6.0, 8.0)),
+        # 1.5 mm noise and gaps (measured 9.7, 2.5, 5.0 mm; the elbow was 47 mm)
+        (2, 30.0, 120.0, 1.5, 5.0, (20.0, 8.0, 10.0)),
+    ],
+)
+def test_noise_gaps_and_small_segments_keep_the_right_arm_and_the_nod_pivot(
+    seed, duration, rate, noise, gaps, limits
+):
+    rec = kinelab.synthetic_dancer(
+        duration=duration,
+        rate=rate,
+        noise=noise,
+        gaps=gaps,
+        distractors=("head_nod", "left_reach"),
+        seed=seed,
+    )
+    body = infer_body(rec.positions)
+    joints = inferred_joint_centres(rec.positions, body)
+    truth = rec.joint_centres.position
+    elbow, shoulder = _joint_carrying(body, "RFIN"), _joint_carrying(body, "RUPA")
+    pivot = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
+    errors = (
+        _error_mm(joints, elbow, truth.sel(marker="RElbow").values),
+        _error_mm(joints, shoulder, truth.sel(marker="RShoulder").values),
+        _error_mm(joints, _joint_carrying(body, "RFHD"), pivot),
+    )
+    assert all(e < limit for e, limit in zip(errors, limits, strict=True)), errors
+
+
 def test_the_skeleton_hangs_the_right_arm_and_the_head_from_the_trunk(inferred):
     body, joints = inferred
     sk = kinelab.Skeleton.from_attr(joints.attrs["skeleton_edges"])
