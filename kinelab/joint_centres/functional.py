@@ -45,7 +45,10 @@ that does not move relative to either, their joint centre. :func:`infer_body` fi
    direction lies within the noise (three times the relative error of the noise estimate,
    sqrt(2 / runs)), the data say nothing there: a hinge's axis. The centre's coordinate
    along that direction is then the posterior mean of the data and a prior (standard
-   deviation ``axis_prior``): the plane of the joint the parent segment hangs from (an
+   deviation ``axis_prior``), or the prior alone where the movement along it is within
+   three times the fit's residual beyond noise (a segment not quite rigid, such as an
+   upper-arm marker with a girdle marker, moves along a hinge's axis for other reasons);
+   the prior is the plane of the joint the parent segment hangs from (an
    elbow in its shoulder's plane: a long bone's two joint centres lie on its axis,
    perpendicular to a hinge at its end), or the root's centroid.
 
@@ -375,6 +378,8 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
     return {
         "centre": centre,
         "quality": excess / motion if motion > 0 else np.inf,
+        "excess": excess,
+        "axial": float(np.sqrt(m[0] / (4.0 * len(a)))),
         "motion": motion,
         "hinge": free,
         "axis": w[:, 0],
@@ -758,6 +763,11 @@ def _place_on_axis(
         return
     mu2 = (fit["sigma"] / axis_prior) ** 2
     along = (fit["b_min"] + mu2 * target) / (fit["m_min"] + mu2)  # the target for a hinge
+    if fit["axial"] < 3.0 * fit["excess"]:
+        # the movement along the axis (rms) is within three times the fit's own error
+        # beyond noise: a segment not quite rigid (an upper-arm marker with a girdle
+        # marker) moves a little along a hinge's axis for other reasons; the prior decides
+        along = target
     centre = joint["local"]
     joint["local"] = centre + (along - float(centre @ axis)) * axis
 
