@@ -706,8 +706,10 @@ def infer_body(
                     _place_on_axis(joints, fit, axis_prior, p, poses, column)
     if not joints:
         raise KinelabError(
-            f"{_where(ds)}: no two segments move about a common joint, so no body can be "
-            "inferred; name a joint model (--joints) or a mapping"
+            f"{_where(ds)}: no two segments move about a common joint ({len(refs)} rigid "
+            f"segments of 3+ markers within {rigid_tolerance * 1000:g} mm hold "
+            f"{sum(len(groups[k]) for k in refs)} of {len(labels)} markers), so no body can "
+            "be inferred; name a joint model (--joints) or a mapping"
         )
     ends = _end_points(joints, groups, labels, refs, p, poses)
     carriers = {j["carrier"] for j in joints}
