@@ -2,7 +2,7 @@
 
 Usage (from the repository root)::
 
-    python benchmarks/bench_viewer_fps.py [--seconds 5] [--repeats 3]
+    python benchmarks/bench_viewer_fps.py [--seconds 5] [--repeats 3] [--predictions]
 
 Exports the viewer page (:func:`kinelab.export_animation`) of a synthetic dancer of
 2 minutes shown marker by marker (39 joints at 100 Hz, 0.5 mm noise, occlusions), opens it
@@ -24,7 +24,9 @@ playing. Reports
 Median of ``--repeats`` runs of ``--seconds`` each, with the 1-minute load average (the
 browser shares the machine's cores). Written to ``benchmarks/_results/bench_viewer_fps.json``.
 Needs ``chromium`` and the ``playwright`` Python package, and the built bundle
-(``make viewer``); says so and exits 0 when one is missing.
+(``make viewer``); says so and exits 0 when one is missing. ``--predictions`` measures the
+page made with ``predictions=True`` (the online segmenter's predicted landing points drawn
+too), written to ``bench_viewer_fps_predictions.json``.
 """
 
 from __future__ import annotations
@@ -99,17 +101,18 @@ def browser_cpu_s() -> float:
     return ticks / os.sysconf("SC_CLK_TCK")
 
 
-def page_file() -> Path:
-    """The exported viewer page of the 2-minute, 39-marker recording.
+def page_file(predictions: bool = False) -> Path:
+    """The exported viewer page of the 2-minute, 39-marker recording (with predictions).
 
     Made once and again whenever the bundle is newer than it (the page inlines the bundle:
     a page kept from an older build would measure the older viewer).
     """
     DATA.mkdir(parents=True, exist_ok=True)
-    path = DATA / "viewer_fps_2min_39markers.html"
+    path = DATA / f"viewer_fps_2min_39markers{'_predictions' if predictions else ''}.html"
     if not path.exists() or path.stat().st_mtime < bundle_path().stat().st_mtime:
         rec = synthetic_dancer(duration=120.0, seed=3, gaps=4)
-        export_animation(segment(rec.positions, model="markers"), path, autoplay=False)
+        result = segment(rec.positions, model="markers")
+        export_animation(result, path, autoplay=False, predictions=predictions)
     return path
 
 
@@ -169,6 +172,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--predictions", action="store_true", help="the page with predictions")
     args = parser.parse_args()
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     try:
@@ -187,7 +191,7 @@ def main() -> int:
     if missing:
         print(f"bench_viewer_fps: not measured, missing {', '.join(missing)}")
         return 0
-    path = page_file()
+    path = page_file(args.predictions)
     size_mb = path.stat().st_size / 1e6
     runs = []
     with sync_playwright() as pw:
@@ -203,6 +207,7 @@ def main() -> int:
     med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     report = {
         "recording": "synthetic dancer, 2 min, 39 markers shown as joints, 100 Hz",
+        "predictions": bool(args.predictions),
         "page_mb": size_mb,
         "page_mb_per_min": size_mb / 2.0,
         "seconds": args.seconds,
@@ -213,7 +218,8 @@ def main() -> int:
         "loadavg": os.getloadavg()[0],
     }
     print(
-        f"viewer playing 2 min x 39 markers ({size_mb:.2f} MB page, 1366x768, SwiftShader): "
+        f"viewer playing 2 min x 39 markers{' with predictions' if args.predictions else ''} "
+        f"({size_mb:.2f} MB page, 1366x768, SwiftShader): "
         f"{med['fps']:.1f} frames/s (goal >= {GOAL_FPS:g}), {med['draw_ms']:.2f} ms of "
         f"JavaScript per frame; empty page {med['empty_page_fps']:.1f} frames/s; ratio "
         f"{med['ratio']:.2f} (goal >= {GOAL_FPS / 60:.2f}); load {report['loadavg']:.1f} "
@@ -225,7 +231,8 @@ def main() -> int:
         f"{GOAL_FPS:g} frames/s on one free core)"
     )
     RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "bench_viewer_fps.json").write_text(json.dumps(report, indent=1))
+    name = "bench_viewer_fps_predictions.json" if args.predictions else "bench_viewer_fps.json"
+    (RESULTS / name).write_text(json.dumps(report, indent=1))
     return 0
 
 

@@ -1068,6 +1068,24 @@ export class Viewer {
       if (this.removedLabels[k].style.display !== "none") this.removedLabels[k].style.display = "none";
     }
     this.removedJoints = removed;
+    if (this.hovered >= 0) {
+      const s = this.speed[this.hovered * n + i];
+      this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 && d.subject[this.hovered] >= 0 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
+      this.tip.style.display = "block";
+      this.tip.style.left = `${this._tipAt[0] + 12}px`;
+      this.tip.style.top = `${this._tipAt[1] + 8}px`;
+    } else if (this.tip.style.display !== "none") this.tip.style.display = "none";
+    this.activeJoints = active;
+    this._chromePending = true;
+    this._drawChrome(performance.now());
+  }
+
+  /** Labels of the predicted landing points: the joint and the time left (with the chrome). */
+  _drawPredictedLabels(now) {
+    const d = this.data;
+    const shown = this._predictedCount;
+    const width = this._stageWidth;
+    const height = this.stageHeight;
     for (let k = 0; k < shown; k++) {
       const q = this._predicted[k];
       const j = this.predictions.joint[q];
@@ -1089,16 +1107,6 @@ export class Viewer {
     for (let k = shown; k < this.predictedLabels.length; k++) {
       if (this.predictedLabels[k].style.display !== "none") this.predictedLabels[k].style.display = "none";
     }
-    if (this.hovered >= 0) {
-      const s = this.speed[this.hovered * n + i];
-      this.tip.textContent = `${d.joints[this.hovered]}${d.subjects.length > 1 && d.subject[this.hovered] >= 0 ? ` (${d.subjects[d.subject[this.hovered]]})` : ""} · ${Number.isFinite(s) ? s.toFixed(2) : "–"} m/s`;
-      this.tip.style.display = "block";
-      this.tip.style.left = `${this._tipAt[0] + 12}px`;
-      this.tip.style.top = `${this._tipAt[1] + 8}px`;
-    } else if (this.tip.style.display !== "none") this.tip.style.display = "none";
-    this.activeJoints = active;
-    this._chromePending = true;
-    this._drawChrome(performance.now());
   }
 
   /** Texts, slider and panel cursors of the drawn frame: at most CHROME_HZ a second while playing. */
@@ -1112,6 +1120,7 @@ export class Viewer {
     setText(this.nowText, `t = ${formatTime(t)}`);
     setText(this.activeText, active.length ? `attention: ${active.map((j) => d.joints[j]).join(", ")}` : "");
     setText(this.clock, `${formatTime(t)} / ${formatTime(this.t1)}`);
+    this._drawPredictedLabels(t);
     if (document.activeElement !== this.slider && this._sliderAt !== t) {
       this.slider.value = String(t);
       this._sliderAt = t;

@@ -383,7 +383,7 @@ def test_hostile_labels_stay_text(browser, tmp_path):
     ds.attrs["source"] = f"{HOSTILE}.c3d"
     result = kinelab.segment(ds, model="markers", rule="none")
     path = tmp_path / f"{'x' * 3}.html"
-    kinelab.export_animation(result, path, autoplay=False)
+    kinelab.export_animation(result, path, autoplay=False, predictions=True)
     text = path.read_text(encoding="utf-8")
     assert text.count("</script>") == 2  # the JSON's and the module's own ends, no other
     assert "<img" not in text.split('<script type="module">')[0]
@@ -408,10 +408,79 @@ def test_hostile_labels_stay_text(browser, tmp_path):
             label = page.evaluate(
                 "[...document.querySelectorAll('.klv-label')].map(e => e.textContent)"
             )
+        # and its predicted landing point's label, shown after its peak, is text too
+        emitted = page.evaluate(
+            f"(() => {{ const p = window.kinelabViewer.data.predictions; "
+            f"const i = p.joint.indexOf({k}); return i < 0 ? null : p.emitted_at[i]; }})()"
+        )
+        predicted = []
+        if emitted is not None:
+            page.evaluate(f"window.kinelabViewer.seek({emitted + 0.01})")
+            page.wait_for_timeout(150)
+            predicted = page.evaluate(
+                "[...document.querySelectorAll('.klv-label.klv-predicted')]"
+                ".filter(e => e.style.display !== 'none').map(e => e.textContent)"
+            )
+        images_after = page.evaluate("document.images.length")
     finally:
         p.close()
     assert images == 0 and p.dialogs == [] and p.errors == []
     assert HOSTILE in title and HOSTILE in shown
     assert HOSTILE in joints
     assert start is not None and HOSTILE in label
+    assert emitted is not None and any(t.startswith(f"{HOSTILE} ") for t in predicted)
+    assert images_after == 0
     assert all(u.startswith("file:") for u in p.requests)
+
+
+def test_a_prediction_is_drawn_from_its_peak_until_its_movement_ends(browser, tmp_path):
+    import json
+
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    reach = Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RHand",))
+    ds = reach_positions([reach], joints=["RHand", "Head"], noise=5e-4)
+    result = kinelab.segment(ds)
+    path = tmp_path / "predicted.html"
+    kinelab.export_animation(result, path, autoplay=False, predictions=True)
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        pred = page.evaluate("window.kinelabViewer.data.predictions")
+        emitted, until = pred["emitted_at"][0], pred["shown_until"][0]
+        shown = {}
+        pictures = {}
+        page.evaluate("window.kinelabViewer.labelLayer.style.visibility = 'hidden'")
+        for name, t in (("before", emitted - 0.05), ("after", until), ("during", emitted + 0.02)):
+            p.drawn(lambda t=t: page.evaluate(f"window.kinelabViewer.seek({t})"))
+            shown[name] = p.snapshot()["predicted"]
+            pictures[name] = p.canvas()
+        # the same frame without the predictions: the cross alone makes the difference
+        p.drawn(lambda: page.evaluate("window.kinelabViewer.setPredictions(null)"))
+        pictures["without"] = p.canvas()
+        hidden = p.snapshot()["predicted"]
+        p.drawn(lambda: page.evaluate(f"window.kinelabViewer.setPredictions({json.dumps(pred)})"))
+        restored = p.snapshot()["predicted"]
+        page.evaluate("window.kinelabViewer.labelLayer.style.visibility = ''")
+        p.drawn(lambda: page.evaluate(f"window.kinelabViewer.seek({emitted + 0.02})"))
+        labels = page.evaluate(
+            "[...document.querySelectorAll('.klv-label.klv-predicted')]"
+            ".filter(e => e.style.display !== 'none').map(e => e.textContent)"
+        )
+    finally:
+        p.close()
+    assert len(pred["emitted_at"]) == 1 and abs(pred["predicted_end"][0] - 1.3) < 0.04
+    assert shown["before"] == [] and shown["after"] == []
+    (during,) = shown["during"]
+    assert during["joint"] == "RHand" and during["position"] == pred["position"][0]
+    # the label: the joint and the time left to the predicted end, at the shown frame
+    frame_t = round((emitted + 0.02) * 100) / 100
+    left = f"{max(0.0, pred['predicted_end'][0] - frame_t):.2f} s"
+    assert during["label"] == f"RHand {left}" and labels == [during["label"]]
+    # the cross is in the picture while the prediction is active, and only the cross differs
+    assert hidden == [] and restored == shown["during"]
+    changed = np.abs(pictures["during"] - pictures["without"]) > 30
+    assert changed.sum() > 10
+    rows, cols = np.nonzero(changed)
+    assert np.ptp(rows) < 60 and np.ptp(cols) < 60  # one small marker, not the whole picture
+    assert p.errors == []
