@@ -426,10 +426,12 @@ def predictions_payload(
         (index into ``names``), ``time`` (the peak, s), ``emitted_at`` (s, the recording
         time at which the segmenter knew it), ``predicted_end`` (s), ``position`` (the
         predicted end point, [x, y, z] in m in the display frame), ``end`` (the
-        movement's end as the segmenter found it, s; None when it never ended) and
+        movement's end as the online segmenter found it, s, live; None when it never
+        ended), ``bell_end`` (the end of the result's bell of that joint holding the peak,
+        found offline from the whole recording, s; None when no bell holds it) and
         ``shown_until`` (``end``, else ``predicted_end``: the viewer draws the prediction
-        while ``emitted_at <= t < shown_until``); plus ``params``, the segmenter's settings
-        (:attr:`kinelab.online.OnlineSegmenter.params`).
+        while ``emitted_at <= t < shown_until``, as a live viewer would); plus ``params``,
+        the segmenter's settings (:attr:`kinelab.online.OnlineSegmenter.params`).
 
     Examples
     --------
@@ -459,18 +461,33 @@ def predictions_payload(
         joints.attrs = {**result.joints.attrs, "units": "m"}
     segmenter, events = stream_dataset(joints, model="markers", **_online_settings(result))
     peaks: list[dict[str, Any]] = []
-    open_peak: dict[str, dict[str, Any]] = {}
+    waiting: dict[str, list[dict[str, Any]]] = {}  # peaks of each joint without their end yet
     for ev in events:  # one per event, not per sample
         if ev["type"] == "peak":
             peak = dict(ev, end=None)
             peaks.append(peak)
-            open_peak[ev["joint"]] = peak
-        elif ev["type"] == "end" and ev["joint"] in open_peak:
-            open_peak.pop(ev["joint"])["end"] = float(ev["time"])
+            waiting.setdefault(ev["joint"], []).append(peak)
+        elif ev["type"] == "end":
+            # the end of the movement the peak is in: the last peak between its start and end
+            own = [
+                k
+                for k, peak in enumerate(waiting.get(ev["joint"], ()))
+                if ev["start"] - 1e-9 <= peak["time"] <= ev["time"] + 1e-9
+            ]
+            if own:
+                waiting[ev["joint"]].pop(own[-1])["end"] = float(ev["time"])
     out: dict[str, Any] = {
         k: []
-        for k in ("joint", "time", "emitted_at", "predicted_end", "position", "end", "shown_until")
-    }
+        for k in (
+            "joint", "time", "emitted_at", "predicted_end", "position", "end", "bell_end",
+            "shown_until",
+        )
+    }  # fmt: skip
+    bells = result.bells
+    spans: dict[str, np.ndarray] = {}
+    if len(bells):
+        for joint, group in bells.groupby(bells["joint"].astype(str)):
+            spans[str(joint)] = group[["start", "end"]].to_numpy(dtype=float)
     out["params"] = {
         k: v for k, v in segmenter.params.items() if isinstance(v, int | float | str | bool)
     }
@@ -493,6 +510,9 @@ def predictions_payload(
             out[key].append(round(float(p[key]), 4))
         out["position"].append([round(float(v), 4) for v in where])
         out["end"].append(None if p["end"] is None else round(float(p["end"]), 4))
+        span = spans.get(p["joint"], np.empty((0, 2)))
+        inside = np.flatnonzero((span[:, 0] <= p["time"]) & (p["time"] <= span[:, 1]))
+        out["bell_end"].append(round(float(span[inside[0], 1]), 4) if inside.size else None)
         out["shown_until"].append(round(float(until), 4))
     return out
 

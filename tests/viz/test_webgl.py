@@ -280,6 +280,10 @@ def test_predictions_are_sent_with_their_numbers_on_synthetic_reaches(reaches):
         # shown until the movement's end as the segmenter found it (within 0.1 s of the truth)
         assert pred["end"][k] is not None and abs(pred["end"][k] - end) < 0.1
         assert pred["shown_until"][k] == pred["end"][k] > pred["emitted_at"][k]
+        # and the end of the offline bell holding the peak, from the whole recording
+        assert pred["bell_end"][k] is not None and abs(pred["bell_end"][k] - end) < 0.1
+        bell = seg.bells[(seg.bells["joint"] == "RHand") & (seg.bells["start"] <= pred["time"][k])]
+        assert pred["bell_end"][k] == round(float(bell["end"].iloc[-1]), 4)
     # the online segmenter's tolerances (tests/test_online.py, issue 14)
     assert np.mean(end_errors) <= 0.040, end_errors
     assert np.median(point_errors) <= 0.10, point_errors
