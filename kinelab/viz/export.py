@@ -96,7 +96,9 @@ def export_animation(
         HTML only: start playing when the page opens.
     **kwargs
         HTML: passed to :func:`kinelab.viz.webgl.viewer_payload` (``view``, ``trail``,
-        ``start``, ``stop``, ``follow``, ``props``, ``markers``). GIF/MP4: passed to
+        ``start``, ``stop``, ``follow``, ``props``, ``markers``, ``predictions``: the
+        predicted landing points of the online segmenter, drawn from each peak until its
+        movement ends). GIF/MP4: passed to
         :class:`kinelab.animation.AttentionAnimator` (``view``, ``trail``, ``start``,
         ``stop``, ``joints``, ``truth``, ``timeline``, ``style``, ``labels``, ``key``,
         ``figsize``).
