@@ -433,6 +433,13 @@ def predictions_payload(
         while ``emitted_at <= t < shown_until``, as a live viewer would); plus ``params``,
         the segmenter's settings (:attr:`kinelab.online.OnlineSegmenter.params`).
 
+    Notes
+    -----
+    Only attention points get a prediction: a peak is sent when the result's bell of that
+    joint holding it was kept by the pruning (the bells the viewer shows as attention
+    points); a peak in a dependent bell, or in none, is left out. (The online segmenter's
+    own pruning is judged once per pushed chunk, too coarse at the replay's 1-s chunks.)
+
     Examples
     --------
     >>> from kinelab import segment
@@ -485,9 +492,11 @@ def predictions_payload(
     }  # fmt: skip
     bells = result.bells
     spans: dict[str, np.ndarray] = {}
+    kept: dict[str, np.ndarray] = {}
     if len(bells):
         for joint, group in bells.groupby(bells["joint"].astype(str)):
             spans[str(joint)] = group[["start", "end"]].to_numpy(dtype=float)
+            kept[str(joint)] = group["kept"].to_numpy(dtype=bool)
     out["params"] = {
         k: v for k, v in segmenter.params.items() if isinstance(v, int | float | str | bool)
     }
@@ -504,15 +513,17 @@ def predictions_payload(
         until = p["end"] if p["end"] is not None else p["predicted_end"]
         if until < lo or p["emitted_at"] > hi or until <= p["emitted_at"]:
             continue
+        span = spans.get(p["joint"], np.empty((0, 2)))
+        inside = np.flatnonzero((span[:, 0] <= p["time"]) & (p["time"] <= span[:, 1]))
+        if not inside.size or not kept[p["joint"]][inside[0]]:
+            continue  # not an attention point: dependent, or in no bell of the result
         where = rotation @ np.asarray(p["predicted_position"], dtype=float)
         out["joint"].append(index[p["joint"]])
         for key in ("time", "emitted_at", "predicted_end"):
             out[key].append(round(float(p[key]), 4))
         out["position"].append([round(float(v), 4) for v in where])
         out["end"].append(None if p["end"] is None else round(float(p["end"]), 4))
-        span = spans.get(p["joint"], np.empty((0, 2)))
-        inside = np.flatnonzero((span[:, 0] <= p["time"]) & (p["time"] <= span[:, 1]))
-        out["bell_end"].append(round(float(span[inside[0], 1]), 4) if inside.size else None)
+        out["bell_end"].append(round(float(span[inside[0], 1]), 4))
         out["shown_until"].append(round(float(until), 4))
     return out
 

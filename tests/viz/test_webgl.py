@@ -300,6 +300,32 @@ def test_predictions_are_sent_with_their_numbers_on_synthetic_reaches(reaches):
     assert pred["params"]["placement"] == seg.params["extrema"]["placement"]
 
 
+def test_only_attention_points_get_a_prediction():
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    # the elbow is carried by the hand's reach (it travels a third as far); the head nods
+    # on its own later: pruning makes the elbow's bell dependent, so no cross for it
+    ds = reach_positions(
+        [
+            Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RHand",)),
+            Reach(0.5, 0.8, (0.1, 0.0, 0.0), ("RElbow",)),
+            Reach(2.0, 0.6, (0.0, 0.0, 0.05), ("Head",)),
+        ],
+        joints=["RHand", "RElbow", "Head"],
+        duration=3.5,
+        noise=0.0005,
+    )
+    seg = kinelab.segment(ds, rule="paper")
+    verdict = dict(zip(seg.bells["joint"], seg.bells["kept"], strict=True))
+    assert verdict == {"RHand": True, "RElbow": False, "Head": True}
+    p = viewer_payload(seg, predictions=True)
+    pred, names = p["predictions"], p["joints"]
+    assert sorted(names[j] for j in pred["joint"]) == ["Head", "RHand"]
+    # the elbow did peak online: its prediction exists, it is just not an attention point
+    _, events = kinelab.online.stream_dataset(seg.joints, model="markers")
+    assert "RElbow" in {e["joint"] for e in events if e["type"] == "peak"}
+
+
 def test_predictions_in_millimetres_are_in_the_viewer_metres(reaches):
     ds, _, seg_m = reaches
     mm = ds.assign(position=ds["position"] * 1000.0)
