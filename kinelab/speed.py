@@ -219,6 +219,14 @@ def speed_unchecked(
                     _norm_of_gradient(seg, dt, out=dest[s:e])
             if not whole:
                 continue
+            if sos is not None and len(whole) > 1 and 3 * n_time * len(whole) > _BATCH_VALUES:
+                # A long recording: one joint per call. Filtering the batch together only
+                # pays where the call's fixed cost matters; here its temporaries (twice as
+                # large) cost more in fresh pages than the calls saved (60 min: +22 %).
+                for g in whole:
+                    seg = _filter_detrended(sos, group[g], padlen=min(padmax, n_time - 1))
+                    _norm_of_gradient(seg, dt, out=out[first + b0 + g])
+                continue
             seg = group if len(whole) == k else group[whole]
             if sos is not None:
                 flat = seg.reshape(len(whole) * 3, n_time)

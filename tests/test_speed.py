@@ -260,7 +260,8 @@ def test_copy_by_groups_of_joints_and_frames_gives_the_same_bits(monkeypatch):
     np.testing.assert_array_equal(speed(gappy).values, default.values)
 
 
-@pytest.mark.parametrize("frames", [600, 9000])  # all joints in one batch / two per batch
+# all joints in one batch / two per batch, filtered together / two per batch, one per call
+@pytest.mark.parametrize("frames", [600, 8000, 9000])
 def test_joints_filtered_together_equal_each_joint_alone_bit_for_bit(frames):
     # speed filters the joints of a batch that are one run in one sosfiltfilt call and the
     # others run by run: every joint's speed is that of the joint alone, exactly
