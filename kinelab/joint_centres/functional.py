@@ -206,16 +206,21 @@ def _where(ds: xr.Dataset) -> str:
     return repr(str(ds.attrs.get("source", "positions")))
 
 
-def _kabsch(ref: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Poses (R, o) with ``x ≈ R @ ref + o`` per frame; ``ref`` (m, 3) centred, ``x`` (T, m, 3)."""
-    o = x.mean(axis=1)
-    h = np.einsum("mi,tmj->tij", ref, x - o[:, None, :])
+def _rotations(h: np.ndarray) -> np.ndarray:
+    """Kabsch's proper rotations (T, 3, 3) from cross-covariances ``h`` (T, 3, 3)."""
     u, _, vt = np.linalg.svd(h)
     v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
     d = np.sign(np.linalg.det(v @ ut))
     fix = np.broadcast_to(np.eye(3), (len(d), 3, 3)).copy()
     fix[:, 2, 2] = d
-    return v @ fix @ ut, o
+    return v @ fix @ ut
+
+
+def _kabsch(ref: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (R, o) with ``x ≈ R @ ref + o`` per frame; ``ref`` (m, 3) centred, ``x`` (T, m, 3)."""
+    o = x.mean(axis=1)
+    h = np.einsum("mi,tmj->tij", ref, x - o[:, None, :])
+    return _rotations(h), o
 
 
 def _reference(x: np.ndarray) -> np.ndarray | None:
@@ -247,12 +252,7 @@ def _poses(x: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     xc = np.einsum("tm,tmi->ti", w, x) / n[:, None]
     rc = (w @ ref) / n[:, None]  # the seen markers' centroid in the segment's frame
     h = np.einsum("tm,tmi,tmj->tij", w, ref[None] - rc[:, None], x - xc[:, None])
-    u, _, vt = np.linalg.svd(h)
-    v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
-    d = np.sign(np.linalg.det(v @ ut))
-    fix = np.broadcast_to(np.eye(3), (len(d), 3, 3)).copy()
-    fix[:, 2, 2] = d
-    rot = v @ fix @ ut
+    rot = _rotations(h)
     r[ok] = rot
     o[ok] = xc - np.einsum("tij,tj->ti", rot, rc)
     return r, o
