@@ -124,6 +124,9 @@ class Settings:
         Step 1 (``"inferred"``): standard deviation of the prior that places a joint
         centre along its fit's weakest direction (a hinge's axis) in its parent joint's
         plane, m.
+    body_min_rotation : float
+        Step 1 (``"inferred"``): smallest range of rotation of a segment about its joint
+        for the fitted centre to count as determined by the data, degrees.
     eval_joint : str
         :mod:`kinelab.evaluation`: the joint whose true movements are scored (the
         synthetic dancer's reaching hand).
@@ -226,6 +229,7 @@ class Settings:
     body_max_reach: float = 0.3
     body_regularisation: float = 0.02
     body_axis_prior: float = 0.02
+    body_min_rotation: float = 20.0
     eval_joint: str = "RHand"
     eval_hand: tuple[str, ...] = ("RHand", "RWrist")
     eval_tolerances: tuple[float, float] = (0.05, 0.1)

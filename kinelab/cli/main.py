@@ -26,7 +26,8 @@ EXIT_INTERNAL = 1
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from kinelab.io import load
-    from kinelab.joint_centres.markersets import describe_recognition
+    from kinelab.joint_centres import MARKERS_NAME
+    from kinelab.joint_centres.markersets import describe_recognition, recognise
 
     ds = load(args.file, **({"format": args.format} if args.format else {}))
     from kinelab.joint_centres.subjects import select_subject, subject_names
@@ -42,6 +43,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
         return 0
     print()
     print(describe_recognition(ds))  # which joint model matched, with which markers, why
+    if recognise(ds).model == MARKERS_NAME:  # no rule fits: what the motion says
+        from kinelab.joint_centres.functional import describe_inferred
+
+        print()
+        print(describe_inferred(ds))
     return 0
 
 

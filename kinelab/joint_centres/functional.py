@@ -81,19 +81,27 @@ approximate on a real scapula. Functional methods need the joints to move.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from kinelab.errors import KinelabError
+from kinelab.errors import KinelabError, KinelabWarning
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 from kinelab.model.positions import derived_positions
 from kinelab.model.skeleton import Skeleton
 from kinelab.settings import DEFAULTS
 
-__all__ = ["InferredBody", "INFERRED_NAME", "infer_body", "inferred_joint_centres"]
+__all__ = [
+    "InferredBody",
+    "INFERRED_NAME",
+    "describe_inferred",
+    "describe_joint",
+    "infer_body",
+    "inferred_joint_centres",
+]
 
 #: ``attrs["joint_model"]`` of joints from an inferred body.
 INFERRED_NAME = "inferred"
@@ -274,6 +282,29 @@ def _spread(p: np.ndarray) -> np.ndarray:
     return out
 
 
+def _sliding(spread: np.ndarray, tolerance: float) -> str:
+    """Why markers form no segments: how well each keeps its distance to two others.
+
+    A segment of three markers needs each to keep its distance to two others within
+    ``tolerance`` (m). Returns ``"; a marker's second steadiest partner changes its
+    distance by 16 mm (median; 2-47 mm) against a 12 mm tolerance: markers slide on the
+    skin"`` when that median exceeds the tolerance, else ``""``.
+    """
+    if len(spread) < 3:
+        return ""
+    off = np.where(np.eye(len(spread), dtype=bool), np.inf, spread)
+    second = np.sort(off, axis=1)[:, 1]
+    second = second[np.isfinite(second)]
+    if second.size == 0 or not np.median(second) > tolerance:
+        return ""
+    lo, mid, hi = (float(v) * 1000 for v in np.percentile(second, [0, 50, 100]))
+    return (
+        f"; a marker's second steadiest partner changes its distance by {mid:.0f} mm "
+        f"(median; {lo:.0f}-{hi:.0f} mm) against a {tolerance * 1000:g} mm tolerance: "
+        "markers slide on the skin"
+    )
+
+
 def _segments(spread: np.ndarray, tolerance: float) -> list[list[int]]:
     from scipy.cluster.hierarchy import fcluster, linkage
     from scipy.spatial.distance import squareform
@@ -375,7 +406,14 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
     residual = float(np.sqrt(np.nanmean(resid**2)))
     motion = float(np.sqrt(np.nanmean(np.sum((x - mean[None]) ** 2, axis=-1))))
     excess = float(np.sqrt(max(residual**2 - _white_noise(resid) ** 2, 0.0)))
+    # How well the data fix the centre along each direction: the standard error of the
+    # least-squares centre, sigma / sqrt(eigenvalue), the three rows of a run counted as
+    # one observation (they are consecutive frames); infinite where the data say nothing.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        se = np.where(m > 0, sigma * np.sqrt(3.0 / np.where(m > 0, m, 1.0)), np.inf)
     return {
+        "rotation": _rotation_range(x, centre),
+        "se": se,
         "centre": centre,
         "quality": excess / motion if motion > 0 else np.inf,
         "excess": excess,
@@ -387,6 +425,27 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
         "b_min": float(b[0]),
         "sigma": sigma,
     }
+
+
+def _rotation_range(x: np.ndarray, centre: np.ndarray) -> float:
+    """Range of rotation of ``x`` (T, k, 3) about ``centre`` (3,), degrees.
+
+    Twice the 95th percentile of the angle between a marker's direction from the centre
+    and its mean direction, the largest over the markers: how far the segment turns in
+    the frame (a hinge turning 0-90 degrees about its mean gives about 90).
+    """
+    d = x - centre
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = d / norm
+        mean = np.nanmean(unit, axis=0)
+        mean /= np.linalg.norm(mean, axis=-1, keepdims=True)
+    cos = np.clip(np.einsum("tki,ki->tk", unit, mean), -1.0, 1.0)
+    seen = np.isfinite(cos).sum(axis=0) >= 10
+    if not seen.any():
+        return 0.0
+    angle = np.degrees(np.arccos(cos[:, seen]))
+    return float(2.0 * np.max(np.nanpercentile(angle, 95, axis=0)))
 
 
 def _carried_fit(
@@ -441,6 +500,7 @@ def infer_body(
     max_reach: float = DEFAULTS.body_max_reach,
     regularisation: float = DEFAULTS.body_regularisation,
     axis_prior: float = DEFAULTS.body_axis_prior,
+    min_rotation: float = DEFAULTS.body_min_rotation,
 ) -> InferredBody:
     """Infer rigid segments, their joint centres and the skeleton from marker motion.
 
@@ -508,8 +568,9 @@ def infer_body(
                 refs[k] = ref  # three markers that are not on one line: a frame
     if not refs:
         raise KinelabError(
-            f"{_where(ds)}: no rigid segment of 3 markers was found, so no body can be "
-            "inferred; name a joint model (--joints) or a mapping"
+            f"{_where(ds)}: no rigid segment of 3 markers was found"
+            f"{_sliding(spread, rigid_tolerance)}, so no body can be inferred; name a joint "
+            "model (--joints) or a mapping"
         )
     poses = {k: _poses(p[:, groups[k]], refs[k]) for k in refs}
     column = {m: i for i, m in enumerate(labels)}
@@ -532,8 +593,11 @@ def infer_body(
                 carried = _carried_fit(
                     local, groups, a, b, fit, seen_in[a], refs[a], regularisation
                 )
-                if carried is not None:
-                    fits[(a, b)].update(carried)
+                if (
+                    carried is not None
+                    and _reach(carried["centre"], refs[a], seen_in[a][g]) < max_reach
+                ):
+                    fits[(a, b)].update(carried)  # a carried centre is near both segments too
 
     # Two segments that both carry a frame are fitted both ways: keep the fit in the frame
     # whose pose is the better determined (the larger spread of its markers, sum of their
@@ -700,16 +764,40 @@ def infer_body(
                         "placed": fit.get("placed", False),
                         "carrier": None if fit.get("carrier") is None else labels[fit["carrier"]],
                         "carrier_mean": fit.get("carrier_mean"),
+                        "rotation": float(fit.get("rotation", np.nan)),
+                        "residual": float(fit.get("excess", np.nan)),
+                        "se": np.asarray(fit.get("se", np.full(3, np.inf)), dtype=float),
+                        "axis": fit.get("axis"),
                     }
                 )
                 if not fit.get("placed"):
                     _place_on_axis(joints, fit, axis_prior, p, poses, column)
     if not joints:
+        held = sum(len(groups[k]) for k in refs)
+        why = _sliding(spread, rigid_tolerance)
         raise KinelabError(
             f"{_where(ds)}: no two segments move about a common joint ({len(refs)} rigid "
             f"segments of 3+ markers within {rigid_tolerance * 1000:g} mm hold "
-            f"{sum(len(groups[k]) for k in refs)} of {len(labels)} markers), so no body can "
+            f"{held} of {len(labels)} markers{why}), so no body can "
             "be inferred; name a joint model (--joints) or a mapping"
+        )
+    _refine(
+        joints,
+        groups,
+        labels,
+        p,
+        poses,
+        column,
+        names,
+        regularisation=regularisation,
+        max_residual=max_residual,
+        min_motion=min_motion,
+        min_rotation=min_rotation,
+        axis_prior=axis_prior,
+    )
+    for joint in joints:
+        joint.update(
+            _assess(joint, min_rotation=min_rotation, max_residual=max_residual, prior=axis_prior)
         )
     ends = _end_points(joints, groups, labels, refs, p, poses)
     carriers = {j["carrier"] for j in joints}
@@ -737,6 +825,7 @@ def _place_on_axis(
     p: np.ndarray,
     poses: dict[int, tuple[np.ndarray, np.ndarray]],
     column: dict[str, int],
+    index: int = -1,
 ) -> None:
     """Place the last joint along its fit's weakest direction, given its parent's joint.
 
@@ -749,29 +838,291 @@ def _place_on_axis(
     ``sigma² / s_min²``): a hinge's free axial place comes from the prior, a ball joint's
     well-fitted one from the data.
     """
-    joint = joints[-1]
-    above = [j for j in joints[:-1] if j["child"] == joint["parent"]]
+    joint = joints[index]
+    above = [j for j in joints if j is not joint and j["child"] == joint["parent"]]
     r, o = poses[joint["frame"]]
-    if above:
-        world = _world(above[0], p, poses, column)
-    elif joint["parent"] in poses:
-        world = poses[joint["parent"]][1]  # a root's frame origin: its centroid
-    else:
-        return
     axis = fit["axis"]
-    local = np.einsum("tji,tj->ti", r, world - o)
-    target = float(np.nanmean(local @ axis))
+    if joint.get("carrier") is not None and joint.get("carrier_mean") is not None:
+        # a joint carried by a marker at it (a shoulder by its acromion marker): that
+        # marker, not a joint above, is nearest the centre along any direction
+        target = float(np.asarray(joint["carrier_mean"]) @ axis)
+    else:
+        if above:
+            world = _world(above[0], p, poses, column)
+        elif joint["parent"] in poses:
+            world = poses[joint["parent"]][1]  # a root's frame origin: its centroid
+        else:
+            return
+        local = np.einsum("tji,tj->ti", r, world - o)
+        target = float(np.nanmean(local @ axis))
     if not np.isfinite(target):
         return
     mu2 = (fit["sigma"] / axis_prior) ** 2
     along = (fit["b_min"] + mu2 * target) / (fit["m_min"] + mu2)  # the target for a hinge
+    weight = mu2 / (fit["m_min"] + mu2)
     if fit["axial"] < 3.0 * fit["excess"]:
         # the movement along the axis (rms) is within three times the fit's own error
         # beyond noise: a segment not quite rigid (an upper-arm marker with a girdle
         # marker) moves a little along a hinge's axis for other reasons; the prior decides
-        along = target
+        along, weight = target, 1.0
     centre = joint["local"]
     joint["local"] = centre + (along - float(centre @ axis)) * axis
+    joint["prior_weight"] = float(weight)
+
+
+def _reach(centre: np.ndarray, frame_markers: np.ndarray, other_markers: np.ndarray) -> float:
+    """Distance from a centre to the nearer of each segment's nearest marker, the larger, m."""
+    return max(
+        float(np.min(np.linalg.norm(frame_markers - centre, axis=-1))),
+        float(np.nanmin(np.linalg.norm(other_markers - centre, axis=-1))),
+    )
+
+
+def _local(p: np.ndarray, pose: tuple[np.ndarray, np.ndarray], columns: list[int]) -> np.ndarray:
+    """Markers ``columns`` of ``p`` (T, M, 3) in a segment's frame ``pose``, (T, k, 3) m."""
+    r, o = pose
+    return np.einsum("tji,tmj->tmi", r, p[:, columns] - o[:, None, :])
+
+
+def _inner_carried_fit(
+    x: np.ndarray, regularisation: float, extra: np.ndarray | None = None
+) -> dict[str, Any] | None:
+    """A joint carried by one of its own distal segment's markers, in the parent's frame.
+
+    ``x`` (T, k, 3), k >= 2: the distal segment's markers in the parent's frame. A
+    shoulder marker (``LSHO``) can stay rigid with its upper arm within the rigid
+    tolerance when the arm hardly moves, and yet move with the shoulder girdle: the
+    joint then moves with it. The marker that moves least in the parent's frame is taken
+    as the carrier (index ``"carrier"`` into ``x``'s markers) and the others are fitted
+    relative to it (:func:`_fit_centre`). ``extra`` (T, j, 3): further points of the
+    segment fitted with them, such as its distal joint's centre (an elbow 300 mm from the
+    shoulder turns on a sphere about it that a nearby upper-arm marker, nearly at a
+    constant distance from the shoulder marker, leaves loose).
+    """
+    motion = np.sqrt(np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, axis=-1), axis=0))
+    if x.shape[1] < 2 or not np.isfinite(motion).all():
+        return None
+    c = int(np.argmin(motion))
+    rel = np.delete(x, c, axis=1) - x[:, c : c + 1]
+    if extra is not None:
+        rel = np.concatenate([rel, extra - x[:, c : c + 1]], axis=1)
+    fit = _fit_centre(rel, regularisation)
+    if fit is None:
+        return None
+    mean = np.nanmean(x[:, c], axis=0)
+    return {
+        **fit,
+        "centre": fit["centre"] + mean,
+        "b_min": fit["b_min"] + fit["m_min"] * float(mean @ fit["axis"]),
+        "carrier": c,
+        "carrier_mean": mean,
+    }
+
+
+def _refine(
+    joints: list[dict[str, Any]],
+    groups: list[list[int]],
+    labels: list[str],
+    p: np.ndarray,
+    poses: dict[int, tuple[np.ndarray, np.ndarray]],
+    column: dict[str, int],
+    names: set[str],
+    *,
+    regularisation: float,
+    max_residual: float,
+    min_motion: float,
+    min_rotation: float,
+    axis_prior: float,
+) -> None:
+    """Refit the joints that the data determine poorly, parents first (in place).
+
+    A joint placed at a marker (no fit) or whose distal segment turns less than
+    ``min_rotation`` degrees about it is refitted in the parent segment's frame, carried
+    by the distal segment's marker that moves least there (:func:`_inner_carried_fit`);
+    the refit is kept when it passes the same checks as a link (relative residual below
+    ``max_residual``, movement above ``min_motion``, rotation above ``min_rotation``).
+    That marker moves with the joint, not with its segment, so the segment's other joints
+    are then refitted without it.
+    """
+    girdle: dict[int, int] = {}  # segment -> its marker that carries the joint it hangs from
+    for index, joint in enumerate(joints):
+        parent, child = joint["parent"], joint["child"]
+        weak = joint["placed"] or not joint["rotation"] >= min_rotation
+        if weak and parent in poses and len(groups[child]) >= 2:
+            fit = _inner_carried_fit(_local(p, poses[parent], groups[child]), regularisation)
+            if (
+                fit is not None
+                and fit["quality"] < max_residual
+                and fit["motion"] > min_motion
+                and fit["rotation"] >= min_rotation / 2.0  # the distal joint may add more
+            ):
+                carrier = groups[child][fit["carrier"]]
+                girdle[child] = carrier
+                _use_fit(joint, fit, parent, labels[carrier])
+                _place_on_axis(joints, fit, axis_prior, p, poses, column, index)
+                continue
+        frame = joint["frame"]
+        other = child if frame == parent else parent
+        if joint["placed"] or not {frame, other} & set(girdle):
+            continue
+        if frame in girdle:  # the frame's own markers include one that is not rigid with it
+            frame, other = other, frame
+            if frame not in poses or frame in girdle:
+                continue
+        members = [i for i in groups[other] if i != girdle.get(other)]
+        fit = _fit_centre(_local(p, poses[frame], members), regularisation)
+        if fit is None or not (fit["quality"] < max_residual and fit["motion"] > min_motion):
+            continue
+        _use_fit(joint, fit, frame, None)
+        _place_on_axis(joints, fit, axis_prior, p, poses, column, index)
+        if parent not in girdle:
+            continue
+        # The joint above, carried by the girdle marker, is refitted with this joint's
+        # centre as a point of its segment; then this one is placed again from it.
+        (up,) = [k for k, j in enumerate(joints[:index]) if j["child"] == parent]
+        above = joints[up]
+        r, o = poses[above["frame"]]
+        centre = np.einsum("tji,tj->ti", r, _world(joint, p, poses, column) - o)
+        again = _inner_carried_fit(
+            _local(p, poses[above["frame"]], groups[parent]), regularisation, centre[:, None]
+        )
+        if (
+            again is not None
+            and groups[parent][again["carrier"]] == girdle[parent]
+            and again["quality"] < max_residual
+            and again["rotation"] >= above["rotation"]
+        ):
+            _use_fit(above, again, above["frame"], labels[girdle[parent]])
+            _place_on_axis(joints, again, axis_prior, p, poses, column, up)
+            _use_fit(joint, fit, frame, None)
+            _place_on_axis(joints, fit, axis_prior, p, poses, column, index)
+
+
+def _assess(
+    joint: dict[str, Any], *, min_rotation: float, max_residual: float, prior: float
+) -> dict[str, Any]:
+    """How a joint's centre was estimated and how well the data determine it.
+
+    Returns ``estimate`` (``"fitted"``; ``"fitted, axis from prior"`` where the prior
+    gave at least half of the coordinate along the weakest direction; ``"placed at
+    marker"`` without a fit), ``uncertainty`` (m: the largest standard error of the
+    directions the data fix, runs of three frames counted as independent, so a lower
+    bound where the residual is smooth; NaN for a placed joint), ``axis_uncertainty``
+    (the prior's standard deviation ``prior`` where it placed the weakest direction, m,
+    else NaN) and ``determined`` (fitted, rotation of at least ``min_rotation`` degrees,
+    relative residual below ``max_residual``).
+    """
+    if joint["placed"]:
+        nan = float("nan")
+        return {
+            "estimate": "placed at marker",
+            "uncertainty": nan,
+            "axis_uncertainty": nan,
+            "determined": False,
+        }
+    se = np.asarray(joint["se"], dtype=float)
+    from_prior = joint.get("prior_weight", 0.0) >= 0.5 or not np.isfinite(se[0])
+    data = se[1:] if from_prior else se
+    uncertainty = float(np.max(data[np.isfinite(data)], initial=0.0))
+    determined = bool(joint["rotation"] >= min_rotation and joint["quality"] < max_residual)
+    return {
+        "estimate": "fitted, axis from prior" if from_prior else "fitted",
+        "uncertainty": uncertainty,
+        "axis_uncertainty": prior if from_prior else float("nan"),
+        "determined": determined,
+    }
+
+
+def describe_joint(joint: dict[str, Any]) -> str:
+    """One line on how an inferred joint's centre was estimated and how well.
+
+    Parameters
+    ----------
+    joint : dict
+        One of :attr:`InferredBody.joints`.
+
+    Returns
+    -------
+    str
+        ``NAME: estimate[, carried by MARKER]; rotation X deg, residual Y mm, ±Z mm``,
+        ending ``POORLY DETERMINED`` when the data do not fix the centre.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> from kinelab.joint_centres.functional import infer_body
+    >>> body = infer_body(kinelab.synthetic_dancer(duration=20.0).positions)
+    >>> describe_joint(body.joints[0])
+    'RBAK_jc: fitted, carried by RSHO; rotation 62 deg, residual 0.2 mm, ±0.4 mm'
+    """
+    text = f"{joint['name']}: {joint['estimate']}"
+    if joint.get("carrier") is not None:
+        text += f", carried by {joint['carrier']}"
+    if not joint["placed"]:
+        text += (
+            f"; rotation {joint['rotation']:.0f} deg, residual {joint['residual'] * 1000:.1f} mm,"
+            f" ±{joint['uncertainty'] * 1000:.1f} mm"
+        )
+        if np.isfinite(joint["axis_uncertainty"]):
+            text += f" (±{joint['axis_uncertainty'] * 1000:.0f} mm along the axis: prior)"
+    if not joint["determined"]:
+        text += "; POORLY DETERMINED"
+    return text
+
+
+def describe_inferred(ds: xr.Dataset, /) -> str:
+    """What ``kinelab info`` prints about the body inferred from a recording's motion.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Marker positions.
+
+    Returns
+    -------
+    str
+        A heading, then one line per joint (:func:`describe_joint`); or one line saying
+        why no body can be inferred.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> print(describe_inferred(kinelab.synthetic_dancer(duration=20.0).positions))
+    ... # doctest: +ELLIPSIS
+    inferred body (experimental, --joints inferred): 5 segments, 3 joints
+      RBAK_jc: fitted, carried by RSHO; rotation 62 deg, ...
+    """
+    try:
+        body = infer_body(ds)
+    except KinelabError as error:
+        return f"inferred body (experimental, --joints inferred): none: {error}"
+    lines = [
+        f"inferred body (experimental, --joints inferred): {len(body.segments)} segments, "
+        f"{len(body.joints)} joints"
+    ]
+    lines += [f"  {describe_joint(j)}" for j in body.joints]
+    if body.unattached:
+        lines.append(f"  left out (no joint reaches them): {', '.join(body.unattached)}")
+    return "\n".join(lines)
+
+
+def _use_fit(joint: dict[str, Any], fit: dict[str, Any], frame: int, carrier: str | None) -> None:
+    """Replace a joint's estimate by ``fit`` in segment ``frame`` (in place)."""
+    joint.update(
+        frame=frame,
+        local=np.asarray(fit["centre"], dtype=float),
+        quality=float(fit["quality"]),
+        hinge=fit["hinge"],
+        placed=False,
+        carrier=carrier,
+        carrier_mean=fit.get("carrier_mean") if carrier is not None else None,
+        rotation=float(fit["rotation"]),
+        residual=float(fit["excess"]),
+        se=np.asarray(fit["se"], dtype=float),
+        axis=fit["axis"],
+        prior_weight=0.0,
+        refitted=True,
+    )
 
 
 def _joint_name(
@@ -890,5 +1241,15 @@ def inferred_joint_centres(
         joint_model=INFERRED_NAME,
         skeleton_edges=body.skeleton().to_attr(),
         joint_markers=sources,
+        joint_quality=[describe_joint(j) for j in body.joints],
     )
+    poor = [j["name"] for j in body.joints if not j["determined"]]
+    if poor:
+        warnings.warn(
+            f"{_where(ds)}: inferred joint centres poorly determined by the motion (too "
+            f"little rotation, a loose fit, or placed at a marker): {', '.join(poor)}; "
+            "see attrs['joint_quality'] or `kinelab info`",
+            KinelabWarning,
+            stacklevel=2,
+        )
     return derived_positions(ds, out, names, attrs=attrs)

@@ -3,6 +3,8 @@ from the motion alone, checked against the synthetic dancer's true joint centres
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -110,7 +112,7 @@ def test_the_skeleton_hangs_the_right_arm_and_the_head_from_the_trunk(inferred):
     assert sk.parent("RFIN") == elbow  # the hand's end point: farthest from the elbow
 
 
-def test_the_rarely_moving_left_arm_hangs_from_the_trunk_by_its_upper_arm(dancer, inferred):
+def test_the_rarely_moving_left_arm_is_fitted_carried_by_its_shoulder_marker(dancer, inferred):
     body, joints = inferred
     truth = dancer.joint_centres.position
     sk = kinelab.Skeleton.from_attr(joints.attrs["skeleton_edges"])
@@ -118,12 +120,90 @@ def test_the_rarely_moving_left_arm_hangs_from_the_trunk_by_its_upper_arm(dancer
     assert upper == {"LSHO", "LUPA"}  # the upper arm hardly moves about the girdle
     (shoulder,) = [j for j in body.joints if set(body.segments[j["child"]]) == upper]
     (elbow,) = [j for j in body.joints if "LFIN" in body.segments[j["child"]]]
-    # no joint fits the still shoulder: it is placed at LSHO, 45 mm above the true centre
-    assert shoulder["placed"] and sk.parent(shoulder["name"]) == "root"
+    # LSHO stays within the rigid tolerance of LUPA but moves with the girdle: the
+    # shoulder is refitted carried by it, with the elbow's centre as a second point
+    assert not shoulder["placed"] and shoulder["carrier"] == "LSHO" and shoulder["determined"]
+    assert sk.parent(shoulder["name"]) == "root"
     assert sk.parent(elbow["name"]) == shoulder["name"] and sk.parent("LFIN") == elbow["name"]
-    # measured 30 mm (the elbow's axial place comes from the placed shoulder's plane)
-    assert _error_mm(joints, elbow["name"], truth.sel(marker="LElbow").values) < 40.0
-    assert _error_mm(joints, shoulder["name"], truth.sel(marker="LShoulder").values) < 60.0
+    # measured 2.5 and 4.1 mm (30 and 52 mm when the shoulder was placed at LSHO)
+    assert _error_mm(joints, elbow["name"], truth.sel(marker="LElbow").values) < 10.0
+    assert _error_mm(joints, shoulder["name"], truth.sel(marker="LShoulder").values) < 10.0
+
+
+@pytest.mark.parametrize(
+    ("seed", "duration", "rate", "noise", "gaps"),
+    [
+        (2, 30.0, 120.0, 1.5, 5.0),  # the upper arm {LSHO, LUPA, LELB} has a frame
+        (13, 45.0, 60.0, 2.0, 10.0),  # 2 mm noise at 60 Hz: the shoulder turns 21 degrees
+    ],
+)
+def test_every_joint_of_a_hard_dancer_is_within_25_mm(seed, duration, rate, noise, gaps):
+    rec = kinelab.synthetic_dancer(
+        duration=duration,
+        rate=rate,
+        noise=noise,
+        gaps=gaps,
+        distractors=("head_nod", "left_reach"),
+        seed=seed,
+    )
+    body = infer_body(rec.positions)
+    joints = inferred_joint_centres(rec.positions, body)
+    truth = rec.joint_centres.position
+    targets = {m: truth.sel(marker=m).values for m in ("RShoulder", "RElbow", "LShoulder")}
+    targets["LElbow"] = truth.sel(marker="LElbow").values
+    targets["pivot"] = truth.sel(marker="Thorax").values + np.array([0.0, -15.0, 160.0])
+    errors = {}
+    for j in body.joints:  # each fitted joint against the true centre nearest it
+        found = {k: _error_mm(joints, j["name"], v) for k, v in targets.items()}
+        nearest = min(found, key=found.__getitem__)
+        errors[nearest] = found[nearest]
+    # measured seed 2: 9.7, 2.4, 17.2, 6.1, 5.0 mm (the left shoulder was 51 mm, the
+    # left elbow 69 mm); seed 13: 5.9, 3.1, 3.6, 11.6, 5.7 mm (49, 16 mm)
+    assert set(errors) == set(targets), errors
+    assert max(errors.values()) < 25.0, errors
+    assert all(j["determined"] for j in body.joints)
+
+
+def test_each_joint_records_its_estimate_and_quality(dancer, inferred):
+    body, joints = inferred
+    lines = list(joints.attrs["joint_quality"])
+    assert len(lines) == len(body.joints)
+    by_name = {j["name"]: j for j in body.joints}
+    head = by_name[_joint_carrying(body, "RFHD")]
+    # the nod is a hinge: its axis is free, placed by the prior (20 mm standard deviation)
+    assert head["estimate"] == "fitted, axis from prior"
+    assert head["axis_uncertainty"] == pytest.approx(0.02)
+    assert 25.0 < head["rotation"] < 50.0  # nods of 15-30 degrees, measured 36
+    shoulder = by_name[_joint_carrying(body, "RUPA")]
+    assert shoulder["estimate"] == "fitted" and shoulder["rotation"] > 50.0  # measured 73
+    assert shoulder["uncertainty"] < 0.002  # a ball joint fixed by the data, measured 0.4 mm
+    line = next(x for x in lines if x.startswith(shoulder["name"] + ":"))
+    assert "carried by RSHO" in line and "POORLY" not in line
+
+
+def test_a_joint_that_hardly_turns_is_flagged_and_warned(dancer):
+    # with a 90-degree threshold the head's nods (36 degrees) do not determine its pivot
+    body = infer_body(dancer.positions, min_rotation=90.0)
+    head = next(j for j in body.joints if "RFHD" in body.segments[j["child"]])
+    assert not head["determined"]
+    with pytest.warns(kinelab.KinelabWarning, match="poorly determined.*" + head["name"]):
+        joints = inferred_joint_centres(dancer.positions, body)
+    assert any(x.endswith("POORLY DETERMINED") for x in joints.attrs["joint_quality"])
+
+
+def test_info_describes_the_inferred_body_when_no_rule_fits(tmp_path, capsys):
+    from kinelab.cli import main
+
+    rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+    ds = rec.positions.assign_coords(
+        marker=[f"m{i:02d}" for i in range(rec.positions.sizes["marker"])]
+    )
+    path = kinelab.save(ds, tmp_path / "unnamed.nc")
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    block = out[out.index("inferred body") :].splitlines()
+    assert "3 joints" in block[0]
+    assert len(block) >= 4 and all("rotation" in line for line in block[1:4]), block
 
 
 def test_units_do_not_change_the_body(dancer, inferred):
@@ -207,3 +287,6 @@ def test_a_real_serve_too_deformable_for_rigid_segments_fails_in_one_line(tmp_pa
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "kinematics_tennis_serve.c3d" in err[0], err
     assert "no body can be inferred" in err[0]
+    # the line says why: measured 16 mm (median; 2-47 mm) against the 12 mm tolerance
+    found = re.search(r"second steadiest partner changes its distance by (\d+) mm", err[0])
+    assert found and int(found.group(1)) > 12 and "slide on the skin" in err[0], err[0]
