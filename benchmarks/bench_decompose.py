@@ -13,9 +13,13 @@ tolerance); the starts of kinelab's min-max-min bells (default ``speed`` -> ``fi
 -> ``find_bells``) are scored the same way on the same recordings. R²: the reconstructed
 velocity against the true noiseless velocity, pooled (1 - sum SSE / sum SST). Confidence
 near / far: the mean confidence of the submovements whose onset lies within +-83 ms of a true
-onset, and of the others (the false detections; their number in brackets). The settings
-were chosen on the TUNING seeds 0-19 (in-sample); the REPORT seeds 100-139 were not looked
-at while choosing (out-of-sample). ``--quick``: seeds 0-4 and 100-109.
+onset, and of the others (the false detections; their number in brackets). Segments: the
+onsets of the movement segments of ``kinelab.decompose.submovement_segments`` (what
+``segment(..., level="submovement")`` prunes: the fitted onset of each segment's first
+submovement) at +-83 ms; in brackets with ``hidden=True`` (every hidden onset its own
+segment). The evidence rule has no tuned constant; it was chosen on the vMCI runs (part 3).
+The settings were chosen on the TUNING seeds 0-19 (in-sample); the REPORT seeds 100-139 were
+not looked at while choosing (out-of-sample). ``--quick``: seeds 0-4 and 100-109.
 
 Part 2 -- speed: one joint at 100 Hz, 30 bouts (about 70 s), 0.5 mm noise. ``decompose``
 and the bells pass (``speed`` + ``find_extrema`` + ``find_bells`` on the same positions)
@@ -24,14 +28,17 @@ decompose / bells (median of the per-repeat ratios). Goal: >= 50x real time.
 
 Part 3 -- the hand-labelled vMCI pick-and-place runs (subjects 1 and 2, 15 runs, 60 Hz):
 ``kinelab.segment(ds, level="submovement")``: the boundaries of the right hand's kept
-submovements (``kinelab.decompose.submovement_boundaries``: every onset, and every end no
-other submovement overlaps) against the labels (union level) at +-100 and +-200 ms, beside
-the kept hand bells of ``kinelab.segment(ds)`` (the bell level), per subject and pooled.
-Goal: not worse than the bell level by more than 0.01 F1. Nothing in ``decompose`` was
-tuned on these runs' scores, except the choice of requiring the effective-N criterion for
-additions as well (an option the synthetic seeds could not tell apart): it was the better
-one on each subject alone, so choosing it on one subject and reporting the other gives the
-same numbers.
+segments (``kinelab.decompose.submovement_boundaries`` of a table from
+``submovement_segments``: every segment start and end) against the labels (union level) at
++-100 and +-200 ms, beside the kept hand bells of ``kinelab.segment(ds)`` (the bell level),
+per subject and pooled; "hidden onsets": the same kept submovements with every hidden onset
+its own segment (``hidden=True``, not re-pruned). Goal: not worse than the bell level by
+more than 0.01 F1. Nothing in ``decompose`` was tuned on these runs' scores, except the
+choice of requiring the effective-N criterion for additions as well (an option the
+synthetic seeds could not tell apart): it was the better one on each subject alone, so
+choosing it on one subject and reporting the other gives the same numbers. The evidence rule
+of the segments (a speed minimum or a rest, else merged; ``hidden=False``) has no constant:
+the one choice, merging hidden onsets, is the better one on each subject alone.
 
 The published SSSUMO figures (Rudakov, Shock, Lappi & Cowley 2025, arXiv 2507.08028; onset
 F1 within +-5 samples at 60 Hz on *their* generator of overlapped minimum-jerk
@@ -68,19 +75,31 @@ def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
     """Pooled onset scores and R² over ``seeds`` (noise None: the generator's 0.3-1 mm)."""
     import numpy as np
 
-    from kinelab import decompose
+    from kinelab import decompose, find_bells, find_extrema, speed
+    from kinelab.decompose import submovement_segments
     from kinelab.evaluation import pooled_scores
     from kinelab.synthetic.overlapping import evaluate_decomposition, overlapping_reaches
+    from kinelab.synthetic.reaches import score_boundaries
 
     evs = []
+    units: dict[bool, list[dict[str, float]]] = {False: [], True: []}
     for seed in seeds:
         kw = {} if noise is None else {"noise": noise}
         rec = overlapping_reaches(seed=seed, **kw)
-        evs.append(evaluate_decomposition(rec, decompose(rec.positions)))
+        subs = decompose(rec.positions)
+        evs.append(evaluate_decomposition(rec, subs))
+        v = speed(rec.positions)
+        bells = find_bells(find_extrema(v), v)
+        for hidden in (False, True):
+            seg = submovement_segments(subs, bells, v, hidden=hidden)
+            onsets = seg.groupby("unit")["start"].min().to_numpy()
+            units[hidden].append(score_boundaries(onsets, rec.truth["start"], 0.083))
     out: dict[str, Any] = {
         key: pooled_scores(e[key] for e in evs)
         for key in ("onset", "onset_samples", "bells_onset", "bells_onset_samples")
     }
+    out["segment_onset"] = pooled_scores(units[False])
+    out["segment_onset_hidden"] = pooled_scores(units[True])
     out["r2"] = 1.0 - sum(e["sse"] for e in evs) / sum(e["sst"] for e in evs)
     near = [c for e in evs for c in e["confidence_near"]]
     far = [c for e in evs for c in e["confidence_far"]]
@@ -108,6 +127,7 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                     f"{r['onset']['f1']:.3f}",
                     f"{r['onset_samples']['f1']:.3f}",
                     f"{r['r2']:.4f}",
+                    f"{r['segment_onset']['f1']:.3f} / {r['segment_onset_hidden']['f1']:.3f}",
                     f"{r['bells_onset']['f1']:.3f}",
                     f"{r['bells_onset_samples']['f1']:.3f}",
                     f"{r['confidence_near']:.2f} / {r['confidence_far']:.2f} ({r['n_far']})",
@@ -124,6 +144,7 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                 "F1 ±83ms",
                 "F1 ±5 smp",
                 "R²",
+                "segments ±83ms (hidden)",
                 "bells F1 ±83ms",
                 "bells ±5 smp",
                 "confidence near / far (n far)",
@@ -198,8 +219,8 @@ def part2(repeats: int = 3) -> dict[str, Any]:
 
 
 def part3(data: Path) -> dict[str, Any] | None:
-    from kinelab import KinelabWarning, load, segment
-    from kinelab.decompose import submovement_boundaries
+    from kinelab import KinelabWarning, find_bells, load, segment
+    from kinelab.decompose import submovement_boundaries, submovement_segments
     from kinelab.evaluation import (
         evaluate_labelled,
         pooled_scores,
@@ -211,7 +232,7 @@ def part3(data: Path) -> dict[str, Any] | None:
     if not folder.is_dir():
         print(f"\n(vMCI recordings not found in {folder}: part 3 skipped)")
         return None
-    levels = ("bells", "submovements")
+    levels = ("bells", "submovements", "hidden onsets")
     # per[subject][level][tolerance]: the runs' scores
     per: dict[int, dict[str, dict[float, list[dict[str, float]]]]] = {
         subject: {m: {t: [] for t in REAL_TOLS} for m in levels} for subject in VMCI
@@ -228,13 +249,22 @@ def part3(data: Path) -> dict[str, Any] | None:
             )
             kept = result.submovements[result.submovements["kept"].to_numpy(dtype=bool)]
             found = submovement_boundaries(kept, joints=["RHand"])
+            # the same fits with every hidden onset its own segment (kept as pruned above)
+            hidden = submovement_segments(
+                kept, find_bells(result.extrema, result.speed), result.speed, hidden=True
+            )
+            found_hidden = submovement_boundaries(hidden, joints=["RHand"])
             kw = {
                 "first_frame": int(ds.attrs["first_frame"]),
                 "rate": float(ds.attrs["rate"]),
                 "tolerances": REAL_TOLS,
                 "levels": ("union",),
             }
-            for name, times in (("bells", bells), ("submovements", found)):
+            for name, times in (
+                ("bells", bells),
+                ("submovements", found),
+                ("hidden onsets", found_hidden),
+            ):
                 ev = evaluate_labelled(times, labels, **kw)["union"]
                 for t in REAL_TOLS:
                     per[subject][name][t].append(ev[t])

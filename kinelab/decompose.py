@@ -32,6 +32,8 @@ __all__ = [
     "reconstruct",
     "submovement_bells",
     "submovement_boundaries",
+    "submovement_segments",
+    "SEGMENT_COLUMNS",
     "SUBMOVEMENT_COLUMNS",
     "minimum_jerk_velocity",
 ]
@@ -53,6 +55,8 @@ SUBMOVEMENT_COLUMNS = (
     "onset_spread",
     "r2",
 )
+#: Columns :func:`submovement_segments` adds to a submovements table.
+SEGMENT_COLUMNS = ("unit", "evidence", "segment_start", "segment_end")
 
 # Normalised minimum-jerk speed 30 s² (1 − s)² has its half maximum at s = HALF and
 # 1 − HALF: full width at half maximum FWHM = (1 − 2·HALF) · D ≈ 0.541 D.
@@ -170,7 +174,11 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
         the submovement's own (1.875 · amplitude / duration), ``distance`` its amplitude,
         the ``*_index`` columns the nearest frames, both kinds ``"submovement"`` — then
         ``submovement`` (the row label in ``submovements``), ``confidence``, ``amplitude``,
-        ``direction_x/y/z`` and ``group``. Same order as ``submovements``.
+        ``direction_x/y/z`` and ``group``. Same order as ``submovements``. A table from
+        :func:`submovement_segments` gives one row per ``unit`` instead (in order of
+        ``unit``, with a ``unit`` column): ``start`` and ``end`` the segment's, the other
+        columns those of its largest submovement, except ``distance``, the sum of its
+        submovements' amplitudes.
 
     Raises
     ------
@@ -204,6 +212,17 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
         return np.clip(np.where(before, i - 1, i), 0, times.size - 1).astype(np.int64)
 
     s = submovements
+    distance = s["amplitude"].to_numpy(float)
+    if "unit" in s.columns:  # one row per movement segment: its largest submovement's
+        _check_submovements(s, SEGMENT_COLUMNS)
+        units = s["unit"].to_numpy(np.int64)
+        total = pd.Series(distance).groupby(units).transform("sum").to_numpy(float)
+        order = np.lexsort((-distance, units))  # per unit, the largest first
+        rep = order[np.r_[True, units[order][1:] != units[order][:-1]]] if order.size else order
+        distance = total[rep]
+        s = s.iloc[rep].assign(
+            start=s["segment_start"].to_numpy(float)[rep], end=s["segment_end"].to_numpy(float)[rep]
+        )
     out = pd.DataFrame(
         {
             "joint": s["joint"].astype(str).astype(object).to_numpy(),
@@ -211,8 +230,8 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
             "middle": s["peak"].to_numpy(float),
             "end": s["end"].to_numpy(float),
             "peak_speed": s["peak_speed"].to_numpy(float),
-            "distance": s["amplitude"].to_numpy(float),
-            "duration": s["duration"].to_numpy(float),
+            "distance": distance,
+            "duration": (s["end"] - s["start"]).to_numpy(float),
             "start_index": frame(s["start"]),
             "middle_index": frame(s["peak"]),
             "end_index": frame(s["end"]),
@@ -221,7 +240,15 @@ def submovement_bells(submovements: pd.DataFrame, speed: xr.DataArray, /) -> pd.
             "submovement": s.index.to_numpy(),
         }
     )
-    for c in ("confidence", "amplitude", "direction_x", "direction_y", "direction_z", "group"):
+    for c in (
+        "confidence",
+        "amplitude",
+        "direction_x",
+        "direction_y",
+        "direction_z",
+        "group",
+        "unit",
+    ):
         if c in s.columns:
             out[c] = s[c].to_numpy()
     out["start_kind"] = out["start_kind"].astype(object)
@@ -249,6 +276,8 @@ def submovement_boundaries(
         other submovement of the same joint overlaps (the next one starts after it ends):
         where two movements overlap, the boundary between them is the second one's onset,
         not the first one's end — as a bell boundary is one time, not two.
+        A table from :func:`submovement_segments` gives its segments' boundaries instead:
+        every ``segment_start`` and ``segment_end``.
 
     Examples
     --------
@@ -256,6 +285,10 @@ def submovement_boundaries(
     ...                      "end": [1.6, 1.8, 3.5]})
     >>> submovement_boundaries(subs).tolist()
     [1.0, 1.3, 1.8, 3.0, 3.5]
+    >>> subs = subs.assign(unit=[0, 0, 1], evidence=["rest", "merged", "rest"],
+    ...                    segment_start=[0.9, 0.9, 3.0], segment_end=[1.9, 1.9, 3.5])
+    >>> submovement_boundaries(subs).tolist()
+    [0.9, 1.9, 3.0, 3.5]
     """
     if not isinstance(submovements, pd.DataFrame) or not {"joint", "start", "end"} <= set(
         submovements.columns
@@ -264,6 +297,11 @@ def submovement_boundaries(
     rows = submovements
     if joints is not None:
         rows = rows[rows["joint"].astype(str).isin([str(j) for j in joints])]
+    if set(SEGMENT_COLUMNS) <= set(rows.columns):
+        times = np.concatenate(
+            [rows["segment_start"].to_numpy(float), rows["segment_end"].to_numpy(float)]
+        )
+        return np.unique(times[np.isfinite(times)])
     out = []
     for _, g in rows.groupby(rows["joint"].astype(str), sort=True):
         start = g["start"].to_numpy(float)
@@ -273,6 +311,177 @@ def submovement_boundaries(
         out += [start, end[~overlapped]]
     times = np.concatenate(out) if out else np.zeros(0)
     return np.unique(times[np.isfinite(times)])
+
+
+def submovement_segments(
+    submovements: pd.DataFrame,
+    bells: pd.DataFrame,
+    speed: xr.DataArray,
+    /,
+    *,
+    hidden: bool = DEFAULTS.fit_hidden_onsets,
+) -> pd.DataFrame:
+    """Movement segments of submovements: each one's own, or merged where the speed shows none.
+
+    Parameters
+    ----------
+    submovements : pandas.DataFrame
+        A table from :func:`decompose` (``joint``, ``start``, ``peak``, ``end``, s).
+    bells : pandas.DataFrame
+        Bells of the same speed (:func:`kinelab.find_bells`; ``joint``, ``start``, ``end``
+        in s and ``start_index``, ``end_index``): where the measured speed rests and dips.
+    speed : xarray.DataArray
+        The joints' speed (m/s, dims ``("time", "marker")``) the bells were found on.
+    hidden : bool, default False
+        Give a submovement without evidence in the speed a segment of its own, starting at
+        its fitted onset (see Notes); False merges it into the previous one's.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy of ``submovements`` (same index and order) with the columns
+        :data:`SEGMENT_COLUMNS`: ``unit`` (int, numbered over all joints; submovements
+        merged into one segment share it), ``evidence`` (``"rest"``, ``"dip"``,
+        ``"hidden"``, ``"merged"`` or ``"model"``, see Notes), ``segment_start`` and
+        ``segment_end`` (s, the unit's). ``.attrs``: those of ``submovements`` plus
+        ``segments_hidden``.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        If a table lacks a column or ``speed`` has no time coordinate.
+
+    Notes
+    -----
+    **Evidence rule.** A fitted submovement is a hypothesis of the minimum-jerk model. It
+    starts a movement segment of its own only where the measured speed itself shows a new
+    movement. Per joint, in order of peak time, each submovement whose peak lies in a run of
+    touching ``bells`` (no rest between them) is:
+
+    - ``"rest"``: the first of its run; its segment starts where the run starts (the
+      speed's own onset, read by :func:`kinelab.find_extrema` from the flank);
+    - ``"dip"``: a bell boundary — a local minimum of the speed that survived the bells'
+      merging — lies between its peak and the previous submovement's: the segments meet at
+      that minimum (the lowest, if several);
+    - ``"hidden"`` (only with ``hidden=True``): no such minimum; the segments meet at its
+      fitted onset;
+    - ``"merged"`` (``hidden=False``): no such minimum; it joins the previous one's segment.
+
+    A run's last segment ends where the run ends. A submovement whose peak lies in no bell
+    is ``"model"``: its segment is its own fitted support ``[start, end]``. The fit is not
+    changed: ``start`` is still the fitted onset.
+
+    Why a speed minimum and not the fit: on the hand-labelled vMCI reaches (15 runs),
+    61 of 67 fitted onsets without a speed minimum before them were not labelled (±100 ms),
+    and no feature of the fit or of the measured velocity told them from the hidden onsets of
+    :func:`kinelab.overlapping_reaches`, where 97 of 101 are true (seeds 0-19, with and
+    without noise; direction change between the submovements, turn of the measured
+    velocity, a Novak et al. 2002 shoulder of the speed, the confidence, R², the overlap,
+    the amplitude ratio, the path ratio: the distributions overlap).
+    A real reach with a slow start and a long deceleration, curved in 3-D, is fitted as
+    two or three overlapping submovements that look like the generator's. A segment boundary
+    is also put at the minimum rather than at the later submovement's fitted onset, because
+    the labels mark the minimum and a minimum-jerk onset of a real reach is not where it
+    begins; the onsets stay in ``start``.
+
+    Examples
+    --------
+    Two reaches overlapping by 80 % (the speed shows one bell), then one alone:
+
+    >>> from kinelab import find_bells, find_extrema, speed
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(1.0, 0.6, (0.2, 0.0, 0.0), ("RHand",)),
+    ...                       Reach(1.2, 0.5, (0.0, 0.15, 0.05), ("RHand",)),
+    ...                       Reach(2.5, 0.6, (0.1, 0.1, 0.0), ("RHand",))],
+    ...                      joints=["RHand"], duration=4.0)
+    >>> v = speed(ds)
+    >>> bells = find_bells(find_extrema(v), v)
+    >>> subs = submovement_segments(decompose(ds), bells, v)
+    >>> subs["start"].round(2).tolist()  # the fitted onsets are kept
+    [1.0, 1.2, 2.5]
+    >>> subs[["unit", "evidence"]].values.tolist()  # no speed minimum before the second
+    [[0, 'rest'], [0, 'merged'], [1, 'rest']]
+    >>> subs[["segment_start", "segment_end"]].round(2).values.tolist()
+    [[0.99, 1.71], [0.99, 1.71], [2.5, 3.1]]
+    >>> submovement_segments(decompose(ds), bells, v, hidden=True)["evidence"].tolist()
+    ['rest', 'hidden', 'rest']
+    """
+    _check_submovements(submovements, ("joint", "start", "peak", "end"))
+    if not isinstance(bells, pd.DataFrame):
+        raise KinelabError("bells must be a pandas.DataFrame from kinelab.find_bells")
+    missing = [
+        c for c in ("joint", "start", "end", "start_index", "end_index") if c not in bells.columns
+    ]
+    if missing:
+        raise KinelabError(f"bells table lacks column(s) {', '.join(missing)}")
+    if not isinstance(speed, xr.DataArray) or "time" not in speed.coords:
+        raise KinelabError("speed must be an xarray.DataArray with a time coordinate (m/s)")
+    n = len(submovements)
+    unit = np.full(n, -1, dtype=np.int64)
+    seg = np.full((n, 2), np.nan)
+    evidence = np.full(n, "model", dtype=object)
+    t = np.asarray(speed["time"].values, dtype=float)
+    joint_of = submovements["joint"].astype(str).to_numpy()
+    bell_joint = bells["joint"].astype(str).to_numpy()
+    markers = [str(m) for m in speed["marker"].values] if "marker" in speed.dims else []
+    next_unit = 0
+    for joint in sorted(set(joint_of)):
+        rows = np.flatnonzero(joint_of == joint)
+        rows = rows[np.argsort(submovements["peak"].to_numpy(float)[rows], kind="stable")]
+        b = bells[bell_joint == joint].sort_values("start", kind="stable")
+        b_start, b_end = b["start"].to_numpy(float), b["end"].to_numpy(float)
+        touching = np.zeros(len(b), dtype=bool)
+        touching[1:] = b["start_index"].to_numpy()[1:] == b["end_index"].to_numpy()[:-1]
+        run = np.cumsum(~touching) - 1
+        run_start = b_start[~touching]
+        run_end = np.append(b_end[np.flatnonzero(~touching)[1:] - 1], b_end[-1:])
+        inner = b_start[touching]
+        spd = (
+            np.nan_to_num(np.asarray(speed.sel(marker=joint).values, dtype=float))
+            if joint in markers
+            else np.zeros(t.size)
+        )
+        peak = submovements["peak"].to_numpy(float)[rows]
+        fitted = submovements[["start", "end"]].to_numpy(float)[rows]
+        j = np.searchsorted(b_start, peak, side="right") - 1
+        inside = (j >= 0) & (peak <= b_end[np.clip(j, 0, None)]) if len(b) else j < -1
+        where = np.where(inside, run[np.clip(j, 0, None)] if len(b) else -1, -1)
+        # the inner bell boundaries between consecutive peaks (inner is sorted)
+        lo = np.asarray(np.searchsorted(inner, np.r_[-np.inf, peak[:-1]], side="right"))
+        hi = np.asarray(np.searchsorted(inner, peak, side="left"))
+        members: list[int] = []  # the submovements of the open segment
+        for k, r in enumerate(rows.tolist()):
+            if where[k] < 0:  # in no bell: its own fitted support
+                unit[r], seg[r] = next_unit, fitted[k]
+                next_unit += 1
+                members = []
+                continue
+            first = k == 0 or where[k - 1] != where[k]
+            if first:
+                evidence[r], boundary = "rest", float(run_start[where[k]])
+            elif hi[k] > lo[k]:  # the lowest of the speed minima between the two peaks
+                dips = inner[lo[k] : hi[k]]
+                evidence[r] = "dip"
+                boundary = float(dips[np.argmin(np.interp(dips, t, spd))])
+            elif hidden:
+                evidence[r], boundary = "hidden", max(float(fitted[k, 0]), seg[rows[k - 1], 0])
+            else:
+                evidence[r] = "merged"
+                unit[r], seg[r] = unit[rows[k - 1]], seg[rows[k - 1]]
+                members.append(r)
+                continue
+            if not first:  # the previous segment ends where this one starts
+                seg[members, 1] = boundary
+            unit[r], seg[r] = next_unit, (boundary, run_end[where[k]])
+            next_unit += 1
+            members = [r]
+    out = submovements.copy()
+    out["unit"] = unit
+    out["evidence"] = evidence
+    out["segment_start"] = seg[:, 0]
+    out["segment_end"] = seg[:, 1]
+    out.attrs = dict(submovements.attrs, segments_hidden=bool(hidden))
+    return out
 
 
 @dataclass(frozen=True)

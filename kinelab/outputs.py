@@ -47,6 +47,10 @@ SUBMOVEMENT_CSV_COLUMNS = (
     "direction_y",
     "direction_z",
     "group",
+    "unit",
+    "evidence",
+    "segment_start",
+    "segment_end",
     "kept",
     "dependent_on",
 )

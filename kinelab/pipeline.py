@@ -66,9 +66,11 @@ class Segmentation:
     params : dict
         Every parameter used, JSON-serialisable (see :func:`segment`).
     submovements : pandas.DataFrame or None
-        With ``level="submovement"``: the :func:`kinelab.decompose` table with the pruning
-        verdict (``kept``, ``dependent_on``); then :attr:`bells` holds the same
-        submovements as bells (``middle`` = peak, ``distance`` = amplitude). None otherwise.
+        With ``level="submovement"``: the :func:`kinelab.decompose` table with its movement
+        segments (:func:`kinelab.decompose.submovement_segments`) and the pruning verdict
+        (``kept``, ``dependent_on``, a segment's for each of its submovements); then
+        :attr:`bells` holds one row per segment (its start and end; ``middle`` the peak of
+        its largest submovement, ``distance`` the sum of their amplitudes). None otherwise.
     """
 
     joints: xr.Dataset
@@ -281,9 +283,14 @@ def segment(
     level : {"bells", "submovement"}, default "bells"
         What is pruned: the paper's bells, or the minimum-jerk submovements of
         :func:`kinelab.decompose` (same ``cutoff``, ``max_gap``, ``rest_speed`` and
-        ``min_distance``; overlapping movements get their own onsets). With
-        ``"submovement"`` the result's ``submovements`` holds the decomposition and
-        ``params`` records ``level`` and the ``decompose`` settings.
+        ``min_distance``), grouped into movement segments by
+        :func:`kinelab.decompose.submovement_segments`: a submovement starts a segment only
+        where the speed shows a new movement (a rest or a speed minimum before it), else it is
+        merged into the previous one; each segment is pruned as one bell and its verdict
+        holds for its submovements. With ``"submovement"`` the result's ``submovements``
+        holds the decomposition (fitted onsets in ``start``, the segments in ``unit``,
+        ``evidence``, ``segment_start``, ``segment_end``), ``bells`` one row per segment,
+        and ``params`` records ``level``, the ``decompose`` settings and ``segments``.
     **rule_params
         Parameters of the pruning rule, e.g. ``min_overlap`` (fraction) or ``max_links``.
 
@@ -569,7 +576,7 @@ class _Request:
         extrema = find_extrema(v, **extrema_kw)
         subs = None
         if self.level == "submovement":
-            from kinelab.decompose import decompose, submovement_bells
+            from kinelab.decompose import decompose, submovement_bells, submovement_segments
             from kinelab.extrema import PAPER
 
             # decompose takes one number per setting: "auto" falls back to the paper's
@@ -581,6 +588,8 @@ class _Request:
                 rest_speed=PAPER["rest_speed"] if isinstance(rs, str) else rs,
                 min_distance=PAPER["min_distance"] if isinstance(md, str) else md,
             )
+            # a submovement the speed does not show (no rest, no minimum) joins its neighbour
+            subs = submovement_segments(subs, find_bells(extrema, v), v)
             bells = submovement_bells(subs, v)
         else:
             bells = find_bells(extrema, v)
@@ -619,10 +628,11 @@ class _Request:
         if subs is not None:  # the default (bells) record is unchanged
             params["level"] = self.level
             params["decompose"] = _jsonable(dict(subs.attrs))
-            verdict = pruned.set_index("submovement")
+            params["segments"] = {"hidden": bool(subs.attrs["segments_hidden"])}
+            verdict = pruned.set_index("unit")  # a segment's verdict holds for its members
             subs = subs.assign(
-                kept=verdict["kept"].reindex(subs.index).to_numpy(dtype=bool),
-                dependent_on=verdict["dependent_on"].reindex(subs.index).to_numpy(),
+                kept=verdict["kept"].reindex(subs["unit"]).to_numpy(dtype=bool),
+                dependent_on=verdict["dependent_on"].reindex(subs["unit"]).to_numpy(),
             )
         json.dumps(params)  # guarantee: raises here rather than in a user's save step
         return Segmentation(

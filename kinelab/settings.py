@@ -96,6 +96,11 @@ class Settings:
         :func:`kinelab.decompose`: refits per chunk for the confidence.
     fit_tau : float
         :func:`kinelab.decompose`: onset spread at which the confidence is exp(-1/2), s.
+    fit_hidden_onsets : bool
+        :func:`kinelab.decompose.submovement_segments` (``segment(level="submovement")``):
+        whether a submovement whose onset the measured speed does not show (no rest, no
+        speed minimum between its peak and the previous one's) starts a segment of its own
+        at its fitted onset; False merges it into the previous submovement's segment.
     joints_per_chunk : int
         Joints per task of the dask-backed steps 1-2.
     workers : int
@@ -219,6 +224,7 @@ class Settings:
     fit_max_total_ratio: float = 1.5
     fit_refits: int = 3
     fit_tau: float = 0.04
+    fit_hidden_onsets: bool = False
     joints_per_chunk: int = 4
     workers: int = 2
     prop_static_range: float = 5.0

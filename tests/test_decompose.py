@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 import kinelab
-from kinelab.decompose import SUBMOVEMENT_COLUMNS, decompose, reconstruct
+from kinelab.decompose import SUBMOVEMENT_COLUMNS, decompose, reconstruct, submovement_boundaries
 from kinelab.evaluation import pooled_scores
 from kinelab.synthetic.overlapping import evaluate_decomposition, overlapping_reaches
 from kinelab.synthetic.reaches import Reach, reach_positions
@@ -64,6 +64,98 @@ def test_overlap_in_one_bell_is_split() -> None:
     subs = decompose(ds)
     assert len(subs) == 2
     np.testing.assert_allclose(subs.start, [1.0, 1.12], atol=0.03)
+
+
+# ------------------------------------------------------------------ segments: the evidence rule
+def _segments(ds, **kw):
+    from kinelab.decompose import submovement_segments
+
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(kinelab.find_extrema(v), v)
+    return submovement_segments(decompose(ds), bells, v, **kw), bells
+
+
+def test_segments_meet_at_the_speed_minimum_between_two_reaches() -> None:
+    # two equal reaches in one direction, overlapping by 20 %: the speed dips once, halfway
+    # between the peaks (the sum is symmetric about it), at 1.0 + 0.6 - 0.06 = 1.54 s
+    ds = _reaches(Reach(1.0, 0.6, (0.2, 0.0, 0.0)), Reach(1.48, 0.6, (0.2, 0.0, 0.0)))
+    subs, bells = _segments(ds)
+    assert list(subs["evidence"]) == ["rest", "dip"]
+    assert subs["unit"].nunique() == 2
+    np.testing.assert_allclose(subs["start"], [1.0, 1.48], atol=2.0 / RATE)  # fits unchanged
+    np.testing.assert_allclose(subs["segment_start"], [1.0, 1.54], atol=1.5 / RATE)
+    np.testing.assert_allclose(subs["segment_end"], [1.54, 2.08], atol=1.5 / RATE)
+    # the boundaries are the bells' (the speed's own onset, minimum and end)
+    np.testing.assert_allclose(
+        submovement_boundaries(subs),
+        np.unique(np.r_[bells["start"], bells["end"]]),
+    )
+
+
+@pytest.mark.parametrize("overlap", [0.6, 0.8])
+def test_a_hidden_onset_is_merged_unless_asked_for(overlap: float) -> None:
+    d1, d2 = 0.6, 0.5
+    t2 = 1.0 + d1 - overlap * min(d1, d2)
+    ds = _reaches(Reach(1.0, d1, (0.2, 0.0, 0.0)), Reach(t2, d2, (0.0, 0.15, 0.05)))
+    subs, bells = _segments(ds)
+    assert len(bells) == 1  # the speed shows one movement
+    assert list(subs["evidence"]) == ["rest", "merged"]
+    assert subs["unit"].nunique() == 1
+    np.testing.assert_allclose(subs["segment_start"], [1.0, 1.0], atol=2.0 / RATE)
+    np.testing.assert_allclose(subs["segment_end"], [t2 + d2] * 2, atol=3.0 / RATE)
+    hidden, _ = _segments(ds, hidden=True)
+    assert list(hidden["evidence"]) == ["rest", "hidden"]
+    np.testing.assert_allclose(hidden["segment_start"], [1.0, t2], atol=2.0 / RATE)
+    np.testing.assert_allclose(hidden["segment_end"], [t2, t2 + d2], atol=3.0 / RATE)
+    # as bells for pruning: one row per segment, its distance the sum of the amplitudes
+    from kinelab.decompose import submovement_bells
+
+    one = submovement_bells(subs, kinelab.speed(ds))
+    assert len(one) == 1
+    assert one["distance"].iloc[0] == pytest.approx(subs["amplitude"].sum())
+    assert one["start"].iloc[0] == pytest.approx(subs["segment_start"].iloc[0])
+
+
+def test_segments_input_unchanged_and_bad_input() -> None:
+    from kinelab.decompose import submovement_segments
+
+    ds = _reaches(Reach(1.0, 0.6, (0.2, 0.0, 0.0)))
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(kinelab.find_extrema(v), v)
+    subs = decompose(ds)
+    before = subs.copy()
+    out = submovement_segments(subs, bells, v)
+    pd.testing.assert_frame_equal(subs, before)
+    assert list(out["evidence"]) == ["rest"] and out.attrs["segments_hidden"] is False
+    with pytest.raises(kinelab.KinelabError, match="bells table lacks"):
+        submovement_segments(subs, bells.drop(columns="start_index"), v)
+    with pytest.raises(kinelab.KinelabError, match="speed must be"):
+        submovement_segments(subs, bells, v.values)
+    # a submovement in no bell keeps its fitted support
+    far = submovement_segments(subs, bells.iloc[:0], v)
+    assert list(far["evidence"]) == ["model"]
+    assert far["segment_start"].iloc[0] == pytest.approx(subs["start"].iloc[0])
+
+
+def test_segment_onsets_on_the_generator() -> None:
+    """On :func:`overlapping_reaches` (tuning seeds 0-4, 0.3-1 mm noise) the segments' onsets
+    — the fitted onset of each segment's first submovement — lose the hidden onsets only.
+
+    Measured 2026-12-22 on seeds 0-19: segment onsets F1 0.900 (decompose's onsets 0.981),
+    with ``hidden=True`` 0.980.
+    """
+    from kinelab.synthetic.reaches import score_boundaries
+
+    scores = {False: [], True: []}
+    for seed in range(5):
+        rec = overlapping_reaches(seed=seed)
+        for hidden in (False, True):
+            subs, _ = _segments(rec.positions, hidden=hidden)
+            onsets = subs.groupby("unit")["start"].min().to_numpy()
+            scores[hidden].append(score_boundaries(onsets, rec.truth["start"], 0.083))
+    f1 = {k: pooled_scores(v)["f1"] for k, v in scores.items()}
+    assert f1[True] >= 0.95, f1
+    assert 0.8 <= f1[False] <= f1[True] - 0.03, f1  # the merged hidden onsets are missed
 
 
 def test_reconstruct_matches_the_truth() -> None:
@@ -181,10 +273,17 @@ def test_segment_at_submovement_level_prunes_submovements() -> None:
     assert bells.submovements is None and "level" not in bells.params
     assert subs.params["level"] == "submovement"
     assert subs.params["decompose"]["penalty"] == 1.5
+    assert subs.params["segments"] == {"hidden": False}
+    # the hand's second reach starts at 80 % of the first: the speed shows no minimum, so
+    # the two hand submovements are one segment, from the hand's measured onset to its end
     kept = subs.segments
-    np.testing.assert_allclose(kept["start"], [1.0, 1.2], atol=0.02)
+    np.testing.assert_allclose(kept["start"], [1.0], atol=0.02)
+    np.testing.assert_allclose(kept["end"], [1.7], atol=0.03)
     assert set(kept["joint"]) == {"RHand"}  # the elbow's submovement depends on the hand
     table = subs.submovements
+    np.testing.assert_allclose(table["start"], [1.0, 1.0, 1.2], atol=0.02)  # fits kept
+    assert list(table["evidence"]) == ["rest", "rest", "merged"]
+    assert table["unit"].iloc[1] == table["unit"].iloc[2] != table["unit"].iloc[0]
     assert list(table["kept"]) == [False, True, True]
     assert list(table["dependent_on"]) == ["RHand", "", ""]
     with pytest.raises(kinelab.KinelabError):
@@ -224,7 +323,11 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
     assert list(table.columns[:6]) == ["joint", "start", "peak", "end", "amplitude", "confidence"]
     assert len(table) == 3
     np.testing.assert_allclose(table.loc[table.joint == "RHand", "start"], [1.0, 1.2], atol=0.02)
+    assert list(table["evidence"]) == ["rest", "rest", "merged"]  # the hand's: one segment
+    hand = table[table.joint == "RHand"]
+    assert hand["segment_start"].nunique() == 1 and hand["unit"].nunique() == 1
     params = json.loads((out / "params.json").read_text())
+    assert params["segments"] == {"hidden": False}
     assert params["level"] == "submovement" and params["decompose"]["durations"] == [0.1, 2.0]
     plain = tmp_path / "plain"
     assert main(["segment", str(src), "--out", str(plain)]) == 0
@@ -234,37 +337,34 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
 
 # ------------------------------------------------------------------ the hand-labelled reaches
 # vMCI pick-and-place, subjects 1-2 (15 runs, 60 Hz), right hand, union of the labels, TP/FP/FN
-# pooled over runs; the hand's submovements (every onset, every end not overlapped) beside the
-# kept hand bells of the default pipeline. Measured 2026-12-22: submovements F1@200 0.642,
-# F1@100 0.456; bells 0.785 / 0.613. Before the fits were bounded
-# by the path travelled and the effective-N criterion: 0.353 / 0.276 (625 found; pairs of
-# 1-2 m submovements in opposite directions inside 0.9 m reaches). The issue's goal, within
-# 0.01 of the bell level, is not met: real reaches are not sums of minimum-jerk profiles, so
-# a minimum-jerk onset of a reach with a slow start lies after the labelled one.
+# pooled over runs per subject; the boundaries of the hand's kept segments of
+# segment(ds, level="submovement") beside the kept hand bells of the default pipeline.
+# Measured 2026-12-22 (F1 ±100 / ±200 ms): subject 1 segments 0.539 / 0.758, bells 0.536 /
+# 0.755; subject 2 both 0.774 / 0.849. Before the evidence rule (every fitted onset, every end
+# not overlapped): subject 1 0.416 / 0.647, subject 2 0.532 / 0.633 (the fitted onsets alone,
+# hidden=True in the segments, still 0.45 / 0.64 pooled). The rule has no tuned constant.
 VMCI_RUNS = [(1, r) for r in range(1, 10)] + [(2, r) for r in range(1, 7)]
-MIN_SUB_F1_200 = 0.60
-MIN_SUB_F1_100 = 0.42
-MAX_GAP_TO_BELLS_200 = 0.16
+MAX_GAP_TO_BELLS = 0.01
 
 
 @pytest.fixture(scope="module")
 def vmci_scores():
-    from kinelab.decompose import submovement_boundaries
     from kinelab.evaluation import evaluate_labelled, read_labelled_segments, segment_boundaries
     from tests.conftest import shared_file
 
-    per = {"bells": {0.1: [], 0.2: []}, "subs": {0.1: [], 0.2: []}}
+    per = {s: {k: {0.1: [], 0.2: []} for k in ("bells", "subs")} for s in (1, 2)}
     ratios = []
     for subject, run in VMCI_RUNS:
         path = shared_file(f"vMCI_segmentation/subject{subject}_run{run}.tsv")
         with pytest.warns(kinelab.KinelabWarning):  # trimmed export; the box is not the body
             ds = kinelab.load(path)
             result = kinelab.segment(ds)
+            level = kinelab.segment(ds, level="submovement")
         labels = read_labelled_segments(
             path.with_name(f"subject{subject}_run{run}_manually_segmented.json")
         )
-        hand = result.joints.sel(marker=["RHand"])
-        subs = decompose(hand)
+        table = level.submovements
+        subs = table[table["joint"] == "RHand"]
         kw = {
             "first_frame": int(ds.attrs["first_frame"]),
             "rate": float(ds.attrs["rate"]),
@@ -272,10 +372,11 @@ def vmci_scores():
             "levels": ("union",),
         }
         bells = segment_boundaries(result.bells, joints=["RHand"])
-        for key, found in (("bells", bells), ("subs", submovement_boundaries(subs))):
-            ev = evaluate_labelled(found, labels, **kw)["union"]
+        found = submovement_boundaries(subs[subs["kept"].to_numpy(dtype=bool)])
+        for key, times in (("bells", bells), ("subs", found)):
+            ev = evaluate_labelled(times, labels, **kw)["union"]
             for tol in (0.1, 0.2):
-                per[key][tol].append(ev[tol])
+                per[subject][key][tol].append(ev[tol])
         # no submovement moves much farther than the hand travels meanwhile
         t = result.speed["time"].values
         travelled = np.concatenate(
@@ -288,7 +389,10 @@ def vmci_scores():
         s1 = (b - subs["start"].to_numpy()) / subs["duration"].to_numpy()
         done = (10 - 15 * s1 + 6 * s1**2) * s1**3 - (10 - 15 * s0 + 6 * s0**2) * s0**3
         ratios += list(subs["amplitude"].to_numpy() * done / path_)
-    f1 = {k: {tol: pooled_scores(v)["f1"] for tol, v in d.items()} for k, d in per.items()}
+    f1 = {
+        s: {k: {tol: pooled_scores(v)["f1"] for tol, v in d.items()} for k, d in by.items()}
+        for s, by in per.items()
+    }
     return f1, np.array(ratios)
 
 
@@ -301,6 +405,10 @@ def test_real_reaches_have_no_cancelling_submovements(vmci_scores):
 
 def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
     f1, _ = vmci_scores
-    assert f1["subs"][0.2] >= MIN_SUB_F1_200, f1
-    assert f1["subs"][0.1] >= MIN_SUB_F1_100, f1
-    assert f1["bells"][0.2] - f1["subs"][0.2] <= MAX_GAP_TO_BELLS_200, f1
+    for subject, scores in f1.items():
+        for tol in (0.1, 0.2):
+            gap = scores["bells"][tol] - scores["subs"][tol]
+            assert gap <= MAX_GAP_TO_BELLS, (subject, tol, f1)
+    # the numbers measured (see above), so that a change shows
+    assert f1[1]["subs"][0.1] == pytest.approx(0.539, abs=0.005), f1
+    assert f1[2]["subs"][0.2] == pytest.approx(0.849, abs=0.005), f1
