@@ -6,6 +6,7 @@ on which velocity-based segmentation (:mod:`kinelab.extrema`) works.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator
 
@@ -169,7 +170,7 @@ def speed_unchecked(
     rate = float(joints.attrs["rate"])
     factor = UNITS_TO_METRES[joints.attrs["units"]]
     source = str(joints.attrs.get("source", ""))
-    sos, padmax, min_run = _filter_design(rate, cutoff, order)
+    filt, padmax, min_run = _filter_design(rate, cutoff, order)
     try:
         max_gap_f = float(max_gap)
     except (TypeError, ValueError):
@@ -214,23 +215,23 @@ def speed_unchecked(
                     continue
                 for s, e in runs:
                     seg = chans[:, s:e]
-                    if sos is not None:
-                        seg = _filter_detrended(sos, seg, padlen=min(padmax, e - s - 1))
+                    if filt is not None:
+                        seg = _filter_detrended(filt, seg, padlen=min(padmax, e - s - 1))
                     _norm_of_gradient(seg, dt, out=dest[s:e])
             if not whole:
                 continue
-            if sos is not None and len(whole) > 1 and 3 * n_time * len(whole) > _BATCH_VALUES:
+            if filt is not None and len(whole) > 1 and 3 * n_time * len(whole) > _BATCH_VALUES:
                 # A long recording: one joint per call. Filtering the batch together only
                 # pays where the call's fixed cost matters; here its temporaries (twice as
                 # large) cost more in fresh pages than the calls saved (60 min: +22 %).
                 for g in whole:
-                    seg = _filter_detrended(sos, group[g], padlen=min(padmax, n_time - 1))
+                    seg = _filter_detrended(filt, group[g], padlen=min(padmax, n_time - 1))
                     _norm_of_gradient(seg, dt, out=out[first + b0 + g])
                 continue
             seg = group if len(whole) == k else group[whole]
-            if sos is not None:
+            if filt is not None:
                 flat = seg.reshape(len(whole) * 3, n_time)
-                seg = _filter_detrended(sos, flat, padlen=min(padmax, n_time - 1))
+                seg = _filter_detrended(filt, flat, padlen=min(padmax, n_time - 1))
                 seg = seg.reshape(len(whole), 3, n_time)
             rows = first + b0 + np.asarray(whole)
             if len(whole) == k:
@@ -310,8 +311,8 @@ def valid_runs(valid: np.ndarray, /) -> tuple[np.ndarray, np.ndarray]:
 
 def _filter_design(
     rate: float, cutoff: float | None, order: int
-) -> tuple[np.ndarray | None, int, int]:
-    """Return (sos or None, maximum pad length, minimum run length in samples)."""
+) -> tuple[tuple[np.ndarray, np.ndarray] | None, int, int]:
+    """Return ((sos, its sosfilt_zi) or None, maximum pad length, minimum run length)."""
     if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 1:
         raise KinelabError(f"order must be an integer >= 1, got {order!r}")
     if cutoff is None:
@@ -326,20 +327,62 @@ def _filter_design(
             f"cutoff must be between 0 and the Nyquist frequency {nyquist:g} Hz "
             f"(rate {rate:g} Hz), got {cutoff!r}"
         )
-    from scipy.signal import butter  # imported here: scipy.signal takes ~1 s to import
-
-    sos = butter(int(order), fc, btype="low", output="sos", fs=rate)
+    sos, zi = _butter_low(int(order), fc, float(rate))
+    sos = sos.copy()  # scipy's sosfilt wants its sections writable
     padmax = max(3 * (2 * sos.shape[0] + 1), math.ceil(3.0 * rate / fc))
     min_run = max(3, math.ceil(0.5 * rate / fc))
-    return sos, padmax, min_run
+    return (sos, zi), padmax, min_run
 
 
-def _filter_detrended(sos: np.ndarray, seg: np.ndarray, *, padlen: int) -> np.ndarray:
+@functools.lru_cache(maxsize=32)
+def _butter_low(order: int, cutoff: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Butterworth low-pass sections and their ``sosfilt_zi``, designed once per setting.
+
+    ``scipy.signal.butter(order, cutoff, btype="low", output="sos", fs=rate)`` and
+    ``scipy.signal.sosfilt_zi`` of it, both read-only (callers take a copy of the sections):
+    the two cost about 1.3 ms, which :func:`scipy.signal.sosfiltfilt` pays on every call.
+    """
+    from scipy.signal import butter, sosfilt_zi  # here: scipy.signal takes ~1 s to import
+
+    sos = butter(order, cutoff, btype="low", output="sos", fs=rate)
+    zi = sosfilt_zi(sos)
+    sos.flags.writeable = False
+    zi.flags.writeable = False
+    return sos, zi
+
+
+def _zero_phase(sos: np.ndarray, zi: np.ndarray, x: np.ndarray, *, padlen: int) -> np.ndarray:
+    """``scipy.signal.sosfiltfilt(sos, x, axis=-1, padlen=padlen)``, bit for bit.
+
+    The same operations as scipy's (odd extension, ``sosfilt`` forward from the steady
+    state of the first sample, backward from that of the last, the padding cut), with
+    ``zi = scipy.signal.sosfilt_zi(sos)`` given, designed once (:func:`_butter_low`), rather
+    than per call. ``x`` is (..., n) with ``0 <= padlen < n``.
+    """
+    from scipy.signal import sosfilt
+
+    n = padlen
+    if n > 0:  # scipy.signal._arraytools.odd_ext
+        left_end, left_ext = x[..., 0:1], x[..., n:0:-1]
+        right_end, right_ext = x[..., -1:], x[..., -2 : -(n + 2) : -1]
+        ext = np.concatenate((2 * left_end - left_ext, x, 2 * right_end - right_ext), axis=-1)
+    else:
+        ext = x
+    zi = zi.reshape((zi.shape[0],) + (1,) * (x.ndim - 1) + (2,))
+    y, _ = sosfilt(sos, ext, axis=-1, zi=zi * ext[..., 0:1])
+    y, _ = sosfilt(sos, y[..., ::-1], axis=-1, zi=zi * y[..., -1:])
+    y = y[..., ::-1]
+    return y[..., n:-n] if n > 0 else y
+
+
+def _filter_detrended(
+    filt: tuple[np.ndarray, np.ndarray], seg: np.ndarray, *, padlen: int
+) -> np.ndarray:
     """Zero-phase filter along the last axis, the least-squares line removed and restored.
 
     A linear filter maps a line onto itself except for start-up transients at the ends;
-    filtering only the residual keeps constant-velocity stretches exact. ``seg`` is
-    overwritten when it is float64 (it is a scratch copy).
+    filtering only the residual keeps constant-velocity stretches exact. ``filt`` is
+    ``(sos, sosfilt_zi(sos))``; ``seg`` is overwritten when it is float64 (a scratch copy).
     """
     n = seg.shape[-1]
     tt = np.arange(n, dtype=np.float64) - 0.5 * (n - 1)
@@ -350,9 +393,7 @@ def _filter_detrended(sos: np.ndarray, seg: np.ndarray, *, padlen: int) -> np.nd
     line = slope * tt
     line += mean
     residual = np.subtract(seg, line, out=seg if seg.dtype == line.dtype else None)
-    from scipy.signal import sosfiltfilt
-
-    filtered = sosfiltfilt(sos, residual, axis=-1, padlen=padlen)
+    filtered = _zero_phase(*filt, residual, padlen=padlen)
     filtered += line
     return filtered
 

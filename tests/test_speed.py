@@ -279,3 +279,26 @@ def test_joints_filtered_together_equal_each_joint_alone_bit_for_bit(frames):
     for k, name in enumerate(names):
         alone = speed(ds.isel(marker=[k]))
         assert together.values[:, k].tobytes() == alone.values[:, 0].tobytes(), name
+
+
+@pytest.mark.parametrize("order, cutoff", [(1, 10.0), (2, 6.0), (4, 6.0), (3, 25.0)])
+@pytest.mark.parametrize(
+    "shape, padlen", [((3, 500), 60), ((12, 61), 60), ((3, 8), 0), ((6, 9), 3)]
+)
+def test_zero_phase_is_scipy_sosfiltfilt_bit_for_bit(order, cutoff, shape, padlen):
+    # speed's filter: scipy's sosfiltfilt with the initial states designed once, which
+    # must give every bit of scipy's (this test fails if a scipy release changes them)
+    from scipy.signal import sosfiltfilt
+
+    (sos, zi), _, _ = kinematics._filter_design(100.0, cutoff, order)
+    rng = np.random.default_rng(order + shape[1])
+    x = rng.normal(size=shape).cumsum(axis=-1)
+    want = sosfiltfilt(sos, x, axis=-1, padlen=padlen)
+    for data in (x, np.asfortranarray(x), np.repeat(x, 2, axis=-1)[:, ::2]):  # any layout
+        got = kinematics._zero_phase(sos, zi, data, padlen=padlen)
+        assert got.shape == want.shape and got.tobytes() == np.ascontiguousarray(want).tobytes()
+    assert kinematics._zero_phase(sos, zi, x[0], padlen=padlen).tobytes() == want[0].tobytes()
+    # the design is made once and never handed out writable
+    cached_sos, cached_zi = kinematics._butter_low(order, cutoff, 100.0)
+    assert not cached_sos.flags.writeable and not cached_zi.flags.writeable
+    assert sos is not cached_sos and sos.flags.writeable

@@ -170,18 +170,30 @@ def derived_positions(
             [f"{array.shape} points for {ds.sizes['time']} frames"],
             what=f"derived positions{_from(str(ds.attrs.get('source', '')))}",
         )
-    out = make_positions(  # validates
-        array,
-        names,
-        float(ds.attrs["rate"]),
-        units=str(ds.attrs["units"]),
-        source=str(ds.attrs.get("source", "")),
-        format=str(ds.attrs.get("format", "array")),
-        attrs=attrs,
+    labels = [str(m) for m in names]
+    if array.shape[-1] != 3 or len(labels) != array.shape[1]:
+        make_positions(array, labels, float(ds.attrs["rate"]))  # raises make_positions' error
+    all_attrs: dict[str, Any] = {
+        "rate": float(ds.attrs["rate"]),
+        "units": str(ds.attrs["units"]),
+        "source": str(ds.attrs.get("source", "")),
+        "format": str(ds.attrs.get("format", "array")),
+    }
+    all_attrs.update(attrs)
+    # one construction with ds's times: the dataset make_positions builds and then gives ds's
+    # time coordinate (assign_coords), with its coordinates in that order (time, and any
+    # other coordinate along time, last), without building and indexing the times twice
+    coords: dict[str, Any] = {
+        "marker": xr.Variable("marker", np.array(labels, dtype=object)),
+        "axis": xr.Variable("axis", np.array(AXES, dtype=object)),
+    }
+    coords.update((k, v.variable) for k, v in ds["time"].copy(deep=True).coords.items())
+    out = xr.Dataset(
+        {"position": (("time", "marker", "axis"), array, dict(ds["position"].attrs))},
+        coords=coords,
+        attrs=all_attrs,
     )
-    out = out.assign_coords(time=ds["time"].copy(deep=True))  # validated with ds
-    out["position"].attrs = dict(ds["position"].attrs)
-    return out
+    return validate_positions(out)
 
 
 def _from(source: str) -> str:
