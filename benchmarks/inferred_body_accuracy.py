@@ -1,7 +1,10 @@
 """Accuracy of the inferred body (``--joints inferred``) on synthetic dancers with known truth.
 
 Run ``python benchmarks/inferred_body_accuracy.py`` (add ``--held-out`` for six more dancers
-that were not looked at while the method was developed): for each dancer (rates 60-200 Hz,
+that were not looked at while the first method was developed, but were while its quality
+checks and refits were; ``--fresh`` for six that tested the first version of the refit and
+then helped fix it; ``--unseen`` for six run once, after the method was final): for each
+dancer (rates 60-200 Hz,
 marker noise 0.5-2 mm, 0-10 occlusion gaps per minute, head nods and left-hand reaches), the
 median distance (mm) of each inferred joint centre to the true one, joints identified by the
 segments they join: the right elbow (the forearm's joint), the right shoulder (the upper
@@ -47,6 +50,28 @@ HELD_OUT = [
     (16, 30.0, 100.0, 0.5, 5.0),
 ]
 
+#: Dancers first run after the first version of the carried refit of a joint no fit
+#: reaches (2026-12-22, session 5), which was developed on CASES and HELD_OUT; seeds 22,
+#: 24 and 25 then showed its failures and were used to fix them (``--fresh``).
+FRESH = [
+    (21, 60.0, 100.0, 1.0, 0.0),
+    (22, 45.0, 120.0, 1.5, 5.0),
+    (23, 90.0, 60.0, 0.5, 10.0),
+    (24, 30.0, 200.0, 2.0, 0.0),
+    (25, 60.0, 100.0, 2.0, 5.0),
+    (26, 60.0, 150.0, 0.5, 10.0),
+]
+
+#: Dancers run once, after the refit and the quality checks were final (``--unseen``).
+UNSEEN = [
+    (31, 60.0, 100.0, 1.0, 5.0),
+    (32, 45.0, 60.0, 1.5, 0.0),
+    (33, 90.0, 120.0, 0.5, 10.0),
+    (34, 30.0, 100.0, 2.0, 5.0),
+    (35, 60.0, 200.0, 1.5, 10.0),
+    (36, 60.0, 100.0, 0.5, 0.0),
+]
+
 HEADER = [
     "seed",
     "s",
@@ -59,6 +84,7 @@ HEADER = [
     "L elbow",
     "L shoulder",
     "nods kept",
+    "poor",
 ]
 
 
@@ -124,20 +150,26 @@ def errors(seed: int, duration: float, rate: float, noise: float, gaps: float) -
     out.append(
         f"{_nods_kept(rec, inferred, head_end):.2f}/{_nods_kept(rec, rule_based, 'Head'):.2f}"
     )
+    out.append(str(sum(not j["determined"] for j in body.joints)))
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--held-out", action="store_true", help="the held-out dancers")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--held-out", action="store_true", help="the first held-out dancers")
+    which.add_argument("--fresh", action="store_true", help="dancers that tested the refit")
+    which.add_argument("--unseen", action="store_true", help="dancers run once, at the end")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    cases = HELD_OUT if args.held_out else CASES
+    cases = HELD_OUT if args.held_out else FRESH if args.fresh else CASES
+    cases = UNSEEN if args.unseen else cases
     rows = [[*map(str, case), *errors(*case)] for case in cases]
     print(table(rows, HEADER))
     print(
         "median distance to the true centre, mm; nods kept: share of the true head nods in "
-        "a kept bell of the head's joint (chain rule), inferred / Plug-in Gait"
+        "a kept bell of the head's joint (chain rule), inferred / Plug-in Gait; poor: "
+        "joints flagged poorly determined (attrs['joint_quality'])"
     )
     return 0
 

@@ -52,24 +52,32 @@ that does not move relative to either, their joint centre. :func:`infer_body` fi
    elbow in its shoulder's plane: a long bone's two joint centres lie on its axis,
    perpendicular to a hinge at its end), or the root's centroid.
 
+6. **Refit of weak girdle joints.** A joint on the root segment (a shoulder) placed at a
+   marker, turning less than ``min_rotation`` degrees, or whose distal segment has no frame
+   is refitted in the root's frame carried by its distal segment's marker that moves least
+   there (a shoulder marker rigid with a rarely moving upper arm, yet moving with the
+   girdle), kept when it passes a link's checks and, for a joint that was not weak, lies
+   nearer its segment's markers; then it and the joint below (the elbow) are refitted in
+   turn, up to three passes, the elbow's centre a point of the upper arm and the shoulder
+   the elbow's prior, while the relative residual falls. The pairs a limb is hung by (step
+   4) are searched among markers within ``max_reach`` of each other: a still left arm keeps
+   its distance to a leg marker as well as to its shoulder.
+
 The joints of the result are each tree's root centroid (``"root"`` for the body's), one
 centre per link (named after the frame segment's marker nearest to it, e.g. ``"RELB_jc"``)
 and, for each segment at the end of a chain, its marker farthest from the joint it hangs
 from (named as that marker: the hand's or the head's end point, where the movement is seen).
 
-Accuracy (``python benchmarks/inferred_body_accuracy.py``, 2026-12-22, six synthetic
-dancers, 60-200 Hz, 0.5-2 mm noise, 0-10 gaps per minute, head nods and left-hand reaches;
-median distance to the true centre): the right shoulder 0.8-3.4 mm (carried by RSHO; 26-34
-mm when it was fixed in the trunk's frame), the right elbow 1.4-9.7 mm, the head's nod
-pivot 3.1-5.0 mm; the rarely moving left arm: the shoulder is placed at LSHO (50-53 mm: the
-marker is 45 mm above the centre) and the elbow, whose place along its axis comes from
-there, 10-69 mm. With the ``chain`` rule the head's end point keeps every true head nod
-(all of them in each dancer, as Plug-in Gait's ``Head``). Six dancers not looked at while the
-method was developed (``--held-out``): right shoulder 0.8-3.4 mm, right elbow 0.7-16 mm,
-nod pivot 3.0-5.7 mm, head nods all kept; left elbow 4-47 mm, left shoulder 49-55 mm in
-four, 290 mm or not found in the other two. On the shared ``ezc3d-testFiles/Vicon.c3d``
-(ISB upper-limb landmarks, 5.8 s) the inferred joints nearest the rule-based centres are
-16 mm from the right shoulder, 39 mm from the elbow and 28 mm from the wrist. Limits:
+Accuracy (``python benchmarks/inferred_body_accuracy.py``, 2026-12-22, 24 synthetic
+dancers in four sets of six, 60-200 Hz, 0.5-2 mm noise, 0-10 gaps per minute, head nods and
+left-hand reaches; each dancer's median distance to the true centre, worst over all 24):
+right elbow 16 mm, right shoulder 3.2 mm, the head's nod pivot 6.0 mm, left elbow 12 mm,
+left shoulder 18 mm; in the six dancers run once after the method was final
+(``--unseen``) 13, 3.1, 6.0, 6.2 and 18 mm. With the ``chain`` rule the head's end point
+keeps every true head nod in every dancer (Plug-in Gait's ``Head``: 0.95-1.0). On the
+shared ``ezc3d-testFiles/Vicon.c3d`` (ISB upper-limb landmarks, 5.8 s) the inferred joints
+nearest the rule-based centres are 16 mm from the right shoulder, 39 mm from the elbow and
+28 mm from the wrist. Limits:
 segments that do not move relative to each other during a trial are one segment (the
 dancer's still legs are part of the trunk; a hand rigid with its forearm is one segment); a
 real recording whose markers slide on the skin by more than ``rigid_tolerance`` gives no
@@ -108,6 +116,9 @@ INFERRED_NAME = "inferred"
 
 #: Frames used to fit (evenly spaced); more add time, not accuracy.
 _FIT_FRAMES = 3000
+
+#: Refits of a girdle-carried joint and the joint below it, which place each other.
+_COUPLED_PASSES = 3
 
 
 @dataclass(frozen=True)
@@ -413,6 +424,8 @@ def _fit_centre(x: np.ndarray, regularisation: float) -> dict[str, Any] | None:
         se = np.where(m > 0, sigma * np.sqrt(3.0 / np.where(m > 0, m, 1.0)), np.inf)
     return {
         "rotation": _rotation_range(x, centre),
+        "data": x,
+        "directions": w,
         "se": se,
         "centre": centre,
         "quality": excess / motion if motion > 0 else np.inf,
@@ -656,6 +669,15 @@ def infer_body(
         trunk's); a hand resting by the thigh does not, once it reaches.
         """
         sub = spread[np.ix_(groups[i], groups[j])]
+        # only pairs near each other (a still limb keeps its distance to a far leg marker
+        # as well): within max_reach, where any pair is
+        apart = np.nanmedian(
+            np.linalg.norm(p[:, groups[i]][:, :, None] - p[:, groups[j]][:, None, :], axis=-1),
+            axis=0,
+        )
+        near = apart < max_reach
+        if near.any():
+            sub = np.where(near, sub, np.inf)
         mi, mj = np.unravel_index(int(np.argmin(sub)), sub.shape)
         return float(sub[mi, mj]), groups[i][mi], groups[j][mj]
 
@@ -768,6 +790,7 @@ def infer_body(
                         "residual": float(fit.get("excess", np.nan)),
                         "se": np.asarray(fit.get("se", np.full(3, np.inf)), dtype=float),
                         "axis": fit.get("axis"),
+                        "data": fit.get("data"),
                     }
                 )
                 if not fit.get("placed"):
@@ -794,10 +817,17 @@ def infer_body(
         min_motion=min_motion,
         min_rotation=min_rotation,
         axis_prior=axis_prior,
+        root=component_roots[0],
     )
     for joint in joints:
         joint.update(
-            _assess(joint, min_rotation=min_rotation, max_residual=max_residual, prior=axis_prior)
+            _assess(
+                joint,
+                min_rotation=min_rotation,
+                max_residual=max_residual,
+                prior=axis_prior,
+                regularisation=regularisation,
+            )
         )
     ends = _end_points(joints, groups, labels, refs, p, poses)
     carriers = {j["carrier"] for j in joints}
@@ -909,6 +939,16 @@ def _inner_carried_fit(
     fit = _fit_centre(rel, regularisation)
     if fit is None:
         return None
+    # A rigid segment's markers all lie on spheres about any one of them: a centre at the
+    # carrier is that trivial solution, not a joint. Keep the centre only where it lies
+    # beyond two standard errors (along the offset) from the carrier.
+    offset = float(np.linalg.norm(fit["centre"]))
+    se = np.where(np.isfinite(fit["se"]), fit["se"], 0.0)
+    if offset == 0.0:
+        return None
+    along = np.asarray(fit["directions"]).T @ (np.asarray(fit["centre"]) / offset)
+    if not offset > 2.0 * float(np.sqrt(np.sum((along * se) ** 2))):
+        return None
     mean = np.nanmean(x[:, c], axis=0)
     return {
         **fit,
@@ -933,11 +973,13 @@ def _refine(
     min_motion: float,
     min_rotation: float,
     axis_prior: float,
+    root: int,
 ) -> None:
     """Refit the joints that the data determine poorly, parents first (in place).
 
-    A joint placed at a marker (no fit) or whose distal segment turns less than
-    ``min_rotation`` degrees about it is refitted in the parent segment's frame, carried
+    A joint on the body's ``root`` segment (a girdle's: shoulder, hip) placed at a marker
+    (no fit), whose distal segment turns less than ``min_rotation`` degrees about it, or
+    whose distal segment has no frame, is refitted in the root's frame, carried
     by the distal segment's marker that moves least there (:func:`_inner_carried_fit`);
     the refit is kept when it passes the same checks as a link (relative residual below
     ``max_residual``, movement above ``min_motion``, rotation above ``min_rotation``).
@@ -948,13 +990,16 @@ def _refine(
     for index, joint in enumerate(joints):
         parent, child = joint["parent"], joint["child"]
         weak = joint["placed"] or not joint["rotation"] >= min_rotation
-        if weak and parent in poses and len(groups[child]) >= 2:
-            fit = _inner_carried_fit(_local(p, poses[parent], groups[child]), regularisation)
+        girdle_joint = parent == root and parent in poses and len(groups[child]) >= 2
+        if girdle_joint and (weak or child not in poses):
+            x = _local(p, poses[parent], groups[child])
+            fit = _inner_carried_fit(x, regularisation)
             if (
                 fit is not None
                 and fit["quality"] < max_residual
                 and fit["motion"] > min_motion
                 and fit["rotation"] >= min_rotation / 2.0  # the distal joint may add more
+                and (weak or _nearer(fit, joint, x, poses, p, column))
             ):
                 carrier = groups[child][fit["carrier"]]
                 girdle[child] = carrier
@@ -978,28 +1023,80 @@ def _refine(
         if parent not in girdle:
             continue
         # The joint above, carried by the girdle marker, is refitted with this joint's
-        # centre as a point of its segment; then this one is placed again from it.
+        # centre as a point of its segment; then this one is placed again from it. The
+        # two depend on each other (the elbow's place along its axis comes from the
+        # shoulder), so this is repeated a few times.
         (up,) = [k for k, j in enumerate(joints[:index]) if j["child"] == parent]
         above = joints[up]
         r, o = poses[above["frame"]]
-        centre = np.einsum("tji,tj->ti", r, _world(joint, p, poses, column) - o)
-        again = _inner_carried_fit(
-            _local(p, poses[above["frame"]], groups[parent]), regularisation, centre[:, None]
-        )
-        if (
-            again is not None
-            and groups[parent][again["carrier"]] == girdle[parent]
-            and again["quality"] < max_residual
-            and again["rotation"] >= above["rotation"]
-        ):
+        # The first pass is kept (the elbow, 300 mm from the shoulder, fixes it better
+        # than a nearby marker); each further one while it lowers the relative residual.
+        best = (dict(above, quality=np.inf), dict(joint))
+        for _ in range(_COUPLED_PASSES):
+            centre = np.einsum("tji,tj->ti", r, _world(joint, p, poses, column) - o)
+            again = _inner_carried_fit(
+                _local(p, poses[above["frame"]], groups[parent]), regularisation, centre[:, None]
+            )
+            if (
+                again is None
+                or groups[parent][again["carrier"]] != girdle[parent]
+                or not again["quality"] < min(max_residual, best[0]["quality"])
+                or not again["rotation"] >= min_rotation / 2.0
+            ):
+                break
             _use_fit(above, again, above["frame"], labels[girdle[parent]])
             _place_on_axis(joints, again, axis_prior, p, poses, column, up)
             _use_fit(joint, fit, frame, None)
             _place_on_axis(joints, fit, axis_prior, p, poses, column, index)
+            best = (dict(above), dict(joint))
+        above.update(best[0])
+        joint.update(best[1])
+
+
+def _nearer(
+    fit: dict[str, Any],
+    joint: dict[str, Any],
+    x: np.ndarray,
+    poses: dict[int, tuple[np.ndarray, np.ndarray]],
+    p: np.ndarray,
+    column: dict[str, int],
+) -> bool:
+    """Whether a carried refit's centre lies nearer its segment's markers than the joint's.
+
+    ``x``: the distal segment's markers in the parent's frame. A segment of two markers
+    moving little fits a far centre as well as a near one (a large sphere through a short
+    arc): a joint sits at its segment, so the nearer of two acceptable centres is kept.
+    """
+    seen = np.nanmean(x, axis=0)
+    r, o = poses[joint["parent"]]
+    now = np.nanmean(np.einsum("tji,tj->ti", r, _world(joint, p, poses, column) - o), axis=0)
+    mine = float(np.min(np.linalg.norm(seen - fit["centre"], axis=-1)))
+    return bool(mine < float(np.min(np.linalg.norm(seen - now, axis=-1))))
+
+
+def _split_half(x: np.ndarray, regularisation: float, free: np.ndarray | None) -> float:
+    """Distance between the centres fitted on the first and the second half of ``x``, m.
+
+    ``x`` (T, k, 3) in runs of three frames; the component along ``free`` (a direction
+    the prior placed) is left out. Infinite when a half gives no fit.
+    """
+    half = 3 * (len(x) // 6)
+    first, second = _fit_centre(x[:half], regularisation), _fit_centre(x[half:], regularisation)
+    if first is None or second is None:
+        return float("inf")
+    d = np.asarray(first["centre"]) - np.asarray(second["centre"])
+    if free is not None:
+        d = d - float(d @ free) * free
+    return float(np.linalg.norm(d))
 
 
 def _assess(
-    joint: dict[str, Any], *, min_rotation: float, max_residual: float, prior: float
+    joint: dict[str, Any],
+    *,
+    min_rotation: float,
+    max_residual: float,
+    prior: float,
+    regularisation: float,
 ) -> dict[str, Any]:
     """How a joint's centre was estimated and how well the data determine it.
 
@@ -1009,26 +1106,35 @@ def _assess(
     directions the data fix, runs of three frames counted as independent, so a lower
     bound where the residual is smooth; NaN for a placed joint), ``axis_uncertainty``
     (the prior's standard deviation ``prior`` where it placed the weakest direction, m,
-    else NaN) and ``determined`` (fitted, rotation of at least ``min_rotation`` degrees,
-    relative residual below ``max_residual``).
+    else NaN), ``split`` (distance between the centres fitted on the two halves of the
+    trial, m, :func:`_split_half`: reported, not used to decide, as on the synthetic
+    dancers it ranged 0.1-81 mm where the errors were 1-17 mm) and ``determined``
+    (fitted, rotation of at least ``min_rotation`` degrees, relative residual below
+    ``max_residual``).
     """
     if joint["placed"]:
         nan = float("nan")
+        joint.pop("data", None)
         return {
             "estimate": "placed at marker",
             "uncertainty": nan,
             "axis_uncertainty": nan,
+            "split": nan,
             "determined": False,
         }
     se = np.asarray(joint["se"], dtype=float)
     from_prior = joint.get("prior_weight", 0.0) >= 0.5 or not np.isfinite(se[0])
     data = se[1:] if from_prior else se
     uncertainty = float(np.max(data[np.isfinite(data)], initial=0.0))
+    x = joint.pop("data", None)
+    free = np.asarray(joint["axis"], dtype=float) if from_prior else None
+    split = float("nan") if x is None else _split_half(x, regularisation, free)
     determined = bool(joint["rotation"] >= min_rotation and joint["quality"] < max_residual)
     return {
         "estimate": "fitted, axis from prior" if from_prior else "fitted",
         "uncertainty": uncertainty,
         "axis_uncertainty": prior if from_prior else float("nan"),
+        "split": split,
         "determined": determined,
     }
 
@@ -1053,7 +1159,7 @@ def describe_joint(joint: dict[str, Any]) -> str:
     >>> from kinelab.joint_centres.functional import infer_body
     >>> body = infer_body(kinelab.synthetic_dancer(duration=20.0).positions)
     >>> describe_joint(body.joints[0])
-    'RBAK_jc: fitted, carried by RSHO; rotation 62 deg, residual 0.2 mm, ±0.4 mm'
+    'RBAK_jc: fitted, carried by RSHO; rotation 62 deg, residual 0.2 mm, ±0.4 mm, halves 2 mm apart'
     """
     text = f"{joint['name']}: {joint['estimate']}"
     if joint.get("carrier") is not None:
@@ -1061,7 +1167,7 @@ def describe_joint(joint: dict[str, Any]) -> str:
     if not joint["placed"]:
         text += (
             f"; rotation {joint['rotation']:.0f} deg, residual {joint['residual'] * 1000:.1f} mm,"
-            f" ±{joint['uncertainty'] * 1000:.1f} mm"
+            f" ±{joint['uncertainty'] * 1000:.1f} mm, halves {joint['split'] * 1000:.0f} mm apart"
         )
         if np.isfinite(joint["axis_uncertainty"]):
             text += f" (±{joint['axis_uncertainty'] * 1000:.0f} mm along the axis: prior)"
@@ -1120,6 +1226,7 @@ def _use_fit(joint: dict[str, Any], fit: dict[str, Any], frame: int, carrier: st
         residual=float(fit["excess"]),
         se=np.asarray(fit["se"], dtype=float),
         axis=fit["axis"],
+        data=fit.get("data"),
         prior_weight=0.0,
         refitted=True,
     )

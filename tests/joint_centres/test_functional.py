@@ -125,7 +125,7 @@ def test_the_rarely_moving_left_arm_is_fitted_carried_by_its_shoulder_marker(dan
     assert not shoulder["placed"] and shoulder["carrier"] == "LSHO" and shoulder["determined"]
     assert sk.parent(shoulder["name"]) == "root"
     assert sk.parent(elbow["name"]) == shoulder["name"] and sk.parent("LFIN") == elbow["name"]
-    # measured 2.5 and 4.1 mm (30 and 52 mm when the shoulder was placed at LSHO)
+    # measured 2.1 and 2.5 mm (30 and 52 mm when the shoulder was placed at LSHO)
     assert _error_mm(joints, elbow["name"], truth.sel(marker="LElbow").values) < 10.0
     assert _error_mm(joints, shoulder["name"], truth.sel(marker="LShoulder").values) < 10.0
 
@@ -135,6 +135,9 @@ def test_the_rarely_moving_left_arm_is_fitted_carried_by_its_shoulder_marker(dan
     [
         (2, 30.0, 120.0, 1.5, 5.0),  # the upper arm {LSHO, LUPA, LELB} has a frame
         (13, 45.0, 60.0, 2.0, 10.0),  # 2 mm noise at 60 Hz: the shoulder turns 21 degrees
+        # the left shoulder and elbow were 276 and 245 mm off before the coupled refits and
+        # the pair search within max_reach (a still left arm kept its distance to a leg)
+        (22, 45.0, 120.0, 1.5, 5.0),
     ],
 )
 def test_every_joint_of_a_hard_dancer_is_within_25_mm(seed, duration, rate, noise, gaps):
@@ -158,7 +161,8 @@ def test_every_joint_of_a_hard_dancer_is_within_25_mm(seed, duration, rate, nois
         nearest = min(found, key=found.__getitem__)
         errors[nearest] = found[nearest]
     # measured seed 2: 9.7, 2.4, 17.2, 6.1, 5.0 mm (the left shoulder was 51 mm, the
-    # left elbow 69 mm); seed 13: 5.9, 3.1, 3.6, 11.6, 5.7 mm (49, 16 mm)
+    # left elbow 69 mm); seed 13: 5.9, 3.1, 3.6, 11.6, 5.7 mm (49, 16 mm); seed 22: 3.4,
+    # 2.3, 4.9, 6.6, 5.0 mm
     assert set(errors) == set(targets), errors
     assert max(errors.values()) < 25.0, errors
     assert all(j["determined"] for j in body.joints)
@@ -178,7 +182,10 @@ def test_each_joint_records_its_estimate_and_quality(dancer, inferred):
     assert shoulder["estimate"] == "fitted" and shoulder["rotation"] > 50.0  # measured 73
     assert shoulder["uncertainty"] < 0.002  # a ball joint fixed by the data, measured 0.4 mm
     line = next(x for x in lines if x.startswith(shoulder["name"] + ":"))
-    assert "carried by RSHO" in line and "POORLY" not in line
+    assert "carried by RSHO" in line and "POORLY" not in line and "halves" in line
+    # the centres fitted on the trial's two halves agree for every joint the data fix
+    # (measured 0-2 mm; reported, not used to decide)
+    assert all(j["split"] < 0.005 for j in body.joints), [j["split"] for j in body.joints]
 
 
 def test_a_joint_that_hardly_turns_is_flagged_and_warned(dancer):
@@ -290,3 +297,41 @@ def test_a_real_serve_too_deformable_for_rigid_segments_fails_in_one_line(tmp_pa
     # the line says why: measured 16 mm (median; 2-47 mm) against the 12 mm tolerance
     found = re.search(r"second steadiest partner changes its distance by (\d+) mm", err[0])
     assert found and int(found.group(1)) > 12 and "slide on the skin" in err[0], err[0]
+
+
+def _arm_in_frame(carrier_offset, seconds=30.0, rate=100.0, noise=0.0005):
+    """Frames (runs of 3) of two points of an upper arm turning about a moving shoulder, m.
+
+    The shoulder moves 20 mm (a girdle); the carrier is ``carrier_offset`` from it, fixed
+    in the frame (a shoulder marker), the other point turns about the shoulder 200 mm away.
+    """
+    from kinelab.joint_centres.functional import _fit_frames
+
+    t = (np.arange(int(rate * seconds)) / rate)[_fit_frames(int(rate * seconds))]
+    flex, abd = 0.6 * np.sin(2 * np.pi * 0.2 * t), 0.4 * np.sin(2 * np.pi * 0.13 * t + 1.0)
+    shoulder = np.stack([0.02 * np.sin(2 * np.pi * 0.2 * t), 0 * t, 0.01 * np.cos(t)], axis=1)
+    arm = np.stack([np.sin(abd), np.sin(flex) * np.cos(abd), -np.cos(flex) * np.cos(abd)], 1)
+    carrier = shoulder + np.asarray(carrier_offset)
+    other = shoulder + 0.2 * arm
+    x = np.stack([carrier, other], axis=1)
+    return x + np.random.default_rng(0).normal(0, noise, x.shape), shoulder
+
+
+def test_a_carried_refit_finds_a_shoulder_that_moves_with_its_marker():
+    from kinelab.joint_centres.functional import _inner_carried_fit
+
+    x, shoulder = _arm_in_frame([0.0, 0.0, 0.045])  # the marker 45 mm above the centre
+    fit = _inner_carried_fit(x, 0.02)
+    assert fit is not None and fit["carrier"] == 0
+    found = fit["centre"] + x[:, 0] - fit["carrier_mean"]
+    assert np.median(np.linalg.norm(found - shoulder, axis=1)) < 0.005
+
+
+def test_a_rigid_segment_gives_no_carried_centre_at_its_own_marker():
+    from kinelab.joint_centres.functional import _inner_carried_fit
+
+    # both points on the arm (an upper-arm marker and an elbow marker): each lies on a
+    # sphere about the other, a trivial centre at the carrier, which must not be taken
+    x, shoulder = _arm_in_frame([0.0, 0.0, 0.0])
+    x[:, 0] = shoulder + 0.5 * (x[:, 1] - shoulder)  # halfway along the arm
+    assert _inner_carried_fit(x, 0.02) is None
