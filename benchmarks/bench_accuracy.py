@@ -7,14 +7,17 @@ Usage::
 
 The protocol (default): every decision measured out of sample.
 
-- Real labelled reaches (every ``vMCI_segmentation/subject*_run*.tsv`` with labels):
-  **leave-one-subject-out** -- the candidate method with the best pooled F1 at +-200 ms
-  on the other subject(s) is scored on the held-out one, every candidate and the speed
-  minima baseline shown beside it -- and **leave-one-run-out** (the choice made on the
-  other runs, per run). F1 at +-50/100/200 ms, IoU coverage, timing bias.
-- Synthetic: :mod:`kinelab.synthetic.families`; the candidate with the best worst-case
-  F1 at +-100 ms on the TRAIN families/seeds is reported, with every other, on the
-  HELD_OUT families and seeds (distribution and worst case).
+- Synthetic gate, first: :mod:`kinelab.synthetic.families`, TRAIN families/seeds only. A
+  candidate passes when its median timing error is within one frame, its worst F1 at
+  +-100 ms within 0.005 of the best candidate's and its worst F1 at +-50 ms >= 0.85.
+- Real labelled reaches (every ``vMCI_segmentation/subject*_run*.tsv`` with labels), among
+  the candidates that passed: **leave-one-subject-out** -- the one with the best pooled F1
+  at +-200 ms (then +-100 ms) on the other subject(s) is scored on the held-out one, every
+  candidate and the speed minima baseline shown beside it -- and **leave-one-run-out**
+  (the choice made on the other runs, per run). F1 at +-50/100/200 ms, IoU coverage,
+  timing bias. The choice on every run is printed too: the default must be it.
+- Synthetic report: every candidate on the HELD_OUT families and seeds (distribution and
+  worst case), never used to choose.
 
 ``--legacy`` adds the former parts (in-sample on subject 1):
 
@@ -514,11 +517,14 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     "paper": {"extrema": "paper", "rule": "paper"},
     "crossing": {"extrema": {"placement": "crossing"}},
     "floor": {"extrema": {"placement": "floor"}},
-    "onset": {},  # the defaults (min_pause 0.1 s)
-    "onset, pause 0.2": {"extrema": {"min_pause": 0.2}},
+    "onset": {},  # the defaults (min_pause 0.2 s)
+    "onset, pause 0.1": {"extrema": {"min_pause": 0.1}},
+    "onset, pause 0.15": {"extrema": {"min_pause": 0.15}},
+    "onset, pause 0.25": {"extrema": {"min_pause": 0.25}},
     "onset, pause 0.3": {"extrema": {"min_pause": 0.3}},
     "onset, distal_margin 0": {"distal_margin": 0.0},  # the lineage rule's plain comparison
 }
+DEFAULT = "onset"
 #: Synthetic families and seeds the defaults may be chosen on ...
 TRAIN = (("still", "dense"), range(0, 4))
 #: ... and those they are scored on (never used to choose; seeds disjoint from TRAIN's).
@@ -529,16 +535,11 @@ HELD_OUT = (
     (*range(100, 104), *range(300, 304)),
 )
 PROTOCOL_TOLS = (0.05, 0.1, 0.2)
-#: Real reaches only: the bells read as a tiling, a stop shorter than this many seconds
-#: being one boundary at its middle (``segment_boundaries(join=...)``), as labels that tile
-#: a recording mark a brief stop; for these placements. Chosen like the candidates, on the
-#: other subject (leave-one-subject-out) or the other runs (leave-one-run-out).
-JOINS = (0.2, 0.3, 0.4, 0.5)
-JOIN_BASES = ("onset", "crossing")
-
-
-def join_name(base: str, join: float) -> str:
-    return f"{base}, stops < {join:g} s one boundary"
+#: The synthetic gate on TRAIN: median timing error within this many frames, worst F1 at
+#: +-100 ms within this much of the best candidate's, worst F1 at +-50 ms at least this.
+GATE_BIAS_FRAMES = 1.0
+GATE_F1_100_SLACK = 0.005
+GATE_F1_50 = 0.85
 
 
 def load_all_runs(data: Path) -> list[tuple[str, int, Any, Any]] | None:
@@ -593,20 +594,20 @@ def real_scores(runs: list[tuple[str, int, Any, Any]], found: list[Any]) -> dict
     return out
 
 
-def real_found_all(
-    runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any], *, join: float = 0.0
-) -> list[Any]:
-    from kinelab import segment
+def real_found_all(runs: list[tuple[str, int, Any, Any]], kw: dict[str, Any]) -> list[Any]:
+    from kinelab import KinelabWarning, segment
     from kinelab.evaluation import segment_boundaries
 
     out = []
     for _, _, ds, _ in runs:
-        seg = segment(ds, **kw)
+        with warnings.catch_warnings():  # the box markers are left out: said once per run
+            warnings.simplefilter("ignore", KinelabWarning)
+            seg = segment(ds, **kw)
         kept = seg.segments
         hand = kept[kept["joint"] == "RHand"]
         out.append(
             (
-                segment_boundaries(seg.bells, joints=["RHand"], join=join),
+                segment_boundaries(seg.bells, joints=["RHand"]),
                 hand[["start", "end"]].to_numpy(float),
             )
         )
@@ -627,25 +628,31 @@ def minima_all(runs: list[tuple[str, int, Any, Any]]) -> list[Any]:
     return out
 
 
-def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
-    """Leave-one-subject-out and leave-one-run-out on the labelled reaches."""
+def real_protocol(runs: list[tuple[str, int, Any, Any]], eligible: list[str]) -> dict[str, Any]:
+    """Leave-one-subject-out and leave-one-run-out on the labelled reaches.
+
+    Only candidates that passed the synthetic gate (``eligible``) can be chosen; every
+    candidate is scored and shown.
+    """
     subjects = sorted({s for s, *_ in runs})
     found = {name: real_found_all(runs, kw) for name, kw in CANDIDATES.items()}
-    joined = {join_name(b, j): (b, j) for b in JOIN_BASES for j in JOINS}
-    found.update({n: real_found_all(runs, CANDIDATES[b], join=j) for n, (b, j) in joined.items()})
-    names = [*CANDIDATES, *joined]
+    names = list(CANDIDATES)
     found["speed minima"] = minima_all(runs)
 
     def pick(idx: list[int], name: str) -> Any:
         return [runs[i] for i in idx], [found[name][i] for i in idx]
 
+    def choose(idx: list[int]) -> str:
+        sc = {n: real_scores(*pick(idx, n)) for n in eligible}
+        return max(eligible, key=lambda n: (sc[n]["f1@200"], sc[n]["f1@100"], n == DEFAULT))
+
     print(f"\n== Real labelled reaches: {len(runs)} runs, subjects {', '.join(subjects)}")
-    rows, report = [], {"loso": {}, "per_subject": {}}
+    print("eligible (passed the synthetic gate): " + ", ".join(eligible))
+    rows, report = [], {"loso": {}, "per_subject": {}, "eligible": eligible}
     for held in subjects:
         train = [i for i, r in enumerate(runs) if r[0] != held]
         test = [i for i, r in enumerate(runs) if r[0] == held]
-        train_scores = {n: real_scores(*pick(train, n)) for n in names}
-        chosen = max(names, key=lambda n: (train_scores[n]["f1@200"], n == "onset"))
+        chosen = choose(train)
         test_scores = {n: real_scores(*pick(test, n)) for n in (*names, "speed minima")}
         report["loso"][held] = {"chosen": chosen, "scores": test_scores[chosen]}
         report["per_subject"][held] = test_scores
@@ -655,7 +662,7 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
             rows.append(
                 [
                     held,
-                    tag + n + (" (default)" if n == "onset" else ""),
+                    tag + n + (" (default)" if n == DEFAULT else ""),
                     f(sc["f1@50"]),
                     f(sc["f1@100"]),
                     f(sc["f1@200"]),
@@ -665,11 +672,16 @@ def real_protocol(runs: list[tuple[str, int, Any, Any]]) -> dict[str, Any]:
             )
     header = ["held-out subject", "method", "F1@50", "F1@100", "F1@200", "IoU", "bias ms"]
     print(table(rows, header))
+    every = list(range(len(runs)))
+    report["chosen_on_all"] = choose(every)
+    print(
+        f"chosen on every labelled run (in-sample for both subjects): {report['chosen_on_all']}"
+        f" (the default: {DEFAULT})"
+    )
     # leave one run out: choose on the other runs, score the run
     chosen_found, counts = [], {}
     for i in range(len(runs)):
-        others = [k for k in range(len(runs)) if k != i]
-        best = max(names, key=lambda n: (real_scores(*pick(others, n))["f1@200"], n == "onset"))
+        best = choose([k for k in every if k != i])
         counts[best] = counts.get(best, 0) + 1
         chosen_found.append(found[best][i])
     loro = real_scores(runs, chosen_found)
@@ -721,19 +733,29 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         b = [e[k] * e["rate"] for e in evs for k in ("bias_start", "bias_end")]
         return float(np.nanmax(np.abs([np.nanmedian(b[0::2]), np.nanmedian(b[1::2])])))
 
-    # The rule, fixed before looking at held-out data: among the candidates whose median
-    # start and end errors on the training recordings are within one frame (issue 10),
-    # the one with the best worst-case F1 at +-100 ms.
-    eligible = [n for n in CANDIDATES if bias_frames(train[n]) <= 1.0] or list(CANDIDATES)
-    chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == "onset"))
+    # The gate (issue 10's synthetic targets, on the training recordings only): median
+    # start and end errors within one frame, worst F1 at +-100 ms within 0.005 of the best
+    # candidate's, worst F1 at +-50 ms >= 0.85. The real labelled reaches then choose among
+    # the candidates that pass (real_protocol); without them, the best worst F1 at +-100 ms.
+    best100 = max(worst(train[n], "f1@100") for n in CANDIDATES)
+    eligible = [
+        n
+        for n in CANDIDATES
+        if bias_frames(train[n]) <= GATE_BIAS_FRAMES
+        and worst(train[n], "f1@100") >= best100 - GATE_F1_100_SLACK
+        and worst(train[n], "f1@50") >= GATE_F1_50
+    ] or list(CANDIDATES)
+    chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == DEFAULT))
     print(
-        "training (worst F1@100, |median bias| in frames): "
+        "training (worst F1@100, worst F1@50, |median bias| in frames): "
         + ", ".join(
-            f"{n} {f(worst(train[n], 'f1@100'))}, {bias_frames(train[n]):.1f}" for n in CANDIDATES
+            f"{n} {f(worst(train[n], 'f1@100'))}, {f(worst(train[n], 'f1@50'))}, "
+            f"{bias_frames(train[n]):.1f}"
+            for n in CANDIDATES
         )
-        + f" -> chosen: {chosen}"
+        + f"\n-> passed the gate: {', '.join(eligible)}; best on synthetic alone: {chosen}"
     )
-    report: dict[str, Any] = {"chosen": chosen, "held_out": {}}
+    report: dict[str, Any] = {"chosen": chosen, "eligible": eligible, "held_out": {}}
     rows = []
     for n, kw in CANDIDATES.items():
         evs = family_scores(*HELD_OUT, kw, duration)
@@ -757,7 +779,7 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
             )
             rows.append(
                 [
-                    n + (" (default)" if n == "onset" else ""),
+                    n + (" (default)" if n == DEFAULT else ""),
                     fam,
                     f"{f(np.median(col('f1@50')))} / {f(col('f1@50').min())}",
                     f"{f(np.median(col('f1@100')))} / {f(col('f1@100').min())}",
@@ -811,12 +833,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
     report: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()}}
+    report["synthetic"] = synthetic_protocol(args.duration)
     runs_all = load_all_runs(args.data)
     if runs_all is None:
         print(f"\n== Real labelled reaches: SKIPPED -- {args.data / VMCI_DIR} not found")
     else:
-        report["real"] = real_protocol(runs_all)
-    report["synthetic"] = synthetic_protocol(args.duration)
+        report["real"] = real_protocol(runs_all, report["synthetic"]["eligible"])
     if not args.legacy:
         elapsed = time.perf_counter() - start
         print(f"\n(done in {elapsed:.0f} s)")

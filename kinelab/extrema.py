@@ -121,10 +121,10 @@ def find_extrema(
         neighbouring peaks is less than ``min_prominence`` times that peak.
     min_prominence : float, default 0.15
         Relative depth (0-1) a dip needs to stay a boundary with ``merge="prominence"``.
-    min_pause : float, default 0.1
+    min_pause : float, default 0.2
         Shortest stop, in s, that keeps two boundaries (an arrival and a departure); a
         shorter one -- a brief stop between two movements -- gives one boundary at its
-        lowest speed, as a dip does. Measured between the placed boundaries; 0 keeps
+        middle, as a dip does. Measured between the placed boundaries; 0 keeps
         every pause (the paper; ``placement="crossing"`` with 0 applies no such rule).
 
     Returns
@@ -190,8 +190,9 @@ def find_extrema(
        (``"floor"``: a departure back, an arrival forward, along the monotonic flank, to
        the nearest local minimum of speed, never past the other end of its rest). Then a
        stop whose arrival and departure end up less than ``min_pause`` apart (a brief
-       stop between two movements) gives one boundary at its lowest speed, as a dip
-       would; a longer pause keeps two, where the movement reaches and leaves it.
+       stop between two movements) gives one boundary, at its middle (a human labeller
+       marks such a stop once, as a dip); a longer pause keeps two, where the movement
+       reaches and leaves it.
 
     Rest and edge boundaries are never removed except by rule 5.
 
@@ -554,10 +555,14 @@ def _onset_indices(
 def _collapse_brief(
     s: np.ndarray, crossing: np.ndarray, placed: np.ndarray, kind: np.ndarray, min_pause: float
 ) -> np.ndarray:
-    """Collapse brief stops into one boundary at their lowest speed.
+    """Collapse brief stops into one boundary at their middle.
 
     A stop whose placed arrival and departure are less than ``min_pause`` samples apart
-    (or crossed) becomes one boundary, at the lowest speed between the two crossings.
+    becomes one boundary, halfway between them (rounded down to a sample): whatever the
+    stop's true arrival and departure within it, the middle is at most half the stop
+    from each, where the lowest speed of a flat, noisy stop may lie anywhere in it. When
+    placement crossed the two (departure before arrival) the boundary is the lowest speed
+    between the two threshold crossings.
     """
     out = placed.copy()
     pairs = np.flatnonzero(
@@ -565,8 +570,11 @@ def _collapse_brief(
     )
     for k in pairs:
         if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
-            lo, hi = int(crossing[k]), int(crossing[k + 1])
-            out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
+            if out[k + 1] >= out[k]:
+                out[k] = out[k + 1] = (int(out[k]) + int(out[k + 1])) // 2
+            else:
+                lo, hi = int(crossing[k]), int(crossing[k + 1])
+                out[k] = out[k + 1] = lo + int(np.argmin(s[lo : hi + 1]))
     return out
 
 

@@ -50,7 +50,7 @@ class Settings:
     min_prominence : float
         Relative dip depth below which ``merge="prominence"`` merges a dip (fraction).
     min_pause : float
-        A shorter stop gives one boundary, at its minimum, s.
+        A shorter stop gives one boundary, at its middle, s.
     extrema : str
         Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
         :data:`PAPER`'s).
@@ -203,7 +203,7 @@ class Settings:
     placement: str = "onset"
     merge: str = "prominence"
     min_prominence: float = 0.15
-    min_pause: float = 0.1
+    min_pause: float = 0.2
     extrema: str = "auto"
     level: str = "bells"
     rule: str = "lineage"

@@ -314,9 +314,12 @@ def test_brief_stops_read_as_one_boundary():
         segment_boundaries(bells, join=-0.1)
 
 
-def test_joining_brief_stops_matches_the_labels_of_subject_2():
-    """Subject 2's labels put one boundary in each brief stop: read as one boundary, the
-    default bells' F1 at +-200 ms rises above the speed-minima baseline's (0.887)."""
+@pytest.mark.filterwarnings("ignore:.*not the body")
+def test_brief_stops_match_the_labels_of_subject_2():
+    """Subject 2's labels put one boundary in each brief stop, as the default ``min_pause``
+    (0.2 s, chosen with subject 1) does: the default bells' F1 beats the speed-minima
+    baseline (0.804 at +-100 ms, 0.887 at +-200 ms) and reaches 0.90 at +-200 ms.
+    Measured 2026-12-22: 0.828 and 0.909; with ``min_pause=0.1``, 0.774 and 0.849."""
     runs = []
     for r in range(1, 7):
         path = shared_file(f"vMCI_segmentation/subject2_run{r}.tsv")
@@ -325,15 +328,24 @@ def test_joining_brief_stops_matches_the_labels_of_subject_2():
             ds = kinelab.load(path)
         labels = read_labelled_segments(path.with_name(f"subject2_run{r}_manually_segmented.json"))
         runs.append((ds, labels))
-    segs = [kinelab.segment(ds) for ds, _ in runs]
-    f1 = {
-        join: vmci_pooled(
-            runs, [segment_boundaries(s.bells, joints=["RHand"], join=join) for s in segs]
-        )[0.2]["f1"]
-        for join in (0.0, 0.4)
-    }
-    assert f1[0.4] >= f1[0.0] + 0.05
-    assert f1[0.4] > 0.887
+    found, short, minima = [], [], []
+    for ds, _ in runs:
+        seg = kinelab.segment(ds)
+        found.append(segment_boundaries(seg.bells, joints=["RHand"]))
+        seg = kinelab.segment(ds, extrema={"min_pause": 0.1})
+        short.append(segment_boundaries(seg.bells, joints=["RHand"]))
+        t = seg.speed["time"].values  # the baseline as benchmarks/bench_accuracy.py: + ends
+        minima.append(np.r_[t[0], speed_minima(seg.speed, joint="RHand"), t[-1]])
+    ours, before, base = (vmci_pooled(runs, x) for x in (found, short, minima))
+    assert ours[0.2]["f1"] >= 0.90
+    assert ours[0.2]["f1"] >= before[0.2]["f1"] + 0.04
+    for tol in (0.1, 0.2):
+        assert ours[tol]["f1"] > base[tol]["f1"]
+    # reading brief stops as one boundary after the fact no longer changes much
+    joined = [
+        segment_boundaries(kinelab.segment(ds).bells, joints=["RHand"], join=0.4) for ds, _ in runs
+    ]
+    assert abs(vmci_pooled(runs, joined)[0.2]["f1"] - ours[0.2]["f1"]) <= 0.1
 
 
 def test_vmci_threshold_fails_without_the_filter(vmci_runs):

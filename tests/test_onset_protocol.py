@@ -251,3 +251,31 @@ def test_interval_iou_and_signed_errors():
     assert interval_iou([], []) == 1.0
     assert interval_iou([(0.0, 1.0)], [(2.0, 3.0)]) == 0.0
     assert signed_errors([1.02], [1.0], 0.05).tolist() == pytest.approx([0.02])
+
+
+@pytest.mark.parametrize("rate", [60.0, 100.0, 240.0])
+def test_a_brief_stop_is_one_boundary_at_its_middle(rate):
+    """Stops shorter than ``min_pause`` (0.2 s) give one boundary halfway through the stop,
+    longer ones an arrival and a departure at the true end and start."""
+    stops = (0.06, 0.15, 0.3, 0.6)
+    t0, chain = 0.5, []
+    for k, stop in enumerate((*stops, None)):
+        chain.append(Reach(t0, 0.6, (0.25 * (-1) ** k, 0.0, 0.0)))
+        t0 += 0.6 + (stop or 0.0)
+    ds = reach_positions(chain, rate=rate, duration=t0 + 0.5, units="m", noise=5e-4, seed=0)
+    v = kinelab.speed(ds)
+    bells = kinelab.find_bells(find_extrema(v), v)
+    assert len(bells) == len(chain)
+    start, end = bells["start"].to_numpy(), bells["end"].to_numpy()
+    frame = 1.0 / rate
+    for k, stop in enumerate(stops):
+        if stop < 0.2:  # one boundary, shared by the two bells, in the stop's middle
+            assert end[k] == start[k + 1]
+            middle = chain[k].end + stop / 2
+            assert abs(end[k] - middle) <= max(2 * frame, 0.01)
+        else:  # two: where the hand arrives and where it leaves
+            assert abs(end[k] - chain[k].end) <= max(2 * frame, 0.01)
+            assert abs(start[k + 1] - chain[k + 1].t0) <= max(2 * frame, 0.01)
+    every = kinelab.find_bells(find_extrema(v, min_pause=0.0), v)  # every stop: two
+    assert len(every) == len(chain)
+    assert (every["start"].to_numpy()[1:] > every["end"].to_numpy()[:-1]).all()

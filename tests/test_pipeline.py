@@ -269,7 +269,7 @@ def test_params_are_complete_and_json_serialisable(seg):
             "placement": "onset",
             "merge": "prominence",
             "min_prominence": 0.15,
-            "min_pause": 0.1,
+            "min_pause": 0.2,
         },
         "edges": True,
         "rule": "lineage",
