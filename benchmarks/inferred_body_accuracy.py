@@ -14,6 +14,14 @@ segment of LUPA and the trunk); "not found" where the inferred skeleton has no s
 Then the share of the true head nods whose peak lies in a kept bell of the head's joint with
 the ``chain`` rule, inferred skeleton / Plug-in Gait's (issue 11: "its chain rule keeps the
 head nods as the rule-based skeleton does").
+
+``--shared`` measures the inferred body on the real recordings in ``../shared/data``
+(``--data`` to point elsewhere) instead, against the rule-based centres ``auto`` computes:
+the number of inferred joints, how many are flagged poorly determined, the largest distance
+between the centres fitted on the two halves of the trial, and for each rule-based joint the
+median distance to the nearest inferred joint or end point (mm): the share of them within
+25 mm and the median and worst of those distances. A file no rule fits has no comparison;
+a file whose markers slide too far for rigid segments gives no body.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ import numpy as np
 if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks._common import table  # noqa: E402
+from benchmarks._common import ROOT, table  # noqa: E402
 
 CASES = [  # seed, duration (s), rate (Hz), noise (mm), gaps per minute
     (3, 60.0, 100.0, 0.5, 0.0),
@@ -70,6 +78,36 @@ UNSEEN = [
     (34, 30.0, 100.0, 2.0, 5.0),
     (35, 60.0, 200.0, 1.5, 10.0),
     (36, 60.0, 100.0, 0.5, 0.0),
+]
+
+#: Real recordings (path under the shared data folder, MoCap Toolbox struct or None).
+SHARED = [
+    ("ezc3d-testFiles/Vicon.c3d", None),
+    ("pyomeca/markers.trc", None),
+    ("vMCI_segmentation/subject1_run1.tsv", None),
+    ("vMCI_segmentation/subject2_run1.tsv", None),
+    ("UE_ADLdatabase/ADL001FR1.csv", None),
+    ("UE_ADLdatabase/ADL001FR2.csv", None),
+    ("kineticstoolkit/kinematics_racing_propulsion.c3d", None),
+    ("kineticstoolkit/kinematics_tennis_serve.c3d", None),
+    ("kineticstoolkit/c3d_test_suite/others/duplicate_labels.c3d", None),
+    ("mocaptoolbox/mcdemodata.mat", "dance1"),
+    ("mocaptoolbox/mcdemodata.mat", "dance2"),
+    ("mocaptoolbox/mcdemodata.mat", "walk1"),
+    ("kineticstoolkit/c3d_test_suite/Sample01/Eb015pr.c3d", None),
+    ("kineticstoolkit/c3d_test_suite/Sample02/pc_real.c3d", None),
+    ("ezc3d-testFiles/Optotrak.c3d", None),
+]
+
+SHARED_HEADER = [
+    "recording",
+    "rule",
+    "joints",
+    "poor",
+    "halves mm",
+    "within 25 mm",
+    "median mm",
+    "worst mm",
 ]
 
 HEADER = [
@@ -154,14 +192,72 @@ def errors(seed: int, duration: float, rate: float, noise: float, gaps: float) -
     return out
 
 
+def shared_row(data: Path, relative: str, name: str | None) -> list[str]:
+    """One ``--shared`` row: the inferred body of a real recording against ``auto``'s."""
+    import kinelab
+    from kinelab.errors import KinelabError
+
+    functional = importlib.import_module("kinelab.joint_centres.functional")
+    ds = kinelab.load(data / relative, **({"name": name} if name else {}))
+    label = relative + (f":{name}" if name else "")
+    rule_based = kinelab.joint_centres(ds, model="auto")
+    rule = str(rule_based.attrs["joint_model"])
+    try:
+        body = functional.infer_body(ds)
+    except KinelabError as exc:
+        reason = "markers slide" if "slide" in str(exc) else "no body"
+        return [label, rule, reason, "", "", "", "", ""]
+    inferred = functional.inferred_joint_centres(ds, body)
+    to_mm = 1000.0 if ds.attrs["units"] == "m" else 1.0
+    poor = sum(not j["determined"] for j in body.joints)
+    splits = [j["split"] for j in body.joints if not np.isnan(j["split"])]
+    halves = f"{1000.0 * max(splits):.0f}" if splits else "-"
+    row = [label, rule, str(len(body.joints)), str(poor), halves]
+    if rule == "markers":
+        return [*row, "-", "-", "-"]
+    a, b = rule_based.position.values, inferred.position.values
+    nearest = []
+    for k in range(a.shape[1]):
+        d = np.nanmedian(np.linalg.norm(b - a[:, k : k + 1], axis=2), axis=0) * to_mm
+        if np.isfinite(d).any():
+            nearest.append(float(np.nanmin(d)))
+    near = np.asarray(nearest)
+    return [
+        *row,
+        f"{np.mean(near < 25.0):.2f} of {len(near)}",
+        f"{np.median(near):.0f}",
+        f"{near.max():.0f}",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--held-out", action="store_true", help="the first held-out dancers")
     which.add_argument("--fresh", action="store_true", help="dancers that tested the refit")
     which.add_argument("--unseen", action="store_true", help="dancers run once, at the end")
+    which.add_argument("--shared", action="store_true", help="the shared real recordings")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=ROOT.parent / "shared" / "data",
+        help="the shared data folder (default ../shared/data)",
+    )
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.shared:
+        if not args.data.is_dir():
+            print(f"{args.data} not found; pass --data to point at the shared data folder.")
+            return 2
+        found = [(r, n) for r, n in SHARED if (args.data / r).exists()]
+        print(table([shared_row(args.data, r, n) for r, n in found], SHARED_HEADER))
+        print(
+            "joints: inferred joint centres; poor: flagged poorly determined; halves: the "
+            "largest distance between a joint's centres fitted on the two halves of the "
+            "trial; within 25 mm, median, worst: for each rule-based joint (auto), the median "
+            "distance to the nearest inferred joint or end point"
+        )
+        return 0
     cases = HELD_OUT if args.held_out else FRESH if args.fresh else CASES
     cases = UNSEEN if args.unseen else cases
     rows = [[*map(str, case), *errors(*case)] for case in cases]
