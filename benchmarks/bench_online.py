@@ -23,7 +23,9 @@ hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the 
   (median), predicted end time error (MAE), predicted end point error / amplitude
   (median), and agreement of the online bell boundaries with offline ``segment``
   (``placement="crossing"``, the offline rule; +-100 ms);
-- the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same,
+- the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same
+  (and the predictions of ``prediction="minimum-jerk"``, the symmetric bell, in brackets;
+  the agreement also for the default onset placement against offline onset placement),
   with the labelled top-level segments as truth (starts of movements: not of ``idle``
   segments, nor the segment that starts at the recording's first frame), and the
   predictions also against the offline bell they were made for;
@@ -196,8 +198,16 @@ def real(folder: Path) -> dict[str, Any] | None:
             warnings.simplefilter("ignore")
             events = run_online(ds, chunk=1)
             s = score_labelled(ds, events, labels)
+            sym = score_labelled(ds, run_online(ds, chunk=1, prediction="minimum-jerk"), labels)
             agree = offline_agreement(ds, run_online(ds, chunk=1, placement="crossing"))
+            # the default (onset placement) against offline onset placement, fixed thresholds
+            onset = offline_agreement(
+                ds, events, extrema=_OFFLINE_ONSET, rest_speed=0.05, min_distance=0.02
+            )
         acc = per_subject.setdefault(name.split("_")[0], {k: [] for k in _REAL_KEYS})
+        acc["sym_end_errors"] += sym["end_errors"]
+        acc["sym_point_errors"] += sym["point_errors"]
+        acc["agree_onset"].append(onset["f1"])
         for k in (
             "latencies",
             "end_errors",
@@ -222,6 +232,9 @@ def real(folder: Path) -> dict[str, Any] | None:
             "bell_end_point_error_median": float(np.median(acc["bell_point_errors"])),
             "agreement_f1_mean": float(np.mean(acc["agree"])),
             "agreement_f1_min": float(np.min(acc["agree"])),
+            "agreement_onset_f1_mean": float(np.mean(acc["agree_onset"])),
+            "minimum_jerk_end_time_mae": float(np.mean(acc["sym_end_errors"])),
+            "minimum_jerk_end_point_error_median": float(np.median(acc["sym_point_errors"])),
         }
     return out
 
@@ -235,7 +248,13 @@ _REAL_KEYS = (
     "start_f1_83ms",
     "start_f1_200ms",
     "agree",
+    "agree_onset",
+    "sym_end_errors",
+    "sym_point_errors",
 )
+#: Offline extrema settings of the online default (onset placement, with the paper's fixed
+#: thresholds, Osaki's merging and no pause rule, as online).
+_OFFLINE_ONSET = {"placement": "onset", "merge": "osaki", "min_pause": 0.0}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -398,10 +417,13 @@ def main(argv: list[str] | None = None) -> int:
                         f"{subject} ({v['runs']} runs)",
                         f"{v['start_f1_83ms']:.2f} / {v['start_f1_200ms']:.2f}",
                         f"{1000 * v['peak_latency_median']:.0f}",
-                        f"{1000 * v['end_time_mae']:.0f} / {1000 * v['bell_end_time_mae']:.0f}",
+                        f"{1000 * v['end_time_mae']:.0f} / {1000 * v['bell_end_time_mae']:.0f}"
+                        f" ({1000 * v['minimum_jerk_end_time_mae']:.0f})",
                         f"{100 * v['end_point_error_median']:.0f}"
-                        f" / {100 * v['bell_end_point_error_median']:.0f}",
+                        f" / {100 * v['bell_end_point_error_median']:.0f}"
+                        f" ({100 * v['minimum_jerk_end_point_error_median']:.0f})",
                         f"{v['agreement_f1_mean']:.3f} ({v['agreement_f1_min']:.3f})",
+                        f"{v['agreement_onset_f1_mean']:.3f}",
                     ]
                 )
             print(
@@ -411,9 +433,10 @@ def main(argv: list[str] | None = None) -> int:
                         "vMCI labelled reaches",
                         "start F1 83/200 ms",
                         "peak lat. ms",
-                        "end MAE ms label/bell",
-                        "end pt % label/bell",
-                        "agree F1 mean (min)",
+                        "end MAE ms label/bell (symmetric)",
+                        "end pt % label/bell (symmetric)",
+                        "agree F1 crossing mean (min)",
+                        "agree F1 onset",
                     ],
                 )
             )

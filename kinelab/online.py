@@ -7,7 +7,8 @@ events as soon as the frames seen so far show them:
     a joint left rest (or a new bell began at a speed minimum);
 ``peak``
     the bell's peak speed has passed; the event carries the predicted end time and the
-    predicted position of the joint at the end, from a minimum-jerk fit of the rising half;
+    predicted position of the joint at the end, from a minimum-jerk fit of the rising half
+    extended by the bell shape learnt from the joint's completed bells;
 ``end``
     the bell ended (rest reached, a speed minimum before the next bell, or a gap / the end
     of the stream);
@@ -29,6 +30,7 @@ import numpy as np
 
 from kinelab._checks import non_negative, positive
 from kinelab.errors import KinelabError
+from kinelab.extrema import ONSET_LEVELS
 from kinelab.settings import DEFAULTS, PAPER
 from kinelab.speed import valid_runs
 
@@ -54,6 +56,17 @@ _DROP_ABS, _DROP_REL = 0.0, 0.0
 _RISE_ABS, _RISE_REL = 0.01, 0.05
 _SHORT = 16  # blocks up to this many samples are filtered by the recurrence, not sosfilt
 _LEAD = 0.3  # s: how far before the rest crossing the fit looks for the onset
+#: The learnt shape's observations are clipped to these ratios (deceleration over
+#: acceleration time; end distance over the distance to the peak): a bell cut short by the
+#: next one, or a peak found on a wobble, gives one extreme ratio, not a lasting bias.
+_TIME_RATIOS, _DISTANCE_RATIOS = (0.25, 4.0), (1.0, 8.0)
+#: The minimum-jerk shape: the peak at half the time and half the distance.
+_MJ_TIME, _MJ_DISTANCE = 1.0, 2.0
+_PREDICTIONS = ("adaptive", "minimum-jerk")
+#: An end at rest is placed at most this long after the compensated rest crossing, s.
+_END_REACH = 0.25
+#: Phases (t / D) at which a minimum-jerk speed profile reaches the onset levels.
+_TAU = tuple(0.5 * (1.0 - math.sqrt(1.0 - math.sqrt(f))) for f in ONSET_LEVELS)
 _FRAMEWISE = "markers"
 
 
@@ -479,8 +492,12 @@ class _Bell:
     max_t: float = 0.0
     peaked: bool = False  # peak event emitted (or pending)
     peak_event: dict[str, Any] | None = None
-    fit_end: float = math.nan  # predicted end time, s
+    fit_end: float = math.nan  # end of the symmetric fit, t0 + D, s (end placement)
     fit_duration: float = math.nan
+    predicted_end: float = math.nan  # the peak event's predicted end, s (pruning)
+    fit_t0: float = math.nan  # the fit's onset, s
+    fit_amp: float = math.nan  # the fit's distance, m
+    p0: Any = None  # the joint's position at the fitted onset (3,), m
     min_s: float = math.inf
     min_n: int = 0
     min_t: float = 0.0
@@ -534,6 +551,13 @@ class OnlineSegmenter:
         Plug-in Gait's trial constants (pelvis width and depth, elbow axes) are measured
         from the frames seen so far until each has this many seconds of valid frames, then
         fixed, s (see Notes).
+    prediction : {"adaptive", "minimum-jerk"}, default "adaptive"
+        How the rising half is extended to the end at the peak (see Notes): with the bell
+        shape learnt per joint from the bells the stream has completed, or symmetric.
+    shape_prior : float, default :attr:`kinelab.settings.Settings.online_shape_prior`
+        Weight of the minimum-jerk shape in the learnt one, bells.
+    shape_memory : int, default :attr:`kinelab.settings.Settings.online_shape_memory`
+        The shape is learnt from this many last completed bells per joint.
 
     Attributes
     ----------
@@ -590,9 +614,27 @@ class OnlineSegmenter:
 
     **Prediction at the peak.** A minimum-jerk bell reaches its peak at half its duration
     and half its distance. The fit of the samples from before the onset to the peak event
-    gives ``t0``, ``D`` and the distance ``A``: ``predicted_end = t0 + D`` and
-    ``predicted_position = p(t0) + A · u``, with ``p(t0)`` the joint's position at the
-    onset and ``u`` the unit vector from there to its position now (the straight path).
+    gives ``t0``, ``D`` and the distance ``A``, i.e. the rising half: from ``t0`` to the
+    peak ``t0 + D / 2``, ``A / 2`` travelled. The prediction extends it by two ratios,
+    ``r_t`` (time from the peak to the end over ``D / 2``) and ``r_d`` (straight distance
+    from the onset to the end over ``A / 2``): ``predicted_end = t0 + (1 + r_t) D / 2``
+    and ``predicted_position = p(t0) + r_d (A / 2) u``, with ``p(t0)`` the joint's
+    position at the onset and ``u`` the unit vector from there to its position now (the
+    straight path). ``prediction="minimum-jerk"``: ``r_t = 1``, ``r_d = 2`` (the
+    symmetric bell). ``prediction="adaptive"`` (default) learns them per joint, causally:
+    when a bell of the joint ends (at rest or at a speed minimum; not at an edge), its
+    observed ratios (its end — at rest, read off the falling flank by the offline onset
+    rule, :meth:`_falling_end`; at a minimum, the minimum — and the joint's position
+    then, against the fit made at its peak), clipped to 0.25-4 and 1-8, join the last
+    ``shape_memory`` of the joint; the next peak uses the weighted median of those and
+    of the minimum-jerk values counted ``shape_prior`` times (shrinkage: with fewer bells
+    than that, the minimum-jerk values hold; the time ratios weighted by ``D / 2``, as
+    the error they make is proportional to it). The median, as the ratios of real
+    bells are skewed and the prediction's error counts linearly. The ratios used are
+    in the event (``deceleration_ratio``, ``distance_ratio``) and the current ones in
+    :attr:`shape`. Real reaches decelerate longer than they accelerate (on the labelled
+    vMCI reaches the time ratio's median is 1.6-1.7, the distance ratio's 2.1-2.5), but
+    their spread from bell to bell is larger than that bias (see the README).
 
     **Online pruning** (``rule="paper"``). Among the open bells whose start was emitted,
     a bell is dependent when another joint's bell overlaps it by at least
@@ -608,7 +650,8 @@ class OnlineSegmenter:
     **Events** (dicts): ``type``, ``joint``, ``time`` (s), ``emitted_at`` (s), ``kind``
     (``start``/``end``: ``"rest"``, ``"min"`` or ``"edge"``); ``peak`` also has
     ``peak_speed`` (m/s), ``predicted_end`` (s), ``predicted_position`` ([x, y, z] in m),
-    ``predicted_distance`` (m) and ``predicted_duration`` (s); ``end`` has ``start``
+    ``predicted_distance`` (m), ``predicted_duration`` (s), ``deceleration_ratio`` and
+    ``distance_ratio`` (the shape used, see above); ``end`` has ``start``
     (s, the bell's start time). ``attention``: ``time``, ``emitted_at``, ``joints`` (list
     of str, sorted) and ``dependent`` ({joint: joint it depends on}).
 
@@ -648,6 +691,9 @@ class OnlineSegmenter:
         t0: float = 0.0,
         kind: str | None = None,
         calibration: float = DEFAULTS.online_calibration,
+        prediction: str = DEFAULTS.online_prediction,
+        shape_prior: float = DEFAULTS.online_shape_prior,
+        shape_memory: float = DEFAULTS.online_shape_memory,
         attrs: dict[str, Any] | None = None,
         absent: Sequence[str] = (),
     ) -> None:
@@ -684,6 +730,19 @@ class OnlineSegmenter:
             raise KinelabError(f"placement must be 'onset' or 'crossing', got {placement!r}")
         self.placement = placement
         self.calibration = positive(calibration, "calibration", "s")
+        if prediction not in _PREDICTIONS:
+            raise KinelabError(
+                f"prediction must be one of {', '.join(_PREDICTIONS)}, got {prediction!r}"
+            )
+        self.prediction = prediction
+        self.shape_prior = positive(shape_prior, "shape_prior", "bells")
+        if (
+            isinstance(shape_memory, bool)
+            or not isinstance(shape_memory, int | np.integer)
+            or shape_memory < 1
+        ):
+            raise KinelabError(f"shape_memory must be an integer >= 1 bell, got {shape_memory!r}")
+        self.shape_memory = int(shape_memory)
         attrs = {k: v for k, v in (attrs or {}).items() if k in ("kind", "format", "joint_model")}
         if kind is not None:
             attrs["kind"] = kind
@@ -723,6 +782,11 @@ class OnlineSegmenter:
         self._table: _Profiles | None = None
         self._pending: list[dict[str, Any]] = []  # end events waiting for their time
         self._last_end = np.full(J, -np.inf)
+        # the learnt shape per joint: the last ``shape_memory`` completed bells' ratios
+        # (deceleration / acceleration time, end / peak distance) and acceleration times
+        # (s, the time ratio's weight); NaN: no bell yet in that slot
+        self._shape = np.full((J, self.shape_memory, 3), np.nan)
+        self._shape_n = np.zeros(J, dtype=np.int64)
         self._attention: tuple[str, ...] = ()
         self._attention_state: tuple[Any, ...] = ((), ())
         self._now = self._t_first - self._dt
@@ -738,6 +802,9 @@ class OnlineSegmenter:
             "rule_params": {"min_overlap": self.min_overlap} if rule == "paper" else {},
             "placement": self.placement,
             "calibration": self.calibration,
+            "prediction": self.prediction,
+            "shape_prior": self.shape_prior,
+            "shape_memory": self.shape_memory,
             "delay": self.delay,
             "filter": "causal Butterworth order 2 (sosfilt), backward difference",
         }
@@ -1140,8 +1207,12 @@ class OnlineSegmenter:
                     crossing = now - self.delay
                     end = crossing
                     if self.placement == "onset" and np.isfinite(bell.fit_end):
-                        end = min(max(bell.fit_end, crossing), crossing + 0.25)
-                    self._emit_end(j, bell, end, now, "rest", events)
+                        end = min(max(bell.fit_end, crossing), crossing + _END_REACH)
+                    # the shape is learnt from the end read off the falling flank, not from
+                    # the placed end (which the symmetric fit places)
+                    flank = self._falling_end(j, bell, n0 + e)
+                    seen = min(max(flank, crossing), crossing + _END_REACH)
+                    self._emit_end(j, bell, end, now, "rest", events, observed=seen)
                 i = e
             elif tag == "conf":
                 self._start(j, bell, n0 + e, now, events)
@@ -1236,6 +1307,33 @@ class OnlineSegmenter:
         rings = {"t": self._hist_t, "s": self._hist_s, "c": self._hist_c, "p": self._hist_p}
         return tuple(rings[w][index, j] for w in which)
 
+    def _falling_end(self, j: int, bell: _Bell, n_rest: int) -> float:
+        """The end of ``bell`` read from its falling flank, as offline (s; NaN if none).
+
+        The rule of ``placement="onset"`` of :func:`kinelab.find_extrema`, mirrored and on
+        the causal speed: from the peak to the first rest sample ``n_rest``, the times
+        where the flank falls through 50 % and 20 % of the peak speed give the duration of
+        a minimum-jerk descent, extrapolated to zero speed, minus :attr:`delay`. Offline
+        the levels are fractions of the fall to the local speed floor, which is found after
+        the crossing; here the floor is taken as zero (on synthetic reaches, a floor at the
+        crossing's speed put ends 4-8 % of the descent early). Known at the rest crossing;
+        the end the bell's shape is learnt from (:meth:`_learn`).
+        """
+        t, v = self._window(j, bell.max_n, n_rest, "ts")
+        if t.size < 3 or not np.isfinite(v).all() or not v[0] > 0:
+            return math.nan
+        below = np.minimum.accumulate(v)  # the flank made monotonic (noise on the way down)
+        found = []
+        for level in ONSET_LEVELS:
+            target = level * float(v[0])
+            i = int(np.argmax(below <= target))  # below[0] > target >= below[i]
+            hi, lo = below[i - 1], below[i]
+            frac = (hi - target) / (hi - lo) if hi > lo else 1.0
+            found.append(float(t[i - 1]) + frac * self._dt)
+        (t1, t2), (tau1, tau2) = found, _TAU
+        duration = (t1 - t2) / (tau2 - tau1)
+        return t1 + tau1 * duration - self.delay
+
     def _fit_inputs(
         self, j: int, bell: _Bell, n_now: int
     ) -> tuple[np.ndarray, np.ndarray, tuple[float, float], tuple[float, float]] | None:
@@ -1328,19 +1426,26 @@ class OnlineSegmenter:
         bell.peaked = True
         (p,) = self._window(j, n_now, n_now, "p")
         p_now = p[0]
+        r_time, r_dist = self._ratios(j)
         if fit is not None:
             t0, dur, amp, _ = fit
-            end = t0 + dur
             tw, pw = self._window(j, bell.start_n - int(round(_LEAD * self.rate)), n_now, "tp")
             k = int(np.argmin(np.abs(tw - t0)))
             p0 = pw[k]
+            bell.fit_t0, bell.fit_amp, bell.p0 = float(t0), float(amp), p0.copy()
+            bell.fit_end = t0 + dur  # the symmetric end: where an end at rest is placed
+            # the rising half (t0 .. t0 + D/2, A/2), extended by the learnt shape
+            duration = 0.5 * dur * (1.0 + r_time)
+            distance = 0.5 * amp * r_dist
+            end = t0 + duration
             chord = p_now - p0
             norm = float(np.linalg.norm(chord))
-            where = p0 + amp * chord / norm if norm > 0 else p_now
+            where = p0 + distance * chord / norm if norm > 0 else p_now
         else:  # pragma: no cover - too few samples for a fit
-            end, dur, amp, where = now, math.nan, math.nan, p_now
-        bell.fit_end = end
+            end, dur, duration, distance, where = now, math.nan, math.nan, math.nan, p_now
+            bell.fit_end = end
         bell.fit_duration = dur
+        bell.predicted_end = end
         ev = {
             "type": "peak",
             "joint": self.joints[j],
@@ -1349,8 +1454,10 @@ class OnlineSegmenter:
             "peak_speed": float(bell.max_s),
             "predicted_end": float(max(end, t_peak)),
             "predicted_position": [float(v) for v in where],
-            "predicted_distance": float(amp),
-            "predicted_duration": float(dur),
+            "predicted_distance": float(distance),
+            "predicted_duration": float(duration),
+            "deceleration_ratio": float(r_time),
+            "distance_ratio": float(r_dist),
         }
         if bell.started:
             events.append(ev)
@@ -1366,9 +1473,13 @@ class OnlineSegmenter:
         now: float,
         kind: str,
         events: list[dict[str, Any]],
+        observed: float | None = None,
     ) -> None:
         time = max(float(time), bell.start_time)
         self._last_end[j] = time
+        if kind != "edge":  # an edge is not the movement's end: nothing learnt
+            seen = time if observed is None or not np.isfinite(observed) else observed
+            self._learn(j, bell, max(seen, bell.start_time), now)
         ev = {
             "type": "end",
             "joint": self.joints[j],
@@ -1381,6 +1492,78 @@ class OnlineSegmenter:
             self._pending.append(ev)
         else:
             events.append(ev)
+
+    def _ratios(self, j: int) -> tuple[float, float]:
+        """The shape joint ``j``'s next prediction uses (see the class Notes).
+
+        (deceleration / acceleration time, end / peak distance): the minimum-jerk (1, 2)
+        shrunk toward the bells learnt.
+        """
+        if self.prediction != "adaptive" or not self._shape_n[j]:
+            return _MJ_TIME, _MJ_DISTANCE
+        seen = self._shape[j, : min(int(self._shape_n[j]), self.shape_memory)]
+        half = seen[:, 2] / seen[:, 2].mean()  # each bell's weight: its time, relative
+        ones = np.ones(len(seen))
+        return (
+            _shrunk_median(seen[:, 0], half, _MJ_TIME, self.shape_prior),
+            _shrunk_median(seen[:, 1], ones, _MJ_DISTANCE, self.shape_prior),
+        )
+
+    def _learn(self, j: int, bell: _Bell, time: float, now: float) -> None:
+        """Learn joint ``j``'s shape from a completed bell (ended at ``time``, s).
+
+        The bell's fitted onset ``t0``, duration ``D`` and distance ``A`` (the rising half:
+        ``t0 .. t0 + D / 2`` and ``A / 2``) against its end: the ratio of the time from the
+        peak to the end to ``D / 2``, and of the straight distance from the onset position
+        to the position at the end (the last frame at or before it) to ``A / 2``.
+        """
+        if bell.p0 is None or not (bell.fit_duration > 0 and bell.fit_amp > 0):
+            return
+        half = 0.5 * bell.fit_duration
+        t_peak = bell.fit_t0 + half
+        r_time = (time - t_peak) / half
+        last = int(self._n[j]) - 1  # the ring may hold samples past ``now`` (the block)
+        tw, pw = self._window(j, last - self._H + 1, last, "tp")
+        k = int(np.searchsorted(tw, min(time, now) + 1e-9)) - 1
+        if k < 0:
+            return
+        r_dist = float(np.linalg.norm(pw[k] - bell.p0)) / (0.5 * bell.fit_amp)
+        if not (np.isfinite(r_time) and np.isfinite(r_dist)):
+            return
+        r_time = min(max(r_time, _TIME_RATIOS[0]), _TIME_RATIOS[1])
+        r_dist = min(max(r_dist, _DISTANCE_RATIOS[0]), _DISTANCE_RATIOS[1])
+        self._shape[j, self._shape_n[j] % self.shape_memory] = (r_time, r_dist, half)
+        self._shape_n[j] += 1
+
+    @property
+    def shape(self) -> dict[str, dict[str, float]]:
+        """The bell shape each joint's next prediction uses (see the class Notes).
+
+        Returns
+        -------
+        dict
+            ``{joint: {"deceleration_ratio": ..., "distance_ratio": ..., "bells": ...}}``:
+            time from the peak to the end over time from the onset to the peak, distance
+            from the onset to the end over distance to the peak, and the (forgetting)
+            number of completed bells learnt from (at most ``shape_memory``).
+
+        Examples
+        --------
+        >>> from kinelab.synthetic.reaches import Reach, reach_positions
+        >>> ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0)
+        >>> seg, _ = stream_dataset(ds, chunk=25)
+        >>> {k: round(v, 2) for k, v in seg.shape["RHand"].items()}
+        {'deceleration_ratio': 1.0, 'distance_ratio': 2.0, 'bells': 1.0}
+        """
+        out = {}
+        for j, name in enumerate(self.joints):
+            r_time, r_dist = self._ratios(j)
+            out[name] = {
+                "deceleration_ratio": r_time,
+                "distance_ratio": r_dist,
+                "bells": float(min(int(self._shape_n[j]), self.shape_memory)),
+            }
+        return out
 
     def _release(self, events: list[dict[str, Any]]) -> None:
         if not self._pending:
@@ -1414,8 +1597,8 @@ class OnlineSegmenter:
                 for b in range(a + 1, len(items)):
                     (ja, ba), (jb, bb) = items[a], items[b]
                     t_ov = max(ba.start_time, bb.start_time)
-                    ea = ba.fit_end if np.isfinite(ba.fit_end) else now
-                    eb = bb.fit_end if np.isfinite(bb.fit_end) else now
+                    ea = ba.predicted_end if np.isfinite(ba.predicted_end) else now
+                    eb = bb.predicted_end if np.isfinite(bb.predicted_end) else now
                     overlap = min(ea, eb) - t_ov
                     shorter = min(ea - ba.start_time, eb - bb.start_time)
                     if overlap <= 0 or overlap < self.min_overlap * shorter:
@@ -1472,6 +1655,27 @@ class OnlineSegmenter:
         k = min(max(k, 0), size - 1)
         c0 = self._hist_c[(first + k) % H, j]
         return float(self._cum[j] - (c0 if np.isfinite(c0) else 0.0))
+
+
+def _shrunk_median(values: np.ndarray, weights: np.ndarray, prior: float, k: float) -> float:
+    """Weighted median of ``values`` with ``prior`` as one more value of weight ``k``.
+
+    The median (not the mean) because a bell's ratio is skewed (a bell cut short by the
+    next one, a long creep to rest) and the prediction's errors count linearly; the
+    prior's weight shrinks the estimate toward it while few bells are known.
+
+    Examples
+    --------
+    >>> _shrunk_median(np.array([1.5, 1.6, 1.7]), np.ones(3), 1.0, 2.0)
+    1.5
+    >>> _shrunk_median(np.array([1.5]), np.ones(1), 1.0, 2.0)
+    1.0
+    """
+    v = np.append(values, prior)
+    w = np.append(weights, k)
+    order = np.argsort(v, kind="stable")
+    cum = np.cumsum(w[order])
+    return float(v[order][int(np.searchsorted(cum, 0.5 * cum[-1]))])
 
 
 def _first(mask: np.ndarray) -> int:

@@ -175,6 +175,18 @@ class Settings:
         The online segmenter measures Plug-in Gait's trial constants (pelvis width and
         depth, elbow axes) over the first this many seconds of valid frames, then keeps
         them, s (offline: over the whole trial).
+    online_prediction : str
+        How the online segmenter extrapolates a bell from its rising half at the peak:
+        ``"adaptive"`` (the bell's shape learnt from the bells the stream has completed,
+        see :class:`kinelab.OnlineSegmenter`) or ``"minimum-jerk"`` (symmetric: end at
+        twice the time and distance to the peak).
+    online_shape_prior : float
+        ``online_prediction="adaptive"``: weight of the minimum-jerk shape (ratios 1 and 2)
+        in the learnt shape, in bells (the weighted median of the bells learnt and of the
+        prior counted this many times: until more bells than this agree, the prior holds).
+    online_shape_memory : int
+        ``online_prediction="adaptive"``: the shape is learnt from this many last
+        completed bells of each joint, bells.
     replay_chunk : float
         ``kinelab stream --replay`` pushes this many seconds of frames at a time, s
         (event times do not depend on it; only ``emitted_at`` does).
@@ -254,6 +266,9 @@ class Settings:
     stream_timeout: float = 10.0
     publish_speed: float = 1.0
     online_calibration: float = 10.0
+    online_prediction: str = "adaptive"
+    online_shape_prior: float = 2.0
+    online_shape_memory: int = 20
     replay_chunk: float = 1.0
     viewer_predictions: bool = False
 

@@ -238,10 +238,21 @@ def test_real_labelled_reaches():
     if not runs:
         pytest.skip("vMCI_segmentation recordings absent")
     name, ds, labels = runs[0]
-    events = run_online(ds, chunk=4)
+    seg, events = stream_dataset(ds, chunk=4)
     s = score_labelled(ds, events, labels)
     assert s["n_scored"] >= 0.8 * s["n_segments"]
     assert s["start_f1_200ms"] >= 0.6, s
+    # the shape learnt over the run (7 hand bells): a longer deceleration and a longer way
+    # after the peak than the minimum-jerk bell's (measured 1.19 and 2.21 on subject1_run1);
+    # the predictions are no worse than the symmetric ones (measured 0.55 vs 0.56 s of
+    # mean end time error against the labels, 31 vs 31 % of the amplitude): on runs this
+    # short the prior holds for most peaks (README, "Live")
+    shape = seg.shape["RHand"]
+    assert shape["bells"] >= 5 and 1.05 <= shape["deceleration_ratio"] <= 2.0, shape
+    assert shape["distance_ratio"] >= 2.1, shape
+    symmetric = score_labelled(ds, run_online(ds, chunk=4, prediction="minimum-jerk"), labels)
+    assert np.mean(s["end_errors"]) <= 1.05 * np.mean(symmetric["end_errors"])
+    assert np.median(s["point_errors"]) <= 1.05 * np.median(symmetric["point_errors"])
     agreement = offline_agreement(ds, run_online(ds, chunk=4, placement="crossing"))
     # (measured 0.91 on this run: real speed wobbles near rest_speed, where the causal and
     # the zero-phase speed cross it at different frames; see benchmarks/bench_online.py)
@@ -281,3 +292,94 @@ def test_cli_replay_writes_json_lines(tmp_path):
         timeout=120,
     )
     assert bad.returncode == 2 and "input file" in bad.stderr
+
+
+def _asymmetric_reaches(ratio: float, n: int = 12, seed: int = 0):
+    """RHand reaches whose deceleration lasts ``ratio`` times their acceleration.
+
+    Each is the first half of a minimum-jerk movement (acceleration, time ``ta``, distance
+    ``d``) followed by the second half of a longer one (deceleration, ``ratio * ta``,
+    ``ratio * d``: the peak speeds match), so the true ratios are ``ratio`` (time) and
+    ``1 + ratio`` (distance). Returns (dataset in m, [(t0, peak time, end, start, end
+    position)]).
+    """
+    rng = np.random.default_rng(seed)
+    rate, noise = 100.0, 0.0005
+    plan, t = [], 0.6
+    for _ in range(n):
+        ta, d = float(rng.uniform(0.2, 0.45)), float(rng.uniform(0.05, 0.2))
+        u = rng.normal(size=3)
+        plan.append((t, ta, d, u / np.linalg.norm(u)))
+        t += ta * (1 + ratio) + float(rng.uniform(0.5, 0.9))
+    ds = reach_positions([], rate=rate, duration=t + 0.5, joints=["RHand", "Head"], noise=0.0)
+    time = ds["time"].values
+    x = ds["position"].values.copy()
+    pos, truth = np.array([0.0, 0.0, 1.0]), []
+    along = np.zeros_like(time)
+    for t0, ta, d, u in plan:
+        up = np.clip((time - t0) / (2 * ta), 0, 0.5)  # phase of the accelerating movement
+        s = 10 * up**3 - 15 * up**4 + 6 * up**5  # 0 .. 0.5
+        td = ratio * ta
+        down = np.clip((time - t0 - ta) / (2 * td) + 0.5, 0.5, 1.0)
+        s2 = 10 * down**3 - 15 * down**4 + 6 * down**5  # 0.5 .. 1
+        step = 2 * d * s + 2 * ratio * d * (s2 - 0.5)
+        x[:, 0, :] += step[:, None] * u[None, :]
+        along += step
+        end = pos + (d + ratio * d) * u
+        truth.append((t0, t0 + ta, t0 + ta + td, pos.copy(), end))
+        pos = end
+    x[:, 0, :] += np.array([0.0, 0.0, 1.0]) - x[0, 0, :]
+    x += np.random.default_rng(seed + 1).normal(0.0, noise, x.shape)
+    out = ds.copy()
+    out["position"] = (ds["position"].dims, x)
+    out["position"].attrs = ds["position"].attrs
+    return out, truth
+
+
+def _prediction_errors(events, truth):
+    """Per true reach: |predicted - true end| (s), |predicted - true end point| / amplitude."""
+    peaks = of(events, "peak", "RHand")
+    out = []
+    for t0, _, end, start, stop in truth:
+        inside = [p for p in peaks if t0 <= p["time"] <= end]
+        assert inside, (t0, end)
+        p = inside[0]
+        amp = np.linalg.norm(stop - start)
+        point = np.linalg.norm(np.asarray(p["predicted_position"]) - stop) / amp
+        out.append((abs(p["predicted_end"] - end), point))
+    return np.array(out)
+
+
+def test_the_shape_learnt_from_completed_bells_predicts_a_longer_deceleration():
+    ds, truth = _asymmetric_reaches(1.6)
+    seg, adaptive = stream_dataset(ds, chunk=1)
+    _, symmetric = stream_dataset(ds, chunk=1, prediction="minimum-jerk")
+    shape = seg.shape["RHand"]
+    assert shape["bells"] == len(truth)
+    # learnt from the bells: the true ratios are 1.6 and 2.6
+    assert shape["deceleration_ratio"] == pytest.approx(1.6, abs=0.15), shape
+    assert shape["distance_ratio"] == pytest.approx(2.6, abs=0.25), shape
+    a, s = _prediction_errors(adaptive, truth), _prediction_errors(symmetric, truth)
+    # the first bells: the minimum-jerk prior holds (shrinkage), both predict alike
+    np.testing.assert_allclose(a[:2], s[:2], atol=1e-9)
+    # once learnt (the last half): the end time error falls from ~0.6 x the deceleration
+    # overshoot to a few frames, the end point error to a few per cent
+    late = slice(len(truth) // 2, None)
+    assert a[late, 0].mean() < 0.4 * s[late, 0].mean(), (a[late, 0], s[late, 0])
+    assert a[late, 0].mean() <= 0.040 and np.median(a[late, 1]) <= 0.10, a[late]
+    assert np.median(s[late, 1]) > 0.2  # the symmetric prediction lands short
+    for e in of(adaptive, "peak"):
+        assert e["emitted_at"] >= e["time"] and e["predicted_end"] >= e["time"]
+    # a still joint learns nothing; the state stays bounded (the last shape_memory bells)
+    assert seg.shape["Head"] == {"deceleration_ratio": 1.0, "distance_ratio": 2.0, "bells": 0.0}
+    small, _ = stream_dataset(ds, chunk=1, shape_memory=3)
+    assert small._shape.shape == (2, 3, 3) and small.shape["RHand"]["bells"] == 3.0
+
+
+def test_the_shape_settings_are_checked_and_recorded():
+    seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50, shape_prior=4.0)
+    assert seg.params["prediction"] == "adaptive" and seg.params["shape_prior"] == 4.0
+    for bad in ({"prediction": "mean"}, {"shape_memory": 0}, {"shape_memory": 2.5},
+                {"shape_prior": 0.0}):  # fmt: skip
+        with pytest.raises(KinelabError):
+            OnlineSegmenter(["A"], rate=100.0, model="markers", **bad)
