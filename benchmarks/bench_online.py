@@ -25,7 +25,8 @@ hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the 
   (``placement="crossing"``, the offline rule; +-100 ms);
 - the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same
   (and the predictions of ``prediction="minimum-jerk"``, the symmetric bell, in brackets;
-  the agreement also for the default onset placement against offline onset placement),
+  the agreement also for the default onset placement, and for ``placement="flank"``,
+  against offline onset placement, with the paper's thresholds),
   with the labelled top-level segments as truth (starts of movements: not of ``idle``
   segments, nor the segment that starts at the recording's first frame), and the
   predictions also against the offline bell they were made for;
@@ -204,10 +205,17 @@ def real(folder: Path) -> dict[str, Any] | None:
             onset = offline_agreement(
                 ds, events, extrema=_OFFLINE_ONSET, rest_speed=0.05, min_distance=0.02
             )
+            flank_events = run_online(ds, chunk=1, placement="flank")
+            flank = offline_agreement(
+                ds, flank_events, extrema=_OFFLINE_ONSET, rest_speed=0.05, min_distance=0.02
+            )
+            flank_labels = score_labelled(ds, flank_events, labels)
         acc = per_subject.setdefault(name.split("_")[0], {k: [] for k in _REAL_KEYS})
         acc["sym_end_errors"] += sym["end_errors"]
         acc["sym_point_errors"] += sym["point_errors"]
         acc["agree_onset"].append(onset["f1"])
+        acc["agree_flank"].append(flank["f1"])
+        acc["flank_f1_83ms"].append(flank_labels["start_f1_83ms"])
         for k in (
             "latencies",
             "end_errors",
@@ -233,6 +241,9 @@ def real(folder: Path) -> dict[str, Any] | None:
             "agreement_f1_mean": float(np.mean(acc["agree"])),
             "agreement_f1_min": float(np.min(acc["agree"])),
             "agreement_onset_f1_mean": float(np.mean(acc["agree_onset"])),
+            "agreement_flank_f1_mean": float(np.mean(acc["agree_flank"])),
+            "agreement_flank_f1_min": float(np.min(acc["agree_flank"])),
+            "flank_start_f1_83ms": float(np.mean(acc["flank_f1_83ms"])),
             "minimum_jerk_end_time_mae": float(np.mean(acc["sym_end_errors"])),
             "minimum_jerk_end_point_error_median": float(np.median(acc["sym_point_errors"])),
         }
@@ -249,6 +260,8 @@ _REAL_KEYS = (
     "start_f1_200ms",
     "agree",
     "agree_onset",
+    "agree_flank",
+    "flank_f1_83ms",
     "sym_end_errors",
     "sym_point_errors",
 )
@@ -424,6 +437,8 @@ def main(argv: list[str] | None = None) -> int:
                         f" ({100 * v['minimum_jerk_end_point_error_median']:.0f})",
                         f"{v['agreement_f1_mean']:.3f} ({v['agreement_f1_min']:.3f})",
                         f"{v['agreement_onset_f1_mean']:.3f}",
+                        f"{v['agreement_flank_f1_mean']:.3f} ({v['agreement_flank_f1_min']:.3f})"
+                        f" / {v['flank_start_f1_83ms']:.2f}",
                     ]
                 )
             print(
@@ -437,6 +452,7 @@ def main(argv: list[str] | None = None) -> int:
                         "end pt % label/bell (symmetric)",
                         "agree F1 crossing mean (min)",
                         "agree F1 onset",
+                        "flank: agree F1 mean (min) / start F1 83",
                     ],
                 )
             )

@@ -63,6 +63,7 @@ _TIME_RATIOS, _DISTANCE_RATIOS = (0.25, 4.0), (1.0, 8.0)
 #: The minimum-jerk shape: the peak at half the time and half the distance.
 _MJ_TIME, _MJ_DISTANCE = 1.0, 2.0
 _PREDICTIONS = ("adaptive", "minimum-jerk")
+_PLACEMENTS = ("onset", "crossing", "flank")
 #: An end at rest is placed at most this long after the compensated rest crossing, s.
 _END_REACH = 0.25
 #: Phases (t / D) at which a minimum-jerk speed profile reaches the onset levels.
@@ -486,6 +487,7 @@ class _Bell:
     cum0: float  # cumulative distance at the start, m
     phase: int = _RISE
     started: bool = False  # start event emitted
+    confirmed: bool = False  # travelled min_distance, start held for the peak ("flank")
     start_time: float = math.nan  # the start event's time (compensated), s
     max_s: float = 0.0
     max_n: int = 0
@@ -530,11 +532,12 @@ class OnlineSegmenter:
         Online pruning: the paper's rule applied causally among open bells, or none.
     min_overlap : float, optional
         The ``"paper"`` rule's overlap guard (fraction); default: the offline default.
-    placement : {"onset", "crossing"}, default "onset"
+    placement : {"onset", "crossing", "flank"}, default "onset"
         Where a bell's start and end (at rest) are placed: at the movement's onset and end
-        (from the minimum-jerk fit, see Notes), or where the speed crosses ``rest_speed``
-        (compensated by :attr:`delay`) — the offline rule of :func:`kinelab.find_extrema`
-        up to kinelab 0.1.
+        (from the minimum-jerk fit, see Notes), where the speed crosses ``rest_speed``
+        (compensated by :attr:`delay`; the offline ``placement="crossing"``), or by the
+        offline ``placement="onset"`` rule read off the causal speed's flanks (see Notes:
+        a start at rest is then emitted at the peak, an end at the speed floor).
     history : float, default 4.0
         Length of the ring buffers, s: the longest rising flank the fit sees.
     t0 : float, default 0.0
@@ -611,6 +614,20 @@ class OnlineSegmenter:
     4, with the next peak not yet seen); otherwise the two bells merge. The ``end`` at
     rest is placed at the fitted end ``t0 + D`` of the bell, bounded to the 0.25 s after
     the compensated rest crossing, and emitted once a frame at or past it arrives.
+
+    **Flank placement** (``placement="flank"``): the rule of the offline default
+    ``placement="onset"`` (:func:`kinelab.find_extrema`), applied to the causal speed as
+    soon as the samples it reads exist. A start at rest is read off the rising flank
+    from its speed floor to the peak (the times where it rises through 20 % and 50 % of
+    its rise, extrapolated back along a minimum-jerk rise), so it is emitted with the
+    peak event (:meth:`_rising_onset`), on synthetic reaches ~0.45 s after it happened
+    instead of ~0.2 s; an end at rest is read off the falling flank from the peak to the
+    speed floor after the rest crossing (:meth:`_falling_end`), emitted at the floor.
+    It agrees with offline onset placement (same thresholds) far better than the fitted
+    onsets (see ``benchmarks/bench_online.py``), but on synthetic reaches its starts are
+    ~10 ms late and ends ~10 ms early (the causal speed's ripple stops the floor search
+    early), so its worst start F1 at ±83 ms is 0.92 where the fit's is 1.0: not the
+    default.
 
     **Prediction at the peak.** A minimum-jerk bell reaches its peak at half its duration
     and half its distance. The fit of the samples from before the onset to the peak event
@@ -726,8 +743,10 @@ class OnlineSegmenter:
             defaults["min_overlap"] if min_overlap is None else min_overlap, "min_overlap"
         )
 
-        if placement not in ("onset", "crossing"):
-            raise KinelabError(f"placement must be 'onset' or 'crossing', got {placement!r}")
+        if placement not in _PLACEMENTS:
+            raise KinelabError(
+                f"placement must be one of {', '.join(_PLACEMENTS)}, got {placement!r}"
+            )
         self.placement = placement
         self.calibration = positive(calibration, "calibration", "s")
         if prediction not in _PREDICTIONS:
@@ -779,6 +798,9 @@ class OnlineSegmenter:
         self._hist_c = np.full((H, J), np.nan)
         self._hist_p = np.full((H, J, 3), np.nan)
         self._bells: dict[int, _Bell] = {}
+        # placement="flank": bells at rest whose end waits for the speed floor after the
+        # rest crossing (joint -> (bell, crossing time s, last speed m/s))
+        self._tails: dict[int, tuple[_Bell, float, float]] = {}
         self._table: _Profiles | None = None
         self._pending: list[dict[str, Any]] = []  # end events waiting for their time
         self._last_end = np.full(J, -np.inf)
@@ -968,7 +990,7 @@ class OnlineSegmenter:
             The remaining events (pending ends, ``kind="edge"`` ends).
         """
         events: list[dict[str, Any]] = []
-        for j in list(self._bells):
+        for j in sorted(set(self._bells) | set(self._tails)):
             self._end_run(j, events)
         for ev in self._pending:
             ev["time"] = min(ev["time"], self._now)
@@ -1013,11 +1035,15 @@ class OnlineSegmenter:
 
     def _end_run(self, j: int, events: list[dict[str, Any]]) -> None:
         """A run of joint ``j`` ends (long gap or end of stream): close its bell at an edge."""
+        if j in self._tails:  # the floor is the run's last sample
+            self._finish_tail(j, int(self._n[j]) - 1, float(self._last_t[j]), events)
         bell = self._bells.pop(j, None)
         t_last = float(self._last_t[j])
-        if bell is not None and bell.started:
+        if bell is not None and (bell.started or bell.confirmed):
             if not bell.peaked and bell.max_n > bell.start_n:
                 self._peak(j, bell, events, int(self._n[j]) - 1, t_last)
+            if not bell.started:  # no peak to read the flank to
+                self._start(j, bell, int(self._n[j]) - 1, t_last, events)
             self._emit_end(j, bell, t_last, t_last, "edge", events)
         self._run[j] = 0
         self._last_s[j] = np.nan
@@ -1070,9 +1096,10 @@ class OnlineSegmenter:
 
         moving = (s >= self.rest_speed).any(axis=0)
         todo = set(np.flatnonzero(moving).tolist())
-        if self._bells:
+        if self._bells or self._tails:
             pos_of = {j: k for k, j in enumerate(cols.tolist())}
             todo.update(pos_of[j] for j in self._bells if j in pos_of)
+            todo.update(pos_of[j] for j in self._tails if j in pos_of)
         for k in sorted(todo):
             j = int(cols[k])
             if n == 1 and self._scan1(j, float(s[0, k]), float(cum[0, k])):
@@ -1098,6 +1125,35 @@ class OnlineSegmenter:
         self._zi[:, :, cols] = zi
         return y
 
+    def _tail(
+        self, j: int, n0: int, i: int, t: np.ndarray, s: np.ndarray, events: list[dict[str, Any]]
+    ) -> int:
+        """Follow an end at rest to its speed floor (placement="flank"); the next index.
+
+        The floor is the last sample before the speed stops falling (or is unknown) after
+        the rest crossing, as :func:`kinelab.extrema.place_at_floor` finds it offline; the
+        end is then read off the falling flank above it (:meth:`_falling_end`) and emitted.
+        """
+        bell, crossing, last = self._tails[j]
+        prev = np.concatenate(([last], s[i:-1])) if s.size > i else np.empty(0)
+        stop = _first(~(s[i:] < prev))  # stops falling (or NaN)
+        if stop < 0:
+            self._tails[j] = (bell, crossing, float(s[-1]))
+            return s.size
+        k = i + stop - 1  # the floor's index in the block (-1: the block before)
+        self._finish_tail(j, n0 + k, float(t[i + stop]), events)
+        return i + stop
+
+    def _finish_tail(self, j: int, n_floor: int, now: float, events: list[dict[str, Any]]) -> None:
+        """Emit the end of joint ``j``'s bell at rest, its speed floor at sample ``n_floor``."""
+        bell, crossing, _ = self._tails.pop(j)
+        (t_floor, v_floor) = (w[0] for w in self._window(j, n_floor, n_floor, "ts"))
+        floor_time = float(t_floor) - self.delay
+        base = float(v_floor) if np.isfinite(v_floor) else 0.0
+        flank = self._falling_end(j, bell, n_floor, base=base)
+        end = min(max(flank, crossing), floor_time) if np.isfinite(flank) else crossing
+        self._emit_end(j, bell, end, now, "rest", events)
+
     def _scan1(self, j: int, v: float, c: float) -> bool:
         """One sample of joint ``j`` when nothing changes state; False to take the full path."""
         bell = self._bells.get(j)
@@ -1105,7 +1161,7 @@ class OnlineSegmenter:
             return bell is not None
         if v < self.rest_speed:
             return False
-        if not bell.started and c - bell.cum0 >= self.min_distance:
+        if not (bell.started or bell.confirmed) and c - bell.cum0 >= self.min_distance:
             return False
         if bell.phase == _RISE:
             if v < bell.max_s - self._h(bell.max_s):
@@ -1155,6 +1211,10 @@ class OnlineSegmenter:
             guard += 1
             if guard > 8 * n + 16:  # pragma: no cover - the loop advances at every turn
                 raise RuntimeError("online state machine did not advance")
+            if j in self._tails:  # an end at rest waiting for the speed floor
+                i = self._tail(j, n0, i, t, s, events)
+                if i >= n:
+                    return
             bell = self._bells.get(j)
             if bell is None:
                 k = _first(is_move[i:])
@@ -1175,7 +1235,7 @@ class OnlineSegmenter:
 
             seg = s[i:]
             down = _first(is_rest[i:])
-            conf = -1 if bell.started else _first(c[i:] - bell.cum0 >= md)
+            conf = -1 if bell.started or bell.confirmed else _first(c[i:] - bell.cum0 >= md)
             if bell.phase == _RISE:
                 runmax = np.maximum.accumulate(np.concatenate(([bell.max_s], seg)))[:-1]
                 drop = _first(seg < runmax - np.maximum(_DROP_ABS, _DROP_REL * runmax))
@@ -1201,7 +1261,7 @@ class OnlineSegmenter:
             now = float(t[e])
             if tag == "down":
                 self._bells.pop(j)
-                if bell.started:
+                if bell.started or bell.confirmed:
                     if not bell.peaked:
                         self._peak(j, bell, events, n0 + e, now)
                     crossing = now - self.delay
@@ -1212,10 +1272,16 @@ class OnlineSegmenter:
                     # the placed end (which the symmetric fit places)
                     flank = self._falling_end(j, bell, n0 + e)
                     seen = min(max(flank, crossing), crossing + _END_REACH)
-                    self._emit_end(j, bell, end, now, "rest", events, observed=seen)
+                    if self.placement == "flank":  # the end waits for the speed floor
+                        self._tails[j] = (bell, crossing, float(s[e - 1]) if e else math.inf)
+                    else:
+                        self._emit_end(j, bell, end, now, "rest", events, observed=seen)
                 i = e
             elif tag == "conf":
-                self._start(j, bell, n0 + e, now, events)
+                if self.placement == "flank" and bell.start_kind == "rest" and not bell.peaked:
+                    bell.confirmed = True  # the start is read off the flank at the peak
+                else:
+                    self._start(j, bell, n0 + e, now, events)
                 i = e + 1
             elif tag == "drop":
                 if now < bell.retry_t:  # the last fit put the peak later: not yet
@@ -1307,7 +1373,7 @@ class OnlineSegmenter:
         rings = {"t": self._hist_t, "s": self._hist_s, "c": self._hist_c, "p": self._hist_p}
         return tuple(rings[w][index, j] for w in which)
 
-    def _falling_end(self, j: int, bell: _Bell, n_rest: int) -> float:
+    def _falling_end(self, j: int, bell: _Bell, n_rest: int, base: float = 0.0) -> float:
         """The end of ``bell`` read from its falling flank, as offline (s; NaN if none).
 
         The rule of ``placement="onset"`` of :func:`kinelab.find_extrema`, mirrored and on
@@ -1320,12 +1386,12 @@ class OnlineSegmenter:
         the end the bell's shape is learnt from (:meth:`_learn`).
         """
         t, v = self._window(j, bell.max_n, n_rest, "ts")
-        if t.size < 3 or not np.isfinite(v).all() or not v[0] > 0:
+        if t.size < 3 or not np.isfinite(v).all() or not v[0] > base:
             return math.nan
         below = np.minimum.accumulate(v)  # the flank made monotonic (noise on the way down)
         found = []
         for level in ONSET_LEVELS:
-            target = level * float(v[0])
+            target = base + level * (float(v[0]) - base)
             i = int(np.argmax(below <= target))  # below[0] > target >= below[i]
             hi, lo = below[i - 1], below[i]
             frac = (hi - target) / (hi - lo) if hi > lo else 1.0
@@ -1333,6 +1399,44 @@ class OnlineSegmenter:
         (t1, t2), (tau1, tau2) = found, _TAU
         duration = (t1 - t2) / (tau2 - tau1)
         return t1 + tau1 * duration - self.delay
+
+    def _rising_onset(self, j: int, bell: _Bell) -> float:
+        """The onset of ``bell`` read from its rising flank, as offline (s).
+
+        The rule of ``placement="onset"`` of :func:`kinelab.find_extrema` on the causal
+        speed, once the peak is known: the floor is the lowest sample going back from the
+        last rest sample while the speed keeps falling (not before the joint's last end);
+        the times where the flank from the floor to the peak rises through 20 % and 50 %
+        of its rise give the duration of a minimum-jerk rise, extrapolated back to zero
+        speed (never before the floor), minus :attr:`delay`.
+        """
+        crossing = bell.start_t - self.delay
+        lead = int(round(_LEAD * self.rate))
+        t, v = self._window(j, bell.start_n - lead, bell.max_n, "ts")
+        k = t.size - 1 - (bell.max_n - bell.start_n)  # the last rest sample in the window
+        if k < 0 or t.size - k < 3:
+            return crossing
+        ok = np.isfinite(v) & (t > self._last_end[j] + self.delay)
+        stop = _first(~ok[k::-1])
+        low = 0 if stop < 0 else k - stop + 1  # the earliest usable sample
+        back = v[low : k + 1][::-1]  # from the crossing back
+        rising = np.flatnonzero(np.diff(back) >= 0)  # going back, the speed stops falling
+        floor = k - (int(rising[0]) if rising.size else k - low)
+        flank = np.maximum.accumulate(v[floor:])
+        base = float(flank[0])
+        rise = float(flank[-1]) - base
+        if not rise > 0 or not np.isfinite(rise):
+            return crossing
+        found = []
+        for level in ONSET_LEVELS:
+            target = base + level * rise
+            i = max(int(np.argmax(flank >= target)), 1)
+            lo, hi = flank[i - 1], flank[i]
+            frac = (target - lo) / (hi - lo) if hi > lo else 1.0
+            found.append(float(t[floor + i - 1]) + min(max(frac, 0.0), 1.0) * self._dt)
+        (t1, t2), (tau1, tau2) = found, _TAU
+        onset = t1 - tau1 * (t2 - t1) / (tau2 - tau1)
+        return max(onset, float(t[floor])) - self.delay
 
     def _fit_inputs(
         self, j: int, bell: _Bell, n_now: int
@@ -1384,6 +1488,8 @@ class OnlineSegmenter:
             time = at
         elif bell.start_kind == "edge":
             time = bell.start_t
+        elif self.placement == "flank":
+            time = self._rising_onset(j, bell)
         else:
             crossing = bell.start_t - self.delay
             time = crossing
@@ -1463,6 +1569,8 @@ class OnlineSegmenter:
             events.append(ev)
         else:
             bell.peak_event = ev
+            if bell.confirmed:  # placement="flank": the flank is known now
+                self._start(j, bell, n_now, now, events)
         return True
 
     def _emit_end(

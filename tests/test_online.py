@@ -61,18 +61,41 @@ def test_done_when_numbers_on_synthetic_reaches(synthetic):
         assert not of(events, "start", "Head"), "a still joint never starts"
 
 
+#: Offline settings of placement="flank": the offline onset rule, the paper's thresholds,
+#: Osaki's merging and no pause rule, as online.
+FLANK_OFFLINE = {
+    "rest_speed": 0.05,
+    "min_distance": 0.02,
+    "extrema": {"placement": "onset", "merge": "osaki", "min_pause": 0.0},
+}
+
+
 def test_agrees_with_offline_segment_with_the_same_placement(synthetic):
     for ds, _, _ in synthetic:
         events = run_online(ds, chunk=3, placement="crossing")
         agreement = offline_agreement(ds, events, tolerance=0.1)
         assert agreement["f1"] >= 0.95, agreement
+        # the offline onset rule read off the causal flanks (measured 1.0)
+        events = run_online(ds, chunk=3, placement="flank")
+        agreement = offline_agreement(ds, events, tolerance=0.1, **FLANK_OFFLINE)
+        assert agreement["f1"] >= 0.95, agreement
+        assert agreement["n_online"] == agreement["n_offline"]
+        for e in events:
+            assert e["emitted_at"] >= e["time"] - 1e-12, e
+        # a start at rest waits for the peak, whose flank it is read from
+        starts, peaks = of(events, "start", "RHand"), of(events, "peak", "RHand")
+        assert len(starts) == len(peaks) == 12
+        for a, b in zip(starts, peaks, strict=True):
+            assert a["emitted_at"] == b["emitted_at"] and a["time"] < b["time"]
 
 
-def test_event_times_do_not_depend_on_the_chunk_size():
+@pytest.mark.parametrize("placement", ["onset", "flank"])
+def test_event_times_do_not_depend_on_the_chunk_size(placement):
     ds, _ = separate_reaches(5, n=4)
-    ref = [e for e in run_online(ds, chunk=1) if e["type"] != "attention"]
+    ref = [e for e in run_online(ds, chunk=1, placement=placement) if e["type"] != "attention"]
     for chunk in (2, 7, 64, 10_000):
-        got = [e for e in run_online(ds, chunk=chunk) if e["type"] != "attention"]
+        got = run_online(ds, chunk=chunk, placement=placement)
+        got = [e for e in got if e["type"] != "attention"]
         assert [(e["type"], e["joint"]) for e in got] == [(e["type"], e["joint"]) for e in ref]
         np.testing.assert_allclose([e["time"] for e in got], [e["time"] for e in ref], atol=1e-6)
         for a, b in zip(got, ref, strict=True):
@@ -253,6 +276,11 @@ def test_real_labelled_reaches():
     symmetric = score_labelled(ds, run_online(ds, chunk=4, prediction="minimum-jerk"), labels)
     assert np.mean(s["end_errors"]) <= 1.05 * np.mean(symmetric["end_errors"])
     assert np.median(s["point_errors"]) <= 1.05 * np.median(symmetric["point_errors"])
+    # the offline onset rule read off the causal flanks agrees with offline onset placement
+    # much better than the fitted onset does (measured 0.80 vs 0.57 on this run)
+    flank = offline_agreement(ds, run_online(ds, chunk=4, placement="flank"), **FLANK_OFFLINE)
+    fitted = offline_agreement(ds, events, **FLANK_OFFLINE)
+    assert flank["f1"] >= 0.75 and flank["f1"] >= fitted["f1"] + 0.15, (flank, fitted)
     agreement = offline_agreement(ds, run_online(ds, chunk=4, placement="crossing"))
     # (measured 0.91 on this run: real speed wobbles near rest_speed, where the causal and
     # the zero-phase speed cross it at different frames; see benchmarks/bench_online.py)

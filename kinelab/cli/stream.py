@@ -114,8 +114,9 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--placement",
         default=DEFAULTS.placement,
-        choices=("onset", "crossing"),
-        help="boundaries at the fitted onset/end (default) or at the rest-speed crossing",
+        choices=("onset", "crossing", "flank"),
+        help="boundaries at the fitted onset/end (default), at the rest-speed crossing, or "
+        "by the offline onset rule on the flanks (starts emitted at the peak)",
     )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
