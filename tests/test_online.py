@@ -404,6 +404,24 @@ def test_the_shape_learnt_from_completed_bells_predicts_a_longer_deceleration():
     assert small._shape.shape == (2, 3, 3) and small.shape["RHand"]["bells"] == 3.0
 
 
+def test_a_learnt_prediction_uses_only_the_frames_seen_when_it_is_emitted():
+    """No look-ahead: a stream cut where a peak is emitted frame by frame gives the same
+    prediction as the whole recording pushed in one block (whose buffers hold the future)."""
+    ds, _ = _asymmetric_reaches(1.6)
+    _, framewise = stream_dataset(ds, chunk=1)
+    _, block = stream_dataset(ds, chunk=10**6)
+    t, x = ds["time"].values, ds["position"].values
+    peaks, whole = of(framewise, "peak", "RHand"), of(block, "peak", "RHand")
+    assert len(peaks) == len(whole) and whole[-1]["deceleration_ratio"] > 1.3  # learnt
+    for p, w in list(zip(peaks, whole, strict=True))[2::3]:
+        seen = int(np.searchsorted(t, p["emitted_at"] + 1e-9))  # frames up to the emission
+        cut = OnlineSegmenter.for_dataset(ds).push(x[:seen])
+        (q,) = [e for e in of(cut, "peak", "RHand") if abs(e["time"] - p["time"]) < 1e-9]
+        for key in ("predicted_end", "predicted_position", "deceleration_ratio", "distance_ratio"):
+            np.testing.assert_allclose(q[key], w[key], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(q[key], p[key], rtol=0, atol=1e-9)
+
+
 def test_the_shape_settings_are_checked_and_recorded():
     seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50, shape_prior=4.0)
     assert seg.params["prediction"] == "adaptive" and seg.params["shape_prior"] == 4.0
