@@ -16,7 +16,8 @@ the ``chain`` rule, inferred skeleton / Plug-in Gait's (issue 11: "its chain rul
 head nods as the rule-based skeleton does").
 
 ``--shared`` measures the inferred body on the real recordings in ``../shared/data``
-(``--data`` to point elsewhere) instead, against the rule-based centres ``auto`` computes:
+(``--data`` to point elsewhere) instead, props left out as ``model="inferred"`` leaves
+them, against the rule-based centres ``auto`` computes:
 the number of inferred joints, how many are flagged poorly determined, the largest distance
 between the centres fitted on the two halves of the trial, and for each rule-based joint the
 median distance to the nearest inferred joint or end point (mm): the share of them within
@@ -198,16 +199,18 @@ def shared_row(data: Path, relative: str, name: str | None) -> list[str]:
     from kinelab.errors import KinelabError
 
     functional = importlib.import_module("kinelab.joint_centres.functional")
+    props = importlib.import_module("kinelab.joint_centres.props")
     ds = kinelab.load(data / relative, **({"name": name} if name else {}))
     label = relative + (f":{name}" if name else "")
     rule_based = kinelab.joint_centres(ds, model="auto")
     rule = str(rule_based.attrs["joint_model"])
+    body_markers, _ = props.drop_props(ds)  # as model="inferred" leaves them out
     try:
-        body = functional.infer_body(ds)
+        body = functional.infer_body(body_markers)
     except KinelabError as exc:
         reason = "markers slide" if "slide" in str(exc) else "no body"
         return [label, rule, reason, "", "", "", "", ""]
-    inferred = functional.inferred_joint_centres(ds, body)
+    inferred = functional.inferred_joint_centres(body_markers, body)
     to_mm = 1000.0 if ds.attrs["units"] == "m" else 1.0
     poor = sum(not j["determined"] for j in body.joints)
     splits = [j["split"] for j in body.joints if not np.isnan(j["split"])]

@@ -196,7 +196,8 @@ def joint_centres(
         least 3 joints, else ``"markers"`` with a :class:`kinelab.KinelabWarning`.
         ``"plug-in-gait"``, ``"markers"``, ``"inferred"`` (segments, joint centres and
         skeleton inferred from the motion: :mod:`kinelab.joint_centres.functional`;
-        experimental, never chosen by ``"auto"``), the name of a shipped mapping
+        experimental, never chosen by ``"auto"``; props by label and static markers are
+        left out first and reported as with ``"auto"``), the name of a shipped mapping
         (:func:`joint_models`), a path to a JSON mapping, or a dict
         ``{"joint": ["marker", ...]}`` (or a dict with the JSON schema's keys).
     measurements : dict, optional
@@ -344,6 +345,10 @@ def joint_centres_unchecked(
         from kinelab.joint_centres.props import auto_without_props  # props never become joints
 
         return auto_without_props(ds, lambda d, m: _joint_centres_of(d, model=m))
+    if isinstance(model, str) and model == "inferred" and measurements is None:
+        from kinelab.joint_centres.props import inferred_without_props  # nor of a body
+
+        return inferred_without_props(ds, lambda d: _joint_centres_of(d, model=model))
     return _joint_centres_of(ds, model=model, measurements=measurements)
 
 

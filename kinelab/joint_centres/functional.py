@@ -67,6 +67,10 @@ The joints of the result are each tree's root centroid (``"root"`` for the body'
 centre per link (named after the frame segment's marker nearest to it, e.g. ``"RELB_jc"``)
 and, for each segment at the end of a chain, its marker farthest from the joint it hangs
 from (named as that marker: the hand's or the head's end point, where the movement is seen).
+``joint_centres(ds, model="inferred")`` first leaves out the props by label and the static
+markers (:func:`kinelab.joint_centres.props.drop_props`: motion alone would take a stick held
+in the hand for the hand's end point); :func:`infer_body` and :func:`inferred_joint_centres`
+take the markers they are given.
 
 Accuracy (``python benchmarks/inferred_body_accuracy.py``, 2026-12-22, 24 synthetic
 dancers in four sets of six, 60-200 Hz, 0.5-2 mm noise, 0-10 gaps per minute, head nods and
@@ -1187,8 +1191,9 @@ def describe_inferred(ds: xr.Dataset, /) -> str:
     Returns
     -------
     str
-        A heading, then one line per joint (:func:`describe_joint`); or one line saying
-        why no body can be inferred.
+        A heading, then one line per joint (:func:`describe_joint`) and the markers left
+        out (props by label or static, as ``--joints inferred`` leaves them out, and
+        segments no joint reaches); or one line saying why no body can be inferred.
 
     Examples
     --------
@@ -1198,6 +1203,9 @@ def describe_inferred(ds: xr.Dataset, /) -> str:
     inferred body (experimental, --joints inferred): 5 segments, 3 joints
       RBAK_jc: fitted, carried by RSHO; rotation 62 deg, ...
     """
+    from kinelab.joint_centres.props import drop_props  # as joint_centres leaves them out
+
+    ds, props = drop_props(ds)
     try:
         body = infer_body(ds)
     except KinelabError as error:
@@ -1207,6 +1215,9 @@ def describe_inferred(ds: xr.Dataset, /) -> str:
         f"{len(body.joints)} joints"
     ]
     lines += [f"  {describe_joint(j)}" for j in body.joints]
+    if props:
+        shown = ", ".join(f"{k} ({v})" for k, v in props.items())
+        lines.append(f"  left out (not the body): {shown}")
     if body.unattached:
         lines.append(f"  left out (no joint reaches them): {', '.join(body.unattached)}")
     return "\n".join(lines)

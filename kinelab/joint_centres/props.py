@@ -37,6 +37,7 @@ from kinelab.settings import DEFAULTS
 __all__ = [
     "NonBodyWarning",
     "find_props",
+    "drop_props",
     "exclude_markers",
     "matches_any",
     "STATIC_RANGE_MM",
@@ -245,7 +246,7 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
     ``attrs["excluded_markers"]`` (``["label=reason", ...]``). ``attrs["include"]`` of
     ``ds`` (patterns) keeps markers out of the detection.
     """
-    include = [str(p) for p in np.atleast_1d(ds.attrs.get("include", [])).tolist()]
+    include = _include(ds)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         joints = compute(ds, "auto")
@@ -254,12 +255,9 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
     if joints.attrs.get("joint_subjects") is not None or ds.attrs.get("kind") == "joints":
         pass  # several subjects: the markers of no body were reported already; joints in
     elif joints.attrs.get("joint_model") == "markers":
-        props = find_props(ds, candidates=labels, include=include)
-        if props and len(props) < len(labels):
-            ds = ds.isel(marker=[i for i, m in enumerate(labels) if m not in props])
+        ds, props = drop_props(ds)
+        if props:
             joints = compute(ds, "markers")
-        else:
-            props = {}
     else:
         used = set()
         for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
@@ -268,6 +266,70 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
         props = find_props(ds, candidates=unused, body=sorted(used & set(labels)), include=include)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    _report(ds, joints, props, stacklevel=5)
+    return joints
+
+
+def inferred_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
+    """``compute(ds)``, the inferred body's joint centres, with the props left out first.
+
+    The inferred body (:mod:`kinelab.joint_centres.functional`) groups markers by their
+    motion alone: a stick held in the hand joins the hand's segment (its tip becomes the
+    hand's end point) and a box carried joins the body. The markers :func:`find_props`
+    calls props by label or as static (``attrs["include"]`` keeps markers) are dropped
+    first, then named in one :class:`NonBodyWarning` and in ``attrs["excluded_markers"]``,
+    as by :func:`auto_without_props`.
+    """
+    ds, props = drop_props(ds)
+    joints = compute(ds)
+    _report(ds, joints, props, stacklevel=5)
+    return joints
+
+
+def _include(ds: xr.Dataset) -> list[str]:
+    """The ``--include`` patterns recorded in ``ds.attrs["include"]``."""
+    return [str(p) for p in np.atleast_1d(ds.attrs.get("include", [])).tolist()]
+
+
+def drop_props(ds: xr.Dataset, /) -> tuple[xr.Dataset, dict[str, str]]:
+    """``ds`` without the markers :func:`find_props` calls props by label or as static.
+
+    What ``model="inferred"`` (and ``"auto"`` where it falls back on the markers) leaves
+    out before anything else, motion alone not telling a prop from the body.
+    ``attrs["include"]`` (``--include`` patterns) keeps markers.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset.
+
+    Returns
+    -------
+    tuple of (xarray.Dataset, dict)
+        ``ds`` without the props, and the props (label → reason, as :func:`find_props`);
+        ``ds`` itself and no props when none is found or when every marker would go.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> t = np.linspace(0, 2, 200)[:, None]
+    >>> hand = np.c_[300 * np.sin(t), 0 * t, 1000 + 0 * t]
+    >>> ds = make_positions(np.stack([hand, hand + 50, hand - 50], axis=1),
+    ...                     ["RFIN", "RWRA", "Stick_tip"], 100.0)
+    >>> body, props = drop_props(ds)
+    >>> list(body["marker"].values), props
+    (['RFIN', 'RWRA'], {'Stick_tip': "label 'stick'"})
+    """
+    labels = [str(m) for m in ds["marker"].values]
+    props = find_props(ds, candidates=labels, include=_include(ds))
+    if not props or len(props) >= len(labels):
+        return ds, {}
+    return ds.isel(marker=[i for i, m in enumerate(labels) if m not in props]), props
+
+
+def _report(ds: xr.Dataset, joints: xr.Dataset, props: dict[str, str], *, stacklevel: int) -> None:
+    """Name the props left out in one :class:`NonBodyWarning` and in ``joints.attrs``."""
     if props:
         shown = ", ".join(f"{k} ({v})" for k, v in list(props.items())[:12])
         more = f" and {len(props) - 12} more" if len(props) > 12 else ""
@@ -280,7 +342,6 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
             + more
             + " (--include PATTERN keeps them)",
             NonBodyWarning,
-            stacklevel=4,
+            stacklevel=stacklevel,
         )
         joints.attrs["excluded_markers"] = [f"{k}={v}" for k, v in props.items()]
-    return joints

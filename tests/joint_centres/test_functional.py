@@ -4,6 +4,7 @@ from the motion alone, checked against the synthetic dancer's true joint centres
 from __future__ import annotations
 
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -335,3 +336,51 @@ def test_a_rigid_segment_gives_no_carried_centre_at_its_own_marker():
     x, shoulder = _arm_in_frame([0.0, 0.0, 0.0])
     x[:, 0] = shoulder + 0.5 * (x[:, 1] - shoulder)  # halfway along the arm
     assert _inner_carried_fit(x, 0.02) is None
+
+
+def test_a_stick_held_in_the_hand_is_left_out_of_the_inferred_body(dancer, inferred):
+    from kinelab.joint_centres.props import NonBodyWarning
+
+    _, plain = inferred
+    ds = dancer.positions
+    fin, elb = (ds.position.sel(marker=m).values for m in ("RFIN", "RELB"))
+    stick = np.stack([fin + 0.5 * (fin - elb), fin + 1.5 * (fin - elb)], axis=1)
+    held = make_positions(
+        np.concatenate([ds.position.values, stick], axis=1),
+        [*map(str, ds.marker.values), "Stick1", "Stick2"],
+        float(ds.attrs["rate"]),
+        units=str(ds.attrs["units"]),
+        source="dance_with_stick.c3d",
+    )
+    # by motion alone the stick is rigid with the forearm and its tip the hand's end point
+    alone = infer_body(held)
+    assert {"Stick1", "Stick2"} <= _segment_of(alone, "RFIN")
+    assert "Stick2" in {name for name, _, _ in alone.ends}
+    with pytest.warns(NonBodyWarning, match=r"Stick1 \(label 'stick'\), Stick2"):
+        joints = kinelab.joint_centres(held, model="inferred")
+    assert list(joints.attrs["excluded_markers"]) == [
+        "Stick1=label 'stick'",
+        "Stick2=label 'stick'",
+    ]
+    # left out first, so the body is the dancer's own
+    assert list(joints.marker.values) == list(plain.marker.values)
+    np.testing.assert_array_equal(joints.position.values, plain.position.values)
+
+
+def test_a_carried_box_is_not_part_of_the_inferred_body(capsys):
+    # ezc3d's Vicon.c3d: a box (labels boite:...) handled by the subject; by motion alone
+    # one joint was "carried by LARMl" between the forearm and the box
+    from kinelab.cli import main
+    from tests.conftest import shared_file
+
+    path = shared_file("ezc3d-testFiles/Vicon.c3d")
+    ds = kinelab.load(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        joints = kinelab.joint_centres(ds, model="inferred")
+    assert any("8 marker(s) are not the body" in str(w.message) for w in caught)
+    assert not [m for m in joints.marker.values if "boite" in str(m)]
+    assert all("boite" not in str(e) for e in joints.attrs["joint_markers"])
+    assert len(joints.attrs["excluded_markers"]) == 8
+    assert main(["info", str(path)]) == 0  # a rule fits: info shows no inferred body
+    assert "inferred body" not in capsys.readouterr().out
