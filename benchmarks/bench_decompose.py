@@ -16,10 +16,12 @@ near / far: the mean confidence of the submovements whose onset lies within +-83
 onset, and of the others (the false detections; their number in brackets). Segments: the
 onsets of the movement segments of ``kinelab.decompose.submovement_segments`` (what
 ``segment(..., level="submovement")`` prunes: the fitted onset of each segment's first
-submovement) at +-83 ms; in brackets with ``hidden=True`` (every hidden onset its own
-segment). The evidence rule has no tuned constant; it was chosen on the vMCI runs (part 3).
-The settings were chosen on the TUNING seeds 0-19 (in-sample); the REPORT seeds 100-139 were
-not looked at while choosing (out-of-sample). ``--quick``: seeds 0-4 and 100-109.
+submovement) at +-83 ms, with the default ``hidden="auto"`` / ``False`` (hidden onsets
+merged) / ``True`` (every hidden onset its own segment); "single R²": the lowest and the
+median over recordings of the hand's median one-submovement R² that ``"auto"`` compares with
+``fit_min_single_r2`` (0.95). The settings were chosen on the TUNING seeds 0-19
+(in-sample); the REPORT seeds 100-139 were not looked at while choosing (out-of-sample).
+``--quick``: seeds 0-4 and 100-109.
 
 Part 2 -- speed: one joint at 100 Hz, 30 bouts (about 70 s), 0.5 mm noise. ``decompose``
 and the bells pass (``speed`` + ``find_extrema`` + ``find_bells`` on the same positions)
@@ -31,14 +33,16 @@ Part 3 -- the hand-labelled vMCI pick-and-place runs (subjects 1 and 2, 15 runs,
 segments (``kinelab.decompose.submovement_boundaries`` of a table from
 ``submovement_segments``: every segment start and end) against the labels (union level) at
 +-100 and +-200 ms, beside the kept hand bells of ``kinelab.segment(ds)`` (the bell level),
-per subject and pooled; "hidden onsets": the same kept submovements with every hidden onset
-its own segment (``hidden=True``, not re-pruned). Goal: not worse than the bell level by
-more than 0.01 F1. Nothing in ``decompose`` was tuned on these runs' scores, except the
-choice of requiring the effective-N criterion for additions as well (an option the
-synthetic seeds could not tell apart): it was the better one on each subject alone, so
-choosing it on one subject and reporting the other gives the same numbers. The evidence rule
-of the segments (a speed minimum or a rest, else merged; ``hidden=False``) has no constant:
-the one choice, merging hidden onsets, is the better one on each subject alone.
+per subject and pooled (the default ``hidden="auto"``); "merged" and "hidden onsets": the
+same kept submovements re-grouped with ``hidden=False`` / ``True`` (not re-pruned); the
+hand's median one-submovement R² per run is printed (``"auto"`` trusts hidden onsets at >=
+0.95). Goal: not worse than the bell level by more than 0.01 F1. Nothing in ``decompose``
+was tuned on these runs' scores, except the choice of requiring the effective-N criterion
+for additions as well (an option the synthetic seeds could not tell apart): it was the
+better one on each subject alone, so choosing it on one subject and reporting the other
+gives the same numbers. The segments' threshold ``fit_min_single_r2`` = 0.95 was chosen on
+the tuning seeds 0-19 and subject 1 (between subject 1's highest run, 0.935, and the seeds'
+lowest recording, 0.971); subject 2 and the report seeds score it.
 
 The published SSSUMO figures (Rudakov, Shock, Lappi & Cowley 2025, arXiv 2507.08028; onset
 F1 within +-5 samples at 60 Hz on *their* generator of overlapped minimum-jerk
@@ -82,7 +86,8 @@ def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
     from kinelab.synthetic.reaches import score_boundaries
 
     evs = []
-    units: dict[bool, list[dict[str, float]]] = {False: [], True: []}
+    units: dict[bool | str, list[dict[str, float]]] = {"auto": [], False: [], True: []}
+    single: list[float] = []
     for seed in seeds:
         kw = {} if noise is None else {"noise": noise}
         rec = overlapping_reaches(seed=seed, **kw)
@@ -90,16 +95,21 @@ def accuracy(seeds: range, noise: float | None) -> dict[str, Any]:
         evs.append(evaluate_decomposition(rec, subs))
         v = speed(rec.positions)
         bells = find_bells(find_extrema(v), v)
-        for hidden in (False, True):
+        for hidden in units:
             seg = submovement_segments(subs, bells, v, hidden=hidden)
             onsets = seg.groupby("unit")["start"].min().to_numpy()
             units[hidden].append(score_boundaries(onsets, rec.truth["start"], 0.083))
+        r2 = seg.attrs["segments_single_r2"].get("RHand")
+        single.append(float("nan") if r2 is None else r2)
     out: dict[str, Any] = {
         key: pooled_scores(e[key] for e in evs)
         for key in ("onset", "onset_samples", "bells_onset", "bells_onset_samples")
     }
-    out["segment_onset"] = pooled_scores(units[False])
+    out["segment_onset"] = pooled_scores(units["auto"])
+    out["segment_onset_merged"] = pooled_scores(units[False])
     out["segment_onset_hidden"] = pooled_scores(units[True])
+    out["single_r2_min"] = float(np.nanmin(single))
+    out["single_r2_median"] = float(np.nanmedian(single))
     out["r2"] = 1.0 - sum(e["sse"] for e in evs) / sum(e["sst"] for e in evs)
     near = [c for e in evs for c in e["confidence_near"]]
     far = [c for e in evs for c in e["confidence_far"]]
@@ -127,7 +137,9 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                     f"{r['onset']['f1']:.3f}",
                     f"{r['onset_samples']['f1']:.3f}",
                     f"{r['r2']:.4f}",
-                    f"{r['segment_onset']['f1']:.3f} / {r['segment_onset_hidden']['f1']:.3f}",
+                    f"{r['segment_onset']['f1']:.3f} / {r['segment_onset_merged']['f1']:.3f}"
+                    f" / {r['segment_onset_hidden']['f1']:.3f}",
+                    f"{r['single_r2_min']:.3f} / {r['single_r2_median']:.3f}",
                     f"{r['bells_onset']['f1']:.3f}",
                     f"{r['bells_onset_samples']['f1']:.3f}",
                     f"{r['confidence_near']:.2f} / {r['confidence_far']:.2f} ({r['n_far']})",
@@ -144,7 +156,8 @@ def part1(tuning: range, report: range) -> dict[str, Any]:
                 "F1 ±83ms",
                 "F1 ±5 smp",
                 "R²",
-                "segments ±83ms (hidden)",
+                "segments ±83ms auto / False / True",
+                "single R² min / median",
                 "bells F1 ±83ms",
                 "bells ±5 smp",
                 "confidence near / far (n far)",
@@ -232,7 +245,8 @@ def part3(data: Path) -> dict[str, Any] | None:
     if not folder.is_dir():
         print(f"\n(vMCI recordings not found in {folder}: part 3 skipped)")
         return None
-    levels = ("bells", "submovements", "hidden onsets")
+    levels = ("bells", "submovements", "merged", "hidden onsets")
+    single: dict[str, float | None] = {}
     # per[subject][level][tolerance]: the runs' scores
     per: dict[int, dict[str, dict[float, list[dict[str, float]]]]] = {
         subject: {m: {t: [] for t in REAL_TOLS} for m in levels} for subject in VMCI
@@ -249,11 +263,18 @@ def part3(data: Path) -> dict[str, Any] | None:
             )
             kept = result.submovements[result.submovements["kept"].to_numpy(dtype=bool)]
             found = submovement_boundaries(kept, joints=["RHand"])
-            # the same fits with every hidden onset its own segment (kept as pruned above)
-            hidden = submovement_segments(
-                kept, find_bells(result.extrema, result.speed), result.speed, hidden=True
-            )
-            found_hidden = submovement_boundaries(hidden, joints=["RHand"])
+            single[f"subject{subject}_run{r}"] = result.submovements.attrs[
+                "segments_single_r2"
+            ].get("RHand")
+            # the same fits re-grouped, hidden onsets merged / each its own segment (kept as
+            # pruned above)
+            b = find_bells(result.extrema, result.speed)
+            regrouped = {
+                h: submovement_boundaries(
+                    submovement_segments(kept, b, result.speed, hidden=h), joints=["RHand"]
+                )
+                for h in (False, True)
+            }
             kw = {
                 "first_frame": int(ds.attrs["first_frame"]),
                 "rate": float(ds.attrs["rate"]),
@@ -263,7 +284,8 @@ def part3(data: Path) -> dict[str, Any] | None:
             for name, times in (
                 ("bells", bells),
                 ("submovements", found),
-                ("hidden onsets", found_hidden),
+                ("merged", regrouped[False]),
+                ("hidden onsets", regrouped[True]),
             ):
                 ev = evaluate_labelled(times, labels, **kw)["union"]
                 for t in REAL_TOLS:
@@ -284,9 +306,15 @@ def part3(data: Path) -> dict[str, Any] | None:
     ]
     print(table(rows, ["runs", "level", "F1 ±100 ms (found)", "F1 ±200 ms (found)"]))
     print("goal: submovements not worse than bells by more than 0.01 F1")
-    return {
+    print(
+        "right hand's median one-submovement R² per run ('auto' trusts hidden onsets at >= 0.95): "
+        + ", ".join(f"{k} {v:.3f}" if v is not None else f"{k} -" for k, v in single.items())
+    )
+    out: dict[str, Any] = {
         g: {m: {str(t): v for t, v in d.items()} for m, d in by.items()} for g, by in pooled.items()
     }
+    out["single_r2"] = single
+    return out
 
 
 def main() -> None:

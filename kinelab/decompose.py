@@ -319,22 +319,28 @@ def submovement_segments(
     speed: xr.DataArray,
     /,
     *,
-    hidden: bool = DEFAULTS.fit_hidden_onsets,
+    hidden: bool | str = DEFAULTS.fit_hidden_onsets,
+    min_single_r2: float = DEFAULTS.fit_min_single_r2,
 ) -> pd.DataFrame:
     """Movement segments of submovements: each one's own, or merged where the speed shows none.
 
     Parameters
     ----------
     submovements : pandas.DataFrame
-        A table from :func:`decompose` (``joint``, ``start``, ``peak``, ``end``, s).
+        A table from :func:`decompose` (``joint``, ``start``, ``peak``, ``end`` in s; with
+        ``hidden="auto"`` also ``group`` and ``r2``).
     bells : pandas.DataFrame
         Bells of the same speed (:func:`kinelab.find_bells`; ``joint``, ``start``, ``end``
         in s and ``start_index``, ``end_index``): where the measured speed rests and dips.
     speed : xarray.DataArray
         The joints' speed (m/s, dims ``("time", "marker")``) the bells were found on.
-    hidden : bool, default False
-        Give a submovement without evidence in the speed a segment of its own, starting at
-        its fitted onset (see Notes); False merges it into the previous one's.
+    hidden : bool or "auto", default "auto"
+        Whether a submovement the speed shows no evidence for gets a segment of its own,
+        from its fitted onset (True), or joins the previous one's (False); ``"auto"``:
+        True for the joints whose movements fit the minimum-jerk model (see Notes).
+    min_single_r2 : float, default 0.95
+        With ``hidden="auto"``: the median R² of a joint's one-submovement fits at or above
+        which its hidden onsets are trusted (dimensionless, 0-1).
 
     Returns
     -------
@@ -344,17 +350,21 @@ def submovement_segments(
         merged into one segment share it), ``evidence`` (``"rest"``, ``"dip"``,
         ``"hidden"``, ``"merged"`` or ``"model"``, see Notes), ``segment_start`` and
         ``segment_end`` (s, the unit's). ``.attrs``: those of ``submovements`` plus
-        ``segments_hidden``.
+        ``segments_hidden`` (the setting), ``segments_min_single_r2``,
+        ``segments_hidden_by_joint`` ({joint: bool}, the decision) and
+        ``segments_single_r2`` ({joint: median R², None without one-submovement fits or
+        without the ``group`` and ``r2`` columns}).
 
     Raises
     ------
     kinelab.KinelabError
-        If a table lacks a column or ``speed`` has no time coordinate.
+        If a table lacks a column, ``speed`` has no time coordinate or a setting is out of
+        range.
 
     Notes
     -----
     **Evidence rule.** A fitted submovement is a hypothesis of the minimum-jerk model. It
-    starts a movement segment of its own only where the measured speed itself shows a new
+    starts a movement segment of its own where the measured speed itself shows a new
     movement. Per joint, in order of peak time, each submovement whose peak lies in a run of
     touching ``bells`` (no rest between them) is:
 
@@ -363,26 +373,38 @@ def submovement_segments(
     - ``"dip"``: a bell boundary — a local minimum of the speed that survived the bells'
       merging — lies between its peak and the previous submovement's: the segments meet at
       that minimum (the lowest, if several);
-    - ``"hidden"`` (only with ``hidden=True``): no such minimum; the segments meet at its
-      fitted onset;
-    - ``"merged"`` (``hidden=False``): no such minimum; it joins the previous one's segment.
+    - ``"hidden"``: no such minimum, and hidden onsets are trusted on this joint: the
+      segments meet at its fitted onset;
+    - ``"merged"``: no such minimum, hidden onsets not trusted: it joins the previous
+      one's segment.
 
     A run's last segment ends where the run ends. A submovement whose peak lies in no bell
     is ``"model"``: its segment is its own fitted support ``[start, end]``. The fit is not
     changed: ``start`` is still the fitted onset.
 
-    Why a speed minimum and not the fit: on the hand-labelled vMCI reaches (15 runs),
-    61 of 67 fitted onsets without a speed minimum before them were not labelled (±100 ms),
-    and no feature of the fit or of the measured velocity told them from the hidden onsets of
-    :func:`kinelab.overlapping_reaches`, where 97 of 101 are true (seeds 0-19, with and
-    without noise; direction change between the submovements, turn of the measured
-    velocity, a Novak et al. 2002 shoulder of the speed, the confidence, R², the overlap,
-    the amplitude ratio, the path ratio: the distributions overlap).
-    A real reach with a slow start and a long deceleration, curved in 3-D, is fitted as
-    two or three overlapping submovements that look like the generator's. A segment boundary
-    is also put at the minimum rather than at the later submovement's fitted onset, because
-    the labels mark the minimum and a minimum-jerk onset of a real reach is not where it
-    begins; the onsets stay in ``start``.
+    **When a hidden onset is trusted** (``hidden="auto"``). An onset the speed does not
+    show is inferred from the minimum-jerk shape alone, so it is believed only on a joint
+    whose movements have that shape: the median R² of the joint's one-submovement fits (bell
+    groups :func:`decompose` fitted with one submovement, its ``r2``) must reach
+    ``min_single_r2``; a joint without such a fit gets no hidden onsets. On the
+    hand-labelled vMCI reaches (15 runs) 61 of 67 fitted onsets without a speed minimum
+    before them are not labelled (±100 ms), and no feature of the pair itself told them
+    from the hidden onsets of :func:`kinelab.overlapping_reaches`, 97 of 101 of which are
+    true (seeds 0-19, with and without noise: the direction change between the
+    submovements, the turn of the measured velocity, a Novak et al. 2002 shoulder of the
+    speed, the confidence, R², the overlap, the amplitude ratio, the path ratio — their
+    distributions overlap). The joint's single movements do tell them apart: a real reach
+    has a slow start and a long deceleration, and one minimum-jerk profile explains it to
+    a median R² of 0.83-0.94 per run (subject 1, right hand, every run), a movement of the
+    generator to 0.97-1.00 (seeds 0-19, with and without noise). 0.95 was chosen in that
+    gap; held out, subject 2's runs give 0.87-0.90 (all merged, as chosen), and 78 of the
+    80 recordings of seeds 100-139 reach 0.95 (0.91 and 0.92 on the other two). The R²
+    falls with marker noise: at 2 mm, twice the generator's largest, half its recordings
+    fall below 0.95 and their hidden onsets are merged.
+
+    A segment boundary at a speed minimum is put at the minimum rather than at the later
+    submovement's fitted onset: the labels mark the minimum, and a minimum-jerk onset of
+    a real reach is not where it begins. The onsets stay in ``start``.
 
     Examples
     --------
@@ -399,13 +421,22 @@ def submovement_segments(
     >>> subs = submovement_segments(decompose(ds), bells, v)
     >>> subs["start"].round(2).tolist()  # the fitted onsets are kept
     [1.0, 1.2, 2.5]
-    >>> subs[["unit", "evidence"]].values.tolist()  # no speed minimum before the second
-    [[0, 'rest'], [0, 'merged'], [1, 'rest']]
+    >>> round(subs.attrs["segments_single_r2"]["RHand"], 3)  # the lone reach: minimum-jerk
+    1.0
+    >>> subs[["unit", "evidence"]].values.tolist()  # the hidden onset is trusted
+    [[0, 'rest'], [1, 'hidden'], [2, 'rest']]
     >>> subs[["segment_start", "segment_end"]].round(2).values.tolist()
-    [[0.99, 1.71], [0.99, 1.71], [2.5, 3.1]]
-    >>> submovement_segments(decompose(ds), bells, v, hidden=True)["evidence"].tolist()
-    ['rest', 'hidden', 'rest']
+    [[0.99, 1.2], [1.2, 1.71], [2.5, 3.1]]
+    >>> merged = submovement_segments(decompose(ds), bells, v, hidden=False)
+    >>> merged[["unit", "evidence"]].values.tolist()
+    [[0, 'rest'], [0, 'merged'], [1, 'rest']]
     """
+    if not (isinstance(hidden, bool) or hidden == "auto"):
+        raise KinelabError(f'hidden must be True, False or "auto", got {hidden!r}')
+    if not (_finite(min_single_r2) and 0.0 <= float(min_single_r2) <= 1.0):
+        raise KinelabError(f"min_single_r2 must be a number in [0, 1], got {min_single_r2!r}")
+    if hidden == "auto":
+        _check_submovements(submovements, ("group", "r2"))
     _check_submovements(submovements, ("joint", "start", "peak", "end"))
     if not isinstance(bells, pd.DataFrame):
         raise KinelabError("bells must be a pandas.DataFrame from kinelab.find_bells")
@@ -425,7 +456,14 @@ def submovement_segments(
     bell_joint = bells["joint"].astype(str).to_numpy()
     markers = [str(m) for m in speed["marker"].values] if "marker" in speed.dims else []
     next_unit = 0
+    has_r2 = {"group", "r2"} <= set(submovements.columns)
+    single = _single_r2(submovements) if has_r2 else {}
+    trusted: dict[str, bool] = {}
     for joint in sorted(set(joint_of)):
+        r2 = single.get(joint)
+        trusted[joint] = (
+            bool(hidden) if hidden != "auto" else r2 is not None and r2 >= float(min_single_r2)
+        )
         rows = np.flatnonzero(joint_of == joint)
         rows = rows[np.argsort(submovements["peak"].to_numpy(float)[rows], kind="stable")]
         b = bells[bell_joint == joint].sort_values("start", kind="stable")
@@ -463,7 +501,7 @@ def submovement_segments(
                 dips = inner[lo[k] : hi[k]]
                 evidence[r] = "dip"
                 boundary = float(dips[np.argmin(np.interp(dips, t, spd))])
-            elif hidden:
+            elif trusted[joint]:
                 evidence[r], boundary = "hidden", max(float(fitted[k, 0]), seg[rows[k - 1], 0])
             else:
                 evidence[r] = "merged"
@@ -480,8 +518,23 @@ def submovement_segments(
     out["evidence"] = evidence
     out["segment_start"] = seg[:, 0]
     out["segment_end"] = seg[:, 1]
-    out.attrs = dict(submovements.attrs, segments_hidden=bool(hidden))
+    out.attrs = dict(
+        submovements.attrs,
+        segments_hidden=hidden,
+        segments_min_single_r2=float(min_single_r2),
+        segments_hidden_by_joint=trusted,
+        segments_single_r2={j: single.get(j) for j in sorted(set(joint_of))},
+    )
     return out
+
+
+def _single_r2(submovements: pd.DataFrame) -> dict[str, float]:
+    """Per joint, the median R² of the bell groups fitted with one submovement (rounded)."""
+    s = submovements
+    size = s.groupby(["joint", "group"])["start"].transform("size").to_numpy()
+    one = s[size == 1]
+    med = one.groupby(one["joint"].astype(str))["r2"].median()
+    return {str(j): round(float(x), 6) for j, x in med.items() if np.isfinite(x)}
 
 
 @dataclass(frozen=True)

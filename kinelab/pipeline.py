@@ -284,9 +284,10 @@ def segment(
         What is pruned: the paper's bells, or the minimum-jerk submovements of
         :func:`kinelab.decompose` (same ``cutoff``, ``max_gap``, ``rest_speed`` and
         ``min_distance``), grouped into movement segments by
-        :func:`kinelab.decompose.submovement_segments`: a submovement starts a segment only
-        where the speed shows a new movement (a rest or a speed minimum before it), else it is
-        merged into the previous one; each segment is pruned as one bell and its verdict
+        :func:`kinelab.decompose.submovement_segments`: a submovement starts a segment
+        where the speed shows a new movement (a rest or a speed minimum before it), or at
+        its fitted onset on a joint whose one-submovement fits reach R² 0.95; otherwise it
+        is merged into the previous one. Each segment is pruned as one bell and its verdict
         holds for its submovements. With ``"submovement"`` the result's ``submovements``
         holds the decomposition (fitted onsets in ``start``, the segments in ``unit``,
         ``evidence``, ``segment_start``, ``segment_end``), ``bells`` one row per segment,
@@ -628,7 +629,14 @@ class _Request:
         if subs is not None:  # the default (bells) record is unchanged
             params["level"] = self.level
             params["decompose"] = _jsonable(dict(subs.attrs))
-            params["segments"] = {"hidden": bool(subs.attrs["segments_hidden"])}
+            params["segments"] = _jsonable(
+                {
+                    "hidden": subs.attrs["segments_hidden"],
+                    "min_single_r2": subs.attrs["segments_min_single_r2"],
+                    "hidden_by_joint": subs.attrs["segments_hidden_by_joint"],
+                    "single_r2_by_joint": subs.attrs["segments_single_r2"],
+                }
+            )
             verdict = pruned.set_index("unit")  # a segment's verdict holds for its members
             subs = subs.assign(
                 kept=verdict["kept"].reindex(subs["unit"]).to_numpy(dtype=bool),

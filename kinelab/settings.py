@@ -96,11 +96,15 @@ class Settings:
         :func:`kinelab.decompose`: refits per chunk for the confidence.
     fit_tau : float
         :func:`kinelab.decompose`: onset spread at which the confidence is exp(-1/2), s.
-    fit_hidden_onsets : bool
+    fit_hidden_onsets : bool or str
         :func:`kinelab.decompose.submovement_segments` (``segment(level="submovement")``):
         whether a submovement whose onset the measured speed does not show (no rest, no
         speed minimum between its peak and the previous one's) starts a segment of its own
-        at its fitted onset; False merges it into the previous submovement's segment.
+        at its fitted onset (True) or joins the previous one's (False); ``"auto"``: True on
+        the joints whose one-submovement fits reach ``fit_min_single_r2``.
+    fit_min_single_r2 : float
+        :func:`kinelab.decompose.submovement_segments`: median R² of a joint's
+        one-submovement fits at or above which its hidden onsets are trusted.
     joints_per_chunk : int
         Joints per task of the dask-backed steps 1-2.
     workers : int
@@ -236,7 +240,8 @@ class Settings:
     fit_max_total_ratio: float = 1.5
     fit_refits: int = 3
     fit_tau: float = 0.04
-    fit_hidden_onsets: bool = False
+    fit_hidden_onsets: bool | str = "auto"
+    fit_min_single_r2: float = 0.95
     joints_per_chunk: int = 4
     workers: int = 2
     prop_static_range: float = 5.0

@@ -94,6 +94,7 @@ def test_segments_meet_at_the_speed_minimum_between_two_reaches() -> None:
 
 @pytest.mark.parametrize("overlap", [0.6, 0.8])
 def test_a_hidden_onset_is_merged_unless_asked_for(overlap: float) -> None:
+    # the pair alone: no one-submovement fit on the joint vouches for the model ("auto")
     d1, d2 = 0.6, 0.5
     t2 = 1.0 + d1 - overlap * min(d1, d2)
     ds = _reaches(Reach(1.0, d1, (0.2, 0.0, 0.0)), Reach(t2, d2, (0.0, 0.15, 0.05)))
@@ -126,7 +127,17 @@ def test_segments_input_unchanged_and_bad_input() -> None:
     before = subs.copy()
     out = submovement_segments(subs, bells, v)
     pd.testing.assert_frame_equal(subs, before)
-    assert list(out["evidence"]) == ["rest"] and out.attrs["segments_hidden"] is False
+    assert list(out["evidence"]) == ["rest"] and out.attrs["segments_hidden"] == "auto"
+    joint = str(subs["joint"].iloc[0])
+    assert out.attrs["segments_hidden_by_joint"] == {joint: True}  # a minimum-jerk reach
+    assert out.attrs["segments_single_r2"][joint] > 0.99
+    with pytest.raises(kinelab.KinelabError, match="hidden must be"):
+        submovement_segments(subs, bells, v, hidden="yes")
+    with pytest.raises(kinelab.KinelabError, match="min_single_r2"):
+        submovement_segments(subs, bells, v, min_single_r2=1.5)
+    with pytest.raises(kinelab.KinelabError, match="lacks column"):
+        submovement_segments(subs.drop(columns="r2"), bells, v)
+    assert len(submovement_segments(subs.drop(columns="r2"), bells, v, hidden=False)) == 1
     with pytest.raises(kinelab.KinelabError, match="bells table lacks"):
         submovement_segments(subs, bells.drop(columns="start_index"), v)
     with pytest.raises(kinelab.KinelabError, match="speed must be"):
@@ -137,25 +148,55 @@ def test_segments_input_unchanged_and_bad_input() -> None:
     assert far["segment_start"].iloc[0] == pytest.approx(subs["start"].iloc[0])
 
 
+def test_a_hidden_onset_is_trusted_where_single_movements_fit() -> None:
+    # the 80 % pair of the test above, then a lone reach 1.5 s later
+    ds = _reaches(
+        Reach(1.0, 0.6, (0.2, 0.0, 0.0)),
+        Reach(1.2, 0.5, (0.0, 0.15, 0.05)),
+        Reach(2.7, 0.6, (0.1, 0.1, 0.0)),
+    )
+    subs, bells = _segments(ds)
+    joint = str(subs["joint"].iloc[0])
+    assert subs.attrs["segments_single_r2"][joint] > 0.999  # the lone reach: one profile
+    assert list(subs["evidence"]) == ["rest", "hidden", "rest"]
+    np.testing.assert_allclose(subs["segment_start"], [1.0, 1.2, 2.7], atol=2.0 / RATE)
+    np.testing.assert_allclose(subs["segment_end"], [1.2, 1.7, 3.3], atol=3.0 / RATE)
+    # the same fits, the lone reach explained to R² 0.94 (a real reach's slow start and
+    # long deceleration): the model's hidden onset is not trusted
+    from kinelab.decompose import submovement_segments
+
+    lone = subs["group"] == subs["group"].iloc[-1]
+    v = kinelab.speed(ds)
+    skewed = submovement_segments(subs.assign(r2=np.where(lone, 0.94, subs["r2"])), bells, v)
+    assert list(skewed["evidence"]) == ["rest", "merged", "rest"]
+    assert skewed.attrs["segments_hidden_by_joint"] == {joint: False}
+    at = submovement_segments(subs.assign(r2=np.where(lone, 0.95, subs["r2"])), bells, v)
+    assert list(at["evidence"]) == ["rest", "hidden", "rest"]  # at the threshold: trusted
+
+
 def test_segment_onsets_on_the_generator() -> None:
     """On :func:`overlapping_reaches` (tuning seeds 0-4, 0.3-1 mm noise) the segments' onsets
-    — the fitted onset of each segment's first submovement — lose the hidden onsets only.
+    — the fitted onset of each segment's first submovement — are the fit's where single
+    movements fit the model ("auto"), and lose the hidden onsets when merged (False).
 
-    Measured 2026-12-22 on seeds 0-19: segment onsets F1 0.900 (decompose's onsets 0.981),
-    with ``hidden=True`` 0.980.
+    Measured 2026-12-22 on seeds 0-19 with noise: decompose's onsets F1 0.981, segments
+    "auto" 0.981, False 0.896, True 0.981.
     """
     from kinelab.synthetic.reaches import score_boundaries
 
-    scores = {False: [], True: []}
+    scores = {"auto": [], False: [], "fit": []}
     for seed in range(5):
         rec = overlapping_reaches(seed=seed)
-        for hidden in (False, True):
+        for hidden in ("auto", False):
             subs, _ = _segments(rec.positions, hidden=hidden)
             onsets = subs.groupby("unit")["start"].min().to_numpy()
             scores[hidden].append(score_boundaries(onsets, rec.truth["start"], 0.083))
+            assert subs.attrs["segments_single_r2"]["RHand"] >= 0.95
+        scores["fit"].append(score_boundaries(subs["start"], rec.truth["start"], 0.083))
     f1 = {k: pooled_scores(v)["f1"] for k, v in scores.items()}
-    assert f1[True] >= 0.95, f1
-    assert 0.8 <= f1[False] <= f1[True] - 0.03, f1  # the merged hidden onsets are missed
+    assert f1["auto"] == pytest.approx(f1["fit"], abs=0.005), f1
+    assert f1["auto"] >= 0.95, f1
+    assert 0.8 <= f1[False] <= f1["auto"] - 0.03, f1  # the merged hidden onsets are missed
 
 
 def test_reconstruct_matches_the_truth() -> None:
@@ -273,7 +314,10 @@ def test_segment_at_submovement_level_prunes_submovements() -> None:
     assert bells.submovements is None and "level" not in bells.params
     assert subs.params["level"] == "submovement"
     assert subs.params["decompose"]["penalty"] == 1.5
-    assert subs.params["segments"] == {"hidden": False}
+    segs = subs.params["segments"]
+    assert segs["hidden"] == "auto" and segs["min_single_r2"] == 0.95
+    # the elbow's one reach fits one profile; the hand has no one-submovement movement
+    assert segs["hidden_by_joint"] == {"RElbow": True, "RHand": False}
     # the hand's second reach starts at 80 % of the first: the speed shows no minimum, so
     # the two hand submovements are one segment, from the hand's measured onset to its end
     kept = subs.segments
@@ -327,7 +371,7 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
     hand = table[table.joint == "RHand"]
     assert hand["segment_start"].nunique() == 1 and hand["unit"].nunique() == 1
     params = json.loads((out / "params.json").read_text())
-    assert params["segments"] == {"hidden": False}
+    assert params["segments"]["hidden_by_joint"] == {"RElbow": True, "RHand": False}
     assert params["level"] == "submovement" and params["decompose"]["durations"] == [0.1, 2.0]
     plain = tmp_path / "plain"
     assert main(["segment", str(src), "--out", str(plain)]) == 0
@@ -344,7 +388,9 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
 # 0.539 / 0.758, bells 0.536 / 0.755, subject 2 both 0.774 / 0.849). Before the evidence
 # rule (every fitted onset, every end not overlapped): subject 1 0.416 / 0.647, subject 2
 # 0.532 / 0.633 (the fitted onsets alone, hidden=True in the segments, still 0.45 / 0.64
-# pooled). The rule has no tuned constant.
+# pooled). hidden="auto" (the default) trusts no hidden onset on these hands: their
+# one-submovement fits reach a median R² of 0.83-0.94 per run, below fit_min_single_r2 = 0.95
+# (chosen between subject 1 and seeds 0-19).
 VMCI_RUNS = [(1, r) for r in range(1, 10)] + [(2, r) for r in range(1, 7)]
 MAX_GAP_TO_BELLS = 0.01
 
@@ -355,7 +401,7 @@ def vmci_scores():
     from tests.conftest import shared_file
 
     per = {s: {k: {0.1: [], 0.2: []} for k in ("bells", "subs")} for s in (1, 2)}
-    ratios = []
+    ratios, single = [], []
     for subject, run in VMCI_RUNS:
         path = shared_file(f"vMCI_segmentation/subject{subject}_run{run}.tsv")
         with pytest.warns(kinelab.KinelabWarning):  # trimmed export; the box is not the body
@@ -367,6 +413,9 @@ def vmci_scores():
         )
         table = level.submovements
         subs = table[table["joint"] == "RHand"]
+        single.append(
+            (table.attrs["segments_single_r2"]["RHand"], table.attrs["segments_hidden_by_joint"])
+        )
         kw = {
             "first_frame": int(ds.attrs["first_frame"]),
             "rate": float(ds.attrs["rate"]),
@@ -395,18 +444,21 @@ def vmci_scores():
         s: {k: {tol: pooled_scores(v)["f1"] for tol, v in d.items()} for k, d in by.items()}
         for s, by in per.items()
     }
-    return f1, np.array(ratios)
+    return f1, np.array(ratios), single
 
 
 def test_real_reaches_have_no_cancelling_submovements(vmci_scores):
-    _, ratios = vmci_scores
+    _, ratios, _ = vmci_scores
     # bounded at 1.25 on the fitted (10 Hz) velocity; the pipeline's 6 Hz speed differs a bit
     assert ratios.max() <= 1.35, np.sort(ratios)[-5:]
     assert ratios.max() > 0.8  # not vacuous: the largest submovements do travel the path
 
 
 def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
-    f1, _ = vmci_scores
+    f1, _, single = vmci_scores
+    # "auto": no run's hand fits its single reaches as minimum-jerk (median R² 0.83-0.94),
+    # so no hidden onset is trusted on the hand
+    assert all(r2 < 0.95 and not by_joint["RHand"] for r2, by_joint in single), single
     for subject, scores in f1.items():
         for tol in (0.1, 0.2):
             gap = scores["bells"][tol] - scores["subs"][tol]
