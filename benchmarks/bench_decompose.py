@@ -245,7 +245,7 @@ def part3(data: Path) -> dict[str, Any] | None:
     if not folder.is_dir():
         print(f"\n(vMCI recordings not found in {folder}: part 3 skipped)")
         return None
-    levels = ("bells", "submovements", "merged", "hidden onsets")
+    levels = ("bells", "segments (auto)", "merged", "hidden onsets")
     single: dict[str, float | None] = {}
     # per[subject][level][tolerance]: the runs' scores
     per: dict[int, dict[str, dict[float, list[dict[str, float]]]]] = {
@@ -283,7 +283,7 @@ def part3(data: Path) -> dict[str, Any] | None:
             }
             for name, times in (
                 ("bells", bells),
-                ("submovements", found),
+                ("segments (auto)", found),
                 ("merged", regrouped[False]),
                 ("hidden onsets", regrouped[True]),
             ):
