@@ -286,7 +286,8 @@ def segment(
         ``min_distance``), grouped into movement segments by
         :func:`kinelab.decompose.submovement_segments`: a submovement starts a segment
         where the speed shows a new movement (a rest or a speed minimum before it), or at
-        its fitted onset on a joint whose one-submovement fits reach R² 0.95; otherwise it
+        its fitted onset on a joint whose one-submovement fits reach a median R² of
+        ``settings.fit_min_single_r2`` (``settings.fit_hidden_onsets="auto"``); otherwise it
         is merged into the previous one. Each segment is pruned as one bell and its verdict
         holds for its submovements. With ``"submovement"`` the result's ``submovements``
         holds the decomposition (fitted onsets in ``start``, the segments in ``unit``,
