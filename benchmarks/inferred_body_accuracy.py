@@ -22,7 +22,8 @@ the number of inferred joints, how many are flagged poorly determined, the large
 between the centres fitted on the two halves of the trial, and for each rule-based joint the
 median distance to the nearest inferred joint or end point (mm): the share of them within
 25 mm and the median and worst of those distances. A file no rule fits has no comparison;
-a file whose markers slide too far for rigid segments gives no body.
+a file whose markers slide too far for rigid segments gives no body (``--rigid-tolerance``,
+m, loosens the rigidity test).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks._common import ROOT, table  # noqa: E402
+from kinelab.settings import DEFAULTS  # noqa: E402
 
 CASES = [  # seed, duration (s), rate (Hz), noise (mm), gaps per minute
     (3, 60.0, 100.0, 0.5, 0.0),
@@ -193,7 +195,7 @@ def errors(seed: int, duration: float, rate: float, noise: float, gaps: float) -
     return out
 
 
-def shared_row(data: Path, relative: str, name: str | None) -> list[str]:
+def shared_row(data: Path, relative: str, name: str | None, rigid_tolerance: float) -> list[str]:
     """One ``--shared`` row: the inferred body of a real recording against ``auto``'s."""
     import kinelab
     from kinelab.errors import KinelabError
@@ -206,7 +208,7 @@ def shared_row(data: Path, relative: str, name: str | None) -> list[str]:
     rule = str(rule_based.attrs["joint_model"])
     body_markers, _ = props.drop_props(ds)  # as model="inferred" leaves them out
     try:
-        body = functional.infer_body(body_markers)
+        body = functional.infer_body(body_markers, rigid_tolerance=rigid_tolerance)
     except KinelabError as exc:
         reason = "markers slide" if "slide" in str(exc) else "no body"
         return [label, rule, reason, "", "", "", "", ""]
@@ -246,6 +248,12 @@ def main(argv: list[str] | None = None) -> int:
         default=ROOT.parent / "shared" / "data",
         help="the shared data folder (default ../shared/data)",
     )
+    parser.add_argument(
+        "--rigid-tolerance",
+        type=float,
+        default=DEFAULTS.body_rigid_tolerance,
+        help="with --shared: infer_body's rigid_tolerance, m (default: the setting's)",
+    )
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     if args.shared:
@@ -253,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{args.data} not found; pass --data to point at the shared data folder.")
             return 2
         found = [(r, n) for r, n in SHARED if (args.data / r).exists()]
-        print(table([shared_row(args.data, r, n) for r, n in found], SHARED_HEADER))
+        rows = [shared_row(args.data, r, n, args.rigid_tolerance) for r, n in found]
+        print(table(rows, SHARED_HEADER))
         print(
             "joints: inferred joint centres; poor: flagged poorly determined; halves: the "
             "largest distance between a joint's centres fitted on the two halves of the "
