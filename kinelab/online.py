@@ -599,8 +599,10 @@ class OnlineSegmenter:
     ``max_gap`` is bridged linearly once the joint is seen again (its frames are then fed,
     so events during a short gap wait for its end); a longer gap ends the joint's run (an
     open bell ends with ``kind="edge"`` at the last valid frame) and the filter restarts
-    on the next valid frame. The first ``ceil(0.5 · rate / cutoff)`` samples of a run
-    (the offline ``min_run``) are a warm-up with unknown speed.
+    on the next valid frame; nothing from before it is read again (fits, onsets, the
+    position at an onset), except the bell shape learnt (``prediction="adaptive"``). The
+    first ``ceil(0.5 · rate / cutoff)`` samples of a run (the offline ``min_run``) are a
+    warm-up with unknown speed.
 
     **Detection** (per joint; the rules of :func:`kinelab.find_extrema`, applied as the
     samples arrive). A bell opens when the speed rises to ``rest_speed``; its ``start``
@@ -789,6 +791,9 @@ class OnlineSegmenter:
         self._gap = np.zeros(J, dtype=np.int64)  # missing frames pending
         self._gap_t = np.zeros(J)  # time of the first pending missing frame
         self._run = np.zeros(J, dtype=np.int64)  # samples in the current run (0: none)
+        # the sample count at which the current run began: the buffers' samples before it
+        # (a run ended by a long gap) are never read again
+        self._run_n0 = np.zeros(J, dtype=np.int64)
         self._n = np.zeros(J, dtype=np.int64)  # samples fed (ring position)
         self._cum = np.zeros(J)
         self._last_s = np.full(J, np.nan)
@@ -1058,6 +1063,7 @@ class OnlineSegmenter:
         if fresh.any():
             f = cols[fresh]
             self._zi[:, :, f] = self._zi0[:, :, None, None] * pos[0, fresh][None, None]
+            self._run_n0[f] = self._n[f]
             self._last_y[f] = pos[0, fresh]
             self._last_s[f] = np.nan
         if n <= _SHORT:
@@ -1360,12 +1366,14 @@ class OnlineSegmenter:
 
     # ------------------------------------------------------------------ history & fits
     def _window(self, j: int, first: int, last: int, which: str = "tscp") -> tuple[np.ndarray, ...]:
-        """History of joint ``j`` between sample counts ``first..last`` (clipped to the ring).
+        """History of joint ``j`` between sample counts ``first..last``, clipped.
+
+        Clipped to the ring and to the current run: nothing from before a long gap.
 
         ``which``: the arrays returned, in this order, among ``t`` (times), ``s`` (speed),
         ``c`` (cumulative distance), ``p`` (positions); views when the range does not wrap.
         """
-        first = max(first, last - self._H + 1, 0)
+        first = max(first, last - self._H + 1, int(self._run_n0[j]), 0)
         a, b = first % self._H, last % self._H
         index: slice | np.ndarray = slice(a, b + 1)
         if b < a:  # wraps round the ring

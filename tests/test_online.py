@@ -155,6 +155,32 @@ def test_dropped_frames_as_nan_rows_are_survived():
     assert score_reaches(events, reaches)["start_f1"] >= 0.95
 
 
+def test_a_stream_that_restarts_after_a_long_gap_reads_nothing_from_before_it():
+    """After a gap longer than max_gap the events are those of the new part alone (the
+    buffers' samples from before the gap were read by the fit of a bell the new part starts
+    in: its peak was missed, its landing point metres off)."""
+    first, _ = separate_reaches(2, n=3)
+    later, reaches = separate_reaches(3, n=4)
+    k0 = int(round((reaches[0].t0 + 0.15) * 100.0))  # the stream comes back mid-reach
+    x_a, x_b = first["position"].values, later["position"].values[k0:]
+    gap = np.full((100,) + x_a.shape[1:], np.nan)  # 1 s, longer than max_gap
+    x = np.concatenate([x_a, gap, x_b])
+    offset = (len(x_a) + len(gap)) / 100.0
+    alone = OnlineSegmenter.for_dataset(later, prediction="minimum-jerk")
+    ref = alone.push(x_b) + alone.close()
+    seg = OnlineSegmenter.for_dataset(later, prediction="minimum-jerk")
+    got = [e for e in seg.push(x) + seg.close() if e["emitted_at"] >= offset]
+    kinds = ("start", "peak", "end")
+    got, ref = [[e for e in ev if e["type"] in kinds] for ev in (got, ref)]
+    assert ref[0]["kind"] == "edge" and len(of(ref, "peak")) == 4
+    assert [(e["type"], e["joint"]) for e in got] == [(e["type"], e["joint"]) for e in ref]
+    for a, b in zip(got, ref, strict=True):
+        assert a["time"] - offset == pytest.approx(b["time"], abs=1e-6)
+        if a["type"] == "peak":
+            assert a["predicted_end"] - offset == pytest.approx(b["predicted_end"], abs=1e-6)
+            np.testing.assert_allclose(a["predicted_position"], b["predicted_position"], atol=1e-6)
+
+
 def test_joints_moving_together_give_one_attention_point():
     reaches = [
         Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RElbow", "RHand")),
