@@ -16,7 +16,9 @@ Part 1 -- speed, measured in this run:
   a time and 10 frames at a time, against the frame period (goal <= 1 ms per frame).
 
 Part 2 -- accuracy, on data the online settings were not chosen on (the peak and rise
-hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the real runs):
+hysteresis were set on synthetic seeds 0-3, 11 and 12; no setting was tuned on the real
+runs, but the choice of the default prediction, the symmetric one, was made on them, as the
+adaptive one does no better there):
 
 - synthetic separate minimum-jerk reaches (seeds 100...; durations 0.4-1.2 s, 0.1-0.5 m,
   0.5 mm noise, 100 Hz): start F1 at +-83 ms, peak event latency after the true peak
@@ -24,12 +26,15 @@ hysteresis were set on synthetic seeds 0-3, 11 and 12; nothing was tuned on the 
   (median), and agreement of the online bell boundaries with offline ``segment``
   (``placement="crossing"``, the offline rule; +-100 ms);
 - the labelled vMCI pick-and-place reaches (``../shared/data``; both subjects): the same
-  (and the predictions of ``prediction="minimum-jerk"``, the symmetric bell, in brackets;
+  (and the predictions of ``prediction="adaptive"``, the learnt bell shape, in brackets;
   the agreement also for the default onset placement, and for ``placement="flank"``,
-  against offline onset placement, with the paper's thresholds),
+  against offline onset placement, with the paper's thresholds, without and with the
+  offline default's brief-stop rule ``min_pause``),
   with the labelled top-level segments as truth (starts of movements: not of ``idle``
   segments, nor the segment that starts at the recording's first frame), and the
-  predictions also against the offline bell they were made for;
+  predictions also against the offline bell they were made for; and both predictions over
+  each subject's runs streamed one after another (2 s of missing frames between runs), so
+  that the adaptive shape learns from every earlier run;
 - the online Plug-in Gait joint centres (trial constants over the first
   ``settings.online_calibration`` s) against the offline ones (constants over the whole
   trial), on the long synthetic file and the real tennis serve.
@@ -61,6 +66,8 @@ from benchmarks.online_eval import (  # noqa: E402
     score_labelled,
     score_reaches,
     separate_reaches,
+    session,
+    shifted,
     vmci_runs,
 )
 
@@ -188,6 +195,8 @@ def synthetic(seeds: int) -> dict[str, Any]:
 
 
 def real(folder: Path) -> dict[str, Any] | None:
+    from kinelab.settings import DEFAULTS
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         runs = vmci_runs(folder)
@@ -199,7 +208,7 @@ def real(folder: Path) -> dict[str, Any] | None:
             warnings.simplefilter("ignore")
             events = run_online(ds, chunk=1)
             s = score_labelled(ds, events, labels)
-            sym = score_labelled(ds, run_online(ds, chunk=1, prediction="minimum-jerk"), labels)
+            adaptive = score_labelled(ds, run_online(ds, chunk=1, prediction="adaptive"), labels)
             agree = offline_agreement(ds, run_online(ds, chunk=1, placement="crossing"))
             # the default (onset placement) against offline onset placement, fixed thresholds
             onset = offline_agreement(
@@ -210,11 +219,18 @@ def real(folder: Path) -> dict[str, Any] | None:
                 ds, flank_events, extrema=_OFFLINE_ONSET, rest_speed=0.05, min_distance=0.02
             )
             flank_labels = score_labelled(ds, flank_events, labels)
+            # the same, with the offline default's brief-stop rule (min_pause): a stop
+            # shorter than it is one boundary at its middle offline, two online
+            pause = {**_OFFLINE_ONSET, "min_pause": DEFAULTS.min_pause}
+            flank_pause = offline_agreement(
+                ds, flank_events, extrema=pause, rest_speed=0.05, min_distance=0.02
+            )
         acc = per_subject.setdefault(name.split("_")[0], {k: [] for k in _REAL_KEYS})
-        acc["sym_end_errors"] += sym["end_errors"]
-        acc["sym_point_errors"] += sym["point_errors"]
+        acc["adaptive_end_errors"] += adaptive["end_errors"]
+        acc["adaptive_point_errors"] += adaptive["point_errors"]
         acc["agree_onset"].append(onset["f1"])
         acc["agree_flank"].append(flank["f1"])
+        acc["agree_flank_pause"].append(flank_pause["f1"])
         acc["flank_f1_83ms"].append(flank_labels["start_f1_83ms"])
         for k in (
             "latencies",
@@ -243,9 +259,49 @@ def real(folder: Path) -> dict[str, Any] | None:
             "agreement_onset_f1_mean": float(np.mean(acc["agree_onset"])),
             "agreement_flank_f1_mean": float(np.mean(acc["agree_flank"])),
             "agreement_flank_f1_min": float(np.min(acc["agree_flank"])),
+            "agreement_flank_pause_f1_mean": float(np.mean(acc["agree_flank_pause"])),
             "flank_start_f1_83ms": float(np.mean(acc["flank_f1_83ms"])),
-            "minimum_jerk_end_time_mae": float(np.mean(acc["sym_end_errors"])),
-            "minimum_jerk_end_point_error_median": float(np.median(acc["sym_point_errors"])),
+            "adaptive_end_time_mae": float(np.mean(acc["adaptive_end_errors"])),
+            "adaptive_end_point_error_median": float(np.median(acc["adaptive_point_errors"])),
+        }
+    by_subject: dict[str, list] = {}
+    for run in runs:
+        by_subject.setdefault(run[0].split("_")[0], []).append(run)
+    for subject, items in by_subject.items():
+        out[subject]["session"] = session_scores(items)
+    return out
+
+
+def session_scores(items: list) -> dict[str, dict[str, float]]:
+    """Both predictions over one subject's runs streamed one after another (2 s apart).
+
+    The adaptive shape then learns from every earlier run's bells, not only the 5-9 of a
+    run; scored per run against its labels as :func:`real`, pooled, and over the later
+    half of the runs alone (where most has been learnt).
+    """
+    ds, placed = session(items)
+    out = {}
+    for prediction in ("minimum-jerk", "adaptive"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            events = run_online(ds, chunk=10, prediction=prediction)
+            end, point, late_end, late_point = [], [], [], []
+            for k, (offset, (_, run, labels)) in enumerate(placed):
+                duration = run.sizes["time"] / float(run.attrs["rate"])
+                s = score_labelled(run, shifted(events, offset, duration), labels)
+                end += s["end_errors"]
+                point += s["point_errors"]
+                if k >= len(placed) // 2:
+                    late_end += s["end_errors"]
+                    late_point += s["point_errors"]
+        peaks = [e for e in events if e["type"] == "peak" and e["joint"] == "RHand"]
+        out[prediction] = {
+            "end_time_mae": float(np.mean(end)),
+            "end_point_error_median": float(np.median(point)),
+            "later_runs_end_time_mae": float(np.mean(late_end)),
+            "later_runs_end_point_error_median": float(np.median(late_point)),
+            "deceleration_ratio_last": float(peaks[-1]["deceleration_ratio"]),
+            "distance_ratio_last": float(peaks[-1]["distance_ratio"]),
         }
     return out
 
@@ -261,9 +317,10 @@ _REAL_KEYS = (
     "agree",
     "agree_onset",
     "agree_flank",
+    "agree_flank_pause",
     "flank_f1_83ms",
-    "sym_end_errors",
-    "sym_point_errors",
+    "adaptive_end_errors",
+    "adaptive_point_errors",
 )
 #: Offline extrema settings of the online default (onset placement, with the paper's fixed
 #: thresholds, Osaki's merging and no pause rule, as online).
@@ -354,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     import kinelab
+    from kinelab.settings import DEFAULTS
 
     calib = {"synthetic PiG, " + path.name: calibration_difference(kinelab.load(path))}
     tennis = args.data / "kineticstoolkit" / "kinematics_tennis_serve.c3d"
@@ -431,10 +489,10 @@ def main(argv: list[str] | None = None) -> int:
                         f"{v['start_f1_83ms']:.2f} / {v['start_f1_200ms']:.2f}",
                         f"{1000 * v['peak_latency_median']:.0f}",
                         f"{1000 * v['end_time_mae']:.0f} / {1000 * v['bell_end_time_mae']:.0f}"
-                        f" ({1000 * v['minimum_jerk_end_time_mae']:.0f})",
+                        f" ({1000 * v['adaptive_end_time_mae']:.0f})",
                         f"{100 * v['end_point_error_median']:.0f}"
                         f" / {100 * v['bell_end_point_error_median']:.0f}"
-                        f" ({100 * v['minimum_jerk_end_point_error_median']:.0f})",
+                        f" ({100 * v['adaptive_end_point_error_median']:.0f})",
                         f"{v['agreement_f1_mean']:.3f} ({v['agreement_f1_min']:.3f})",
                         f"{v['agreement_onset_f1_mean']:.3f}",
                         f"{v['agreement_flank_f1_mean']:.3f} ({v['agreement_flank_f1_min']:.3f})"
@@ -448,11 +506,43 @@ def main(argv: list[str] | None = None) -> int:
                         "vMCI labelled reaches",
                         "start F1 83/200 ms",
                         "peak lat. ms",
-                        "end MAE ms label/bell (symmetric)",
-                        "end pt % label/bell (symmetric)",
+                        "end MAE ms label/bell (adaptive)",
+                        "end pt % label/bell (adaptive)",
                         "agree F1 crossing mean (min)",
                         "agree F1 onset",
                         "flank: agree F1 mean (min) / start F1 83",
+                    ],
+                )
+            )
+            for subject, v in r.items():
+                print(
+                    f"{subject}: flank vs offline onset placement with the brief-stop rule "
+                    f"(min_pause {DEFAULTS.min_pause:g} s), F1 +-100 ms: "
+                    f"{v['agreement_flank_pause_f1_mean']:.3f} (without: "
+                    f"{v['agreement_flank_f1_mean']:.3f})"
+                )
+            rows = []
+            for subject, v in r.items():
+                for prediction, w in v["session"].items():
+                    rows.append(
+                        [
+                            f"{subject} ({v['runs']} runs), {prediction}",
+                            f"{1000 * w['end_time_mae']:.0f}"
+                            f" / {100 * w['end_point_error_median']:.1f}",
+                            f"{1000 * w['later_runs_end_time_mae']:.0f}"
+                            f" / {100 * w['later_runs_end_point_error_median']:.1f}",
+                            f"{w['deceleration_ratio_last']:.2f} / {w['distance_ratio_last']:.2f}",
+                        ]
+                    )
+            print()
+            print(
+                table(
+                    rows,
+                    [
+                        "vMCI runs streamed one after another",
+                        "end MAE ms / end pt %",
+                        "later half of the runs",
+                        "shape at the last peak",
                     ],
                 )
             )

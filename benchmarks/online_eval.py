@@ -150,6 +150,46 @@ def vmci_runs(folder: Any, /) -> list[tuple[str, Any, Any]]:
     return out
 
 
+def session(runs: Sequence[tuple[str, Any, Any]], /, *, gap: float = 2.0) -> tuple[Any, list]:
+    """Runs of one subject streamed one after another: (dataset, [(offset s, run), ...]).
+
+    The markers every run has, in the first run's order; ``gap`` s of missing frames
+    between runs (longer than ``max_gap``: every bell ends at an edge, the filter restarts;
+    only the learnt bell shape carries over). Attrs of the first run.
+    """
+    import xarray as xr
+
+    first = runs[0][1]
+    rate = float(first.attrs["rate"])
+    names = [m for m in first["marker"].values if all(m in r[1]["marker"].values for r in runs)]
+    parts, placed, n = [], [], 0
+    for run in runs:
+        x = run[1]["position"].sel(marker=names).values
+        placed.append((n / rate, run))
+        parts += [x, np.full((int(round(gap * rate)),) + x.shape[1:], np.nan)]
+        n += x.shape[0] + parts[-1].shape[0]
+    x = np.concatenate(parts)
+    ds = xr.Dataset(
+        {"position": (first["position"].dims, x, dict(first["position"].attrs))},
+        coords={"time": np.arange(x.shape[0]) / rate, "marker": names, "axis": first["axis"]},
+        attrs=dict(first.attrs),
+    )
+    return ds, placed
+
+
+def shifted(events: Iterable[dict[str, Any]], offset: float, duration: float) -> list[dict]:
+    """The events that happened in ``[offset, offset + duration)`` s, times from ``offset``."""
+    out = []
+    for e in events:
+        if offset - 1e-9 <= e["time"] < offset + duration:
+            e = dict(e)
+            for key in ("time", "emitted_at", "predicted_end", "start"):
+                if key in e:
+                    e[key] -= offset
+            out.append(e)
+    return out
+
+
 def score_labelled(
     ds: Any, events: list[dict[str, Any]], labels: Any, /, *, joint: str = "RHand"
 ) -> dict[str, Any]:

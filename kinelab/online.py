@@ -554,9 +554,9 @@ class OnlineSegmenter:
         Plug-in Gait's trial constants (pelvis width and depth, elbow axes) are measured
         from the frames seen so far until each has this many seconds of valid frames, then
         fixed, s (see Notes).
-    prediction : {"adaptive", "minimum-jerk"}, default "adaptive"
-        How the rising half is extended to the end at the peak (see Notes): with the bell
-        shape learnt per joint from the bells the stream has completed, or symmetric.
+    prediction : {"minimum-jerk", "adaptive"}, default "minimum-jerk"
+        How the rising half is extended to the end at the peak (see Notes): symmetric, or
+        with the bell shape learnt per joint from the bells the stream has completed.
     shape_prior : float, default :attr:`kinelab.settings.Settings.online_shape_prior`
         Weight of the minimum-jerk shape in the learnt one, bells.
     shape_memory : int, default :attr:`kinelab.settings.Settings.online_shape_memory`
@@ -640,7 +640,7 @@ class OnlineSegmenter:
     and ``predicted_position = p(t0) + r_d (A / 2) u``, with ``p(t0)`` the joint's
     position at the onset and ``u`` the unit vector from there to its position now (the
     straight path). ``prediction="minimum-jerk"``: ``r_t = 1``, ``r_d = 2`` (the
-    symmetric bell). ``prediction="adaptive"`` (default) learns them per joint, causally:
+    symmetric bell, the default). ``prediction="adaptive"`` learns them per joint, causally:
     when a bell of the joint ends (at rest or at a speed minimum; not at an edge), its
     observed ratios (its end — at rest, read off the falling flank by the offline onset
     rule, :meth:`_falling_end`; at a minimum, the minimum — and the joint's position
@@ -653,7 +653,10 @@ class OnlineSegmenter:
     in the event (``deceleration_ratio``, ``distance_ratio``) and the current ones in
     :attr:`shape`. Real reaches decelerate longer than they accelerate (on the labelled
     vMCI reaches the time ratio's median is 1.6-1.7, the distance ratio's 2.1-2.5), but
-    their spread from bell to bell is larger than that bias (see the README).
+    their spread from bell to bell is larger than that bias: on those reaches the learnt
+    shape predicts no better than the symmetric one, even over a session of 6-9 runs
+    streamed one after another (see the README), hence not the default; on synthetic
+    reaches that decelerate 1.6 times longer than they accelerate it does.
 
     **Online pruning** (``rule="paper"``). Among the open bells whose start was emitted,
     a bell is dependent when another joint's bell overlaps it by at least

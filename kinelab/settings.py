@@ -181,9 +181,10 @@ class Settings:
         them, s (offline: over the whole trial).
     online_prediction : str
         How the online segmenter extrapolates a bell from its rising half at the peak:
+        ``"minimum-jerk"`` (symmetric: end at twice the time and distance to the peak) or
         ``"adaptive"`` (the bell's shape learnt from the bells the stream has completed,
-        see :class:`kinelab.OnlineSegmenter`) or ``"minimum-jerk"`` (symmetric: end at
-        twice the time and distance to the peak).
+        see :class:`kinelab.OnlineSegmenter`; no better on the labelled real reaches, see
+        the README, hence not the default).
     online_shape_prior : float
         ``online_prediction="adaptive"``: weight of the minimum-jerk shape (ratios 1 and 2)
         in the learnt shape, in bells (the weighted median of the bells learnt and of the
@@ -271,7 +272,7 @@ class Settings:
     stream_timeout: float = 10.0
     publish_speed: float = 1.0
     online_calibration: float = 10.0
-    online_prediction: str = "adaptive"
+    online_prediction: str = "minimum-jerk"
     online_shape_prior: float = 2.0
     online_shape_memory: int = 20
     replay_chunk: float = 1.0

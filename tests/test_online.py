@@ -287,7 +287,7 @@ def test_real_labelled_reaches():
     if not runs:
         pytest.skip("vMCI_segmentation recordings absent")
     name, ds, labels = runs[0]
-    seg, events = stream_dataset(ds, chunk=4)
+    seg, events = stream_dataset(ds, chunk=4, prediction="adaptive")
     s = score_labelled(ds, events, labels)
     assert s["n_scored"] >= 0.8 * s["n_segments"]
     assert s["start_f1_200ms"] >= 0.6, s
@@ -299,7 +299,7 @@ def test_real_labelled_reaches():
     shape = seg.shape["RHand"]
     assert shape["bells"] >= 5 and 1.05 <= shape["deceleration_ratio"] <= 2.0, shape
     assert shape["distance_ratio"] >= 2.1, shape
-    symmetric = score_labelled(ds, run_online(ds, chunk=4, prediction="minimum-jerk"), labels)
+    symmetric = score_labelled(ds, run_online(ds, chunk=4), labels)  # the default
     assert np.mean(s["end_errors"]) <= 1.05 * np.mean(symmetric["end_errors"])
     assert np.median(s["point_errors"]) <= 1.05 * np.median(symmetric["point_errors"])
     # the offline onset rule read off the causal flanks agrees with offline onset placement
@@ -406,7 +406,7 @@ def _prediction_errors(events, truth):
 
 def test_the_shape_learnt_from_completed_bells_predicts_a_longer_deceleration():
     ds, truth = _asymmetric_reaches(1.6)
-    seg, adaptive = stream_dataset(ds, chunk=1)
+    seg, adaptive = stream_dataset(ds, chunk=1, prediction="adaptive")
     _, symmetric = stream_dataset(ds, chunk=1, prediction="minimum-jerk")
     shape = seg.shape["RHand"]
     assert shape["bells"] == len(truth)
@@ -434,14 +434,14 @@ def test_a_learnt_prediction_uses_only_the_frames_seen_when_it_is_emitted():
     """No look-ahead: a stream cut where a peak is emitted frame by frame gives the same
     prediction as the whole recording pushed in one block (whose buffers hold the future)."""
     ds, _ = _asymmetric_reaches(1.6)
-    _, framewise = stream_dataset(ds, chunk=1)
-    _, block = stream_dataset(ds, chunk=10**6)
+    _, framewise = stream_dataset(ds, chunk=1, prediction="adaptive")
+    _, block = stream_dataset(ds, chunk=10**6, prediction="adaptive")
     t, x = ds["time"].values, ds["position"].values
     peaks, whole = of(framewise, "peak", "RHand"), of(block, "peak", "RHand")
     assert len(peaks) == len(whole) and whole[-1]["deceleration_ratio"] > 1.3  # learnt
     for p, w in list(zip(peaks, whole, strict=True))[2::3]:
         seen = int(np.searchsorted(t, p["emitted_at"] + 1e-9))  # frames up to the emission
-        cut = OnlineSegmenter.for_dataset(ds).push(x[:seen])
+        cut = OnlineSegmenter.for_dataset(ds, prediction="adaptive").push(x[:seen])
         (q,) = [e for e in of(cut, "peak", "RHand") if abs(e["time"] - p["time"]) < 1e-9]
         for key in ("predicted_end", "predicted_position", "deceleration_ratio", "distance_ratio"):
             np.testing.assert_allclose(q[key], w[key], rtol=0, atol=1e-9)
@@ -450,7 +450,12 @@ def test_a_learnt_prediction_uses_only_the_frames_seen_when_it_is_emitted():
 
 def test_the_shape_settings_are_checked_and_recorded():
     seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50, shape_prior=4.0)
-    assert seg.params["prediction"] == "adaptive" and seg.params["shape_prior"] == 4.0
+    assert seg.params["prediction"] == "minimum-jerk" and seg.params["shape_prior"] == 4.0
+    assert stream_dataset(separate_reaches(1, n=2)[0], chunk=50)[0].shape["RHand"] == {
+        "deceleration_ratio": 1.0,
+        "distance_ratio": 2.0,
+        "bells": 2.0,
+    }  # the default predicts the symmetric bell, whatever it learnt
     for bad in ({"prediction": "mean"}, {"shape_memory": 0}, {"shape_memory": 2.5},
                 {"shape_prior": 0.0}):  # fmt: skip
         with pytest.raises(KinelabError):

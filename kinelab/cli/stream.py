@@ -118,6 +118,13 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
         help="boundaries at the fitted onset/end (default), at the rest-speed crossing, or "
         "by the offline onset rule on the flanks (starts emitted at the peak)",
     )
+    p.add_argument(
+        "--prediction",
+        default=DEFAULTS.online_prediction,
+        choices=("minimum-jerk", "adaptive"),
+        help="the end predicted at a peak: the symmetric minimum-jerk bell (default), or "
+        "the bell shape learnt from the stream's completed bells",
+    )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
 
@@ -135,7 +142,7 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
     ... )
     >>> options = online_options(args)
     >>> sorted(options)
-    ['cutoff', 'min_overlap', 'model', 'placement', 'rule']
+    ['cutoff', 'min_overlap', 'model', 'placement', 'prediction', 'rule']
     >>> options["model"], options["rule"], options["cutoff"], options["min_overlap"]
     ('markers', 'paper', 8.0, 0.5)
     >>> online_options(parser.parse_args(["--rule-param", "gap=1"]))
@@ -143,7 +150,12 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
     ...
     kinelab.errors.KinelabError: unknown online rule parameter(s) gap: min_overlap
     """
-    options: dict[str, Any] = {"model": args.joints, "rule": args.rule, "placement": args.placement}
+    options: dict[str, Any] = {
+        "model": args.joints,
+        "rule": args.rule,
+        "placement": args.placement,
+        "prediction": args.prediction,
+    }
     for name in ("cutoff", "max_gap", "rest_speed", "min_distance"):
         value = getattr(args, name)
         if value is not None:
