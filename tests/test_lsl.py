@@ -257,3 +257,68 @@ def test_replay_and_stream_on_loopback_only(tmp_path, loopback_env):
     # the second or more the dead publisher did not send is reported, as a gap or a restart
     gaps = [int(n) for line in err for n in re.findall(r"(\d+) samples dropped", line)]
     assert max(gaps, default=0) >= 100 or any("restarted" in line for line in err), err
+
+
+def _readme_live_loop() -> list[str]:
+    """The README's live loop: the bash block after "The live loop on", comments dropped."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text[text.index("The live loop on") :].split("```bash\n", 1)[1].split("```", 1)[0]
+    return [line.split("  #", 1)[0].strip() for line in block.splitlines() if line.strip()]
+
+
+def test_the_readme_live_loop_runs_as_written(tmp_path, loopback_env):
+    """The README's three shells, run as written (in a folder holding the sample and the
+    package; only the stream's name made unique to this run): the events arrive in the file
+    while the stream runs, ``tail -f`` shows them, every socket stays on 127.0.0.1, and both
+    ends stop by themselves (the replay after its 30 s, the stream 5 s after the data)."""
+    export, replay, stream, watch = _readme_live_loop()
+    assert export.startswith("export LSLAPICFG=$PWD/kinelab/lsl_loopback.cfg")
+    assert replay.startswith("kinelab replay") and stream.startswith("kinelab stream")
+    assert watch == "tail -f events.jsonl" and "> events.jsonl" in stream
+    name = f"dancer-{os.getpid()}"  # another run of this test on the machine: not this one
+    replay, stream = (re.sub(r"--lsl dancer\b", f"--lsl {name}", c) for c in (replay, stream))
+    for folder in ("data_samples", "kinelab"):
+        (tmp_path / folder).symlink_to(ROOT / folder)
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "kinelab").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m kinelab.cli "$@"\n')
+    (bin_dir / "kinelab").chmod(0o755)
+    env = dict(loopback_env, PATH=f"{bin_dir}{os.pathsep}{loopback_env['PATH']}")
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+
+    def shell(command: str, **kw) -> subprocess.Popen:
+        return subprocess.Popen(
+            ["bash", "-c", f"{export}; exec {command}"], cwd=tmp_path, env=env, **kw
+        )
+
+    events = tmp_path / "events.jsonl"
+    procs = [shell(replay, stderr=subprocess.DEVNULL)]
+    procs.append(shell(stream, stderr=subprocess.PIPE, text=True))
+    bad: list = []
+    seen: list[str] = []
+    reader = None
+    try:
+        assert _wait(events.exists, procs, bad, seconds=20)
+        tail = shell(watch, stdout=subprocess.PIPE, text=True)
+        reader = _lines(tail.stdout, seen)
+        procs.append(tail)
+        # live: events in the file while the stream still runs
+        assert _wait(lambda: '"peak"' in events.read_text(), procs, bad, seconds=40)
+        assert procs[1].poll() is None
+        assert _wait(lambda: procs[1].poll() is not None, procs[:2], bad, seconds=50)
+        assert procs[0].wait(timeout=10) == 0 and procs[1].returncode == 0
+        time.sleep(1.5)  # tail -f polls the file once a second
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+    if reader is not None:
+        reader.join(timeout=10)
+    assert not bad, bad
+    lines = events.read_text().splitlines()
+    assert seen and [s.rstrip("\n") for s in seen] == lines
+    got = [json.loads(line) for line in lines]
+    assert {"start", "peak", "end"} <= {e["type"] for e in got}
+    assert all(e["emitted_at"] >= e["time"] for e in got)
+    assert "no data for 5 s; stopping" in procs[1].stderr.read()
