@@ -448,6 +448,31 @@ def test_a_learnt_prediction_uses_only_the_frames_seen_when_it_is_emitted():
             np.testing.assert_allclose(q[key], p[key], rtol=0, atol=1e-9)
 
 
+def test_cli_prediction_option_reaches_the_segmenter(tmp_path):
+    """``kinelab stream --prediction adaptive`` gives the learnt shape's predictions; the
+    default, the symmetric ones (those of ``stream_dataset`` with the same settings)."""
+    ds, _ = _asymmetric_reaches(1.6, n=6)
+    rec = tmp_path / "asymmetric.nc"
+    save(ds, rec)
+    got = {}
+    for option in ([], ["--prediction", "adaptive"]):
+        out = tmp_path / f"events{len(option)}.jsonl"
+        cmd = [sys.executable, "-m", "kinelab.cli", "stream", str(rec), "--replay", "--out"]
+        result = subprocess.run(
+            [*cmd, str(out), *option], capture_output=True, text=True, timeout=120
+        )
+        assert result.returncode == 0, result.stderr
+        lines = [json.loads(line) for line in out.read_text().splitlines()]
+        got[tuple(option)] = [e for e in lines if e["type"] == "peak" and e["joint"] == "RHand"]
+    for option, prediction in (((), "minimum-jerk"), (("--prediction", "adaptive"), "adaptive")):
+        ref = of(stream_dataset(ds, chunk=100, prediction=prediction)[1], "peak", "RHand")
+        assert len(got[option]) == len(ref) == 6
+        for a, b in zip(got[option], ref, strict=True):
+            assert a["predicted_end"] == pytest.approx(b["predicted_end"], abs=1e-6)
+    assert {e["deceleration_ratio"] for e in got[()]} == {1.0}
+    assert got[("--prediction", "adaptive")][-1]["deceleration_ratio"] > 1.3
+
+
 def test_the_shape_settings_are_checked_and_recorded():
     seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50, shape_prior=4.0)
     assert seg.params["prediction"] == "minimum-jerk" and seg.params["shape_prior"] == 4.0
