@@ -136,6 +136,10 @@ class Settings:
     body_min_rotation : float
         Step 1 (``"inferred"``): smallest range of rotation of a segment about its joint
         for the fitted centre to count as determined by the data, degrees.
+    body_max_split : float
+        Step 1 (``"inferred"``): largest distance between a joint's centres fitted on the
+        trial's first and second halves, in standard errors of that difference, for the
+        centre to count as determined by the data.
     eval_joint : str
         :mod:`kinelab.evaluation`: the joint whose true movements are scored (the
         synthetic dancer's reaching hand).
@@ -254,6 +258,7 @@ class Settings:
     body_regularisation: float = 0.02
     body_axis_prior: float = 0.02
     body_min_rotation: float = 20.0
+    body_max_split: float = 6.0
     eval_joint: str = "RHand"
     eval_hand: tuple[str, ...] = ("RHand", "RWrist")
     eval_tolerances: tuple[float, float] = (0.05, 0.1)

@@ -518,6 +518,7 @@ def infer_body(
     regularisation: float = DEFAULTS.body_regularisation,
     axis_prior: float = DEFAULTS.body_axis_prior,
     min_rotation: float = DEFAULTS.body_min_rotation,
+    max_split: float = DEFAULTS.body_max_split,
 ) -> InferredBody:
     """Infer rigid segments, their joint centres and the skeleton from marker motion.
 
@@ -544,6 +545,16 @@ def infer_body(
         Standard deviation of the prior that places a joint centre along its fit's weakest
         direction (a hinge's axis) in the plane of the joint its parent segment hangs from
         (the shoulder for an elbow, where a long bone's two joints lie), m.
+    min_rotation : float, default 20
+        Smallest range of rotation of a segment about its joint for the centre to count
+        as determined (``joint["determined"]``), degrees; weaker girdle joints are refitted.
+    max_split : float, default 6
+        Largest distance between a joint's centres fitted on the trial's two halves, in
+        standard errors of that difference, for the centre to count as determined: a
+        centre that moves between the halves (skin sliding, a joint not where the model
+        puts it) beyond its noise. Chosen on the default and held-out synthetic dancers,
+        whose joints all lie within 18 mm of the truth and differ by at most 4.7 standard
+        errors.
 
     Returns
     -------
@@ -831,6 +842,7 @@ def infer_body(
                 max_residual=max_residual,
                 prior=axis_prior,
                 regularisation=regularisation,
+                max_split=max_split,
             )
         )
     ends = _end_points(joints, groups, labels, refs, p, poses)
@@ -1078,20 +1090,33 @@ def _nearer(
     return bool(mine < float(np.min(np.linalg.norm(seen - now, axis=-1))))
 
 
-def _split_half(x: np.ndarray, regularisation: float, free: np.ndarray | None) -> float:
-    """Distance between the centres fitted on the first and the second half of ``x``, m.
+def _split_half(
+    x: np.ndarray, regularisation: float, free: np.ndarray | None
+) -> tuple[float, float]:
+    """Distance between the centres fitted on the first and the second half of ``x``.
 
     ``x`` (T, k, 3) in runs of three frames; the component along ``free`` (a direction
-    the prior placed) is left out. Infinite when a half gives no fit.
+    the prior placed) is left out. Returns the distance (m) and the same in standard
+    errors of the difference along it (each half's standard errors in the directions its
+    data fix, a direction they do not fix counting 0). Both infinite when a half gives no
+    fit.
     """
     half = 3 * (len(x) // 6)
     first, second = _fit_centre(x[:half], regularisation), _fit_centre(x[half:], regularisation)
     if first is None or second is None:
-        return float("inf")
+        return float("inf"), float("inf")
     d = np.asarray(first["centre"]) - np.asarray(second["centre"])
     if free is not None:
         d = d - float(d @ free) * free
-    return float(np.linalg.norm(d))
+    distance = float(np.linalg.norm(d))
+    if distance == 0.0:
+        return 0.0, 0.0
+    variance = 0.0
+    for fit in (first, second):
+        se = np.where(np.isfinite(fit["se"]), fit["se"], 0.0)
+        along = np.asarray(fit["directions"]).T @ (d / distance)
+        variance += float(np.sum((along * se) ** 2))
+    return distance, distance / np.sqrt(variance) if variance > 0 else float("inf")
 
 
 def _assess(
@@ -1101,6 +1126,7 @@ def _assess(
     max_residual: float,
     prior: float,
     regularisation: float,
+    max_split: float,
 ) -> dict[str, Any]:
     """How a joint's centre was estimated and how well the data determine it.
 
@@ -1111,10 +1137,9 @@ def _assess(
     bound where the residual is smooth; NaN for a placed joint), ``axis_uncertainty``
     (the prior's standard deviation ``prior`` where it placed the weakest direction, m,
     else NaN), ``split`` (distance between the centres fitted on the two halves of the
-    trial, m, :func:`_split_half`: reported, not used to decide, as on the synthetic
-    dancers it ranged 0.1-81 mm where the errors were 1-17 mm) and ``determined``
-    (fitted, rotation of at least ``min_rotation`` degrees, relative residual below
-    ``max_residual``).
+    trial, m, :func:`_split_half`), ``split_z`` (that distance in standard errors) and
+    ``determined`` (fitted, rotation of at least ``min_rotation`` degrees, relative
+    residual below ``max_residual``, halves within ``max_split`` standard errors).
     """
     if joint["placed"]:
         nan = float("nan")
@@ -1124,6 +1149,7 @@ def _assess(
             "uncertainty": nan,
             "axis_uncertainty": nan,
             "split": nan,
+            "split_z": nan,
             "determined": False,
         }
     se = np.asarray(joint["se"], dtype=float)
@@ -1132,13 +1158,18 @@ def _assess(
     uncertainty = float(np.max(data[np.isfinite(data)], initial=0.0))
     x = joint.pop("data", None)
     free = np.asarray(joint["axis"], dtype=float) if from_prior else None
-    split = float("nan") if x is None else _split_half(x, regularisation, free)
-    determined = bool(joint["rotation"] >= min_rotation and joint["quality"] < max_residual)
+    split, split_z = (float("nan"),) * 2 if x is None else _split_half(x, regularisation, free)
+    determined = bool(
+        joint["rotation"] >= min_rotation
+        and joint["quality"] < max_residual
+        and not split_z > max_split
+    )
     return {
         "estimate": "fitted, axis from prior" if from_prior else "fitted",
         "uncertainty": uncertainty,
         "axis_uncertainty": prior if from_prior else float("nan"),
         "split": split,
+        "split_z": split_z,
         "determined": determined,
     }
 
@@ -1154,7 +1185,8 @@ def describe_joint(joint: dict[str, Any]) -> str:
     Returns
     -------
     str
-        ``NAME: estimate[, carried by MARKER]; rotation X deg, residual Y mm, ±Z mm``,
+        ``NAME: estimate[, carried by MARKER]; rotation X deg, residual Y mm, ±Z mm,
+        halves D mm (S SE) apart`` (the centres fitted on the trial's two halves),
         ending ``POORLY DETERMINED`` when the data do not fix the centre.
 
     Examples
@@ -1163,7 +1195,9 @@ def describe_joint(joint: dict[str, Any]) -> str:
     >>> from kinelab.joint_centres.functional import infer_body
     >>> body = infer_body(kinelab.synthetic_dancer(duration=20.0).positions)
     >>> describe_joint(body.joints[0])
-    'RBAK_jc: fitted, carried by RSHO; rotation 62 deg, residual 0.2 mm, ±0.4 mm, halves 2 mm apart'
+    ... # doctest: +NORMALIZE_WHITESPACE
+    'RBAK_jc: fitted, carried by RSHO; rotation 62 deg, residual 0.2 mm, ±0.4 mm,
+    halves 2 mm (1.1 SE) apart'
     """
     text = f"{joint['name']}: {joint['estimate']}"
     if joint.get("carrier") is not None:
@@ -1171,7 +1205,8 @@ def describe_joint(joint: dict[str, Any]) -> str:
     if not joint["placed"]:
         text += (
             f"; rotation {joint['rotation']:.0f} deg, residual {joint['residual'] * 1000:.1f} mm,"
-            f" ±{joint['uncertainty'] * 1000:.1f} mm, halves {joint['split'] * 1000:.0f} mm apart"
+            f" ±{joint['uncertainty'] * 1000:.1f} mm, halves {joint['split'] * 1000:.0f} mm"
+            f" ({joint['split_z']:.1f} SE) apart"
         )
         if np.isfinite(joint["axis_uncertainty"]):
             text += f" (±{joint['axis_uncertainty'] * 1000:.0f} mm along the axis: prior)"
@@ -1365,7 +1400,8 @@ def inferred_joint_centres(
     if poor:
         warnings.warn(
             f"{_where(ds)}: inferred joint centres poorly determined by the motion (too "
-            f"little rotation, a loose fit, or placed at a marker): {', '.join(poor)}; "
+            f"little rotation, a loose fit, the trial's halves disagreeing, or placed at a "
+            f"marker): {', '.join(poor)}; "
             "see attrs['joint_quality'] or `kinelab info`",
             KinelabWarning,
             stacklevel=2,

@@ -384,3 +384,40 @@ def test_a_carried_box_is_not_part_of_the_inferred_body(capsys):
     assert len(joints.attrs["excluded_markers"]) == 8
     assert main(["info", str(path)]) == 0  # a rule fits: info shows no inferred body
     assert "inferred body" not in capsys.readouterr().out
+
+
+def test_halves_that_disagree_beyond_their_noise_are_measured_in_standard_errors():
+    from kinelab.joint_centres.functional import _split_half
+
+    x, shoulder = _arm_in_frame([0.0, 0.0, 0.045])
+    arm = x[:, 1:] - shoulder[:, None]  # a point turning 200 mm about a fixed centre
+    distance, z = _split_half(arm, 0.02, None)
+    assert distance < 0.002 and z < 3.0, (distance, z)  # one centre: within the noise
+    moved = arm.copy()
+    half = 3 * (len(arm) // 6)
+    moved[half:] += [0.0, 0.0, 0.02]  # the centre 20 mm higher in the second half
+    distance, z = _split_half(moved, 0.02, None)
+    assert distance == pytest.approx(0.02, abs=0.003) and z > 6.0, (distance, z)
+    # a direction the prior placed is left out of the distance
+    distance, _ = _split_half(moved, 0.02, np.array([0.0, 0.0, 1.0]))
+    assert distance < 0.003
+
+
+def test_a_real_body_whose_halves_disagree_is_flagged(capsys):
+    # UE-ADL's forward reach 2 (cluster markers): its four inferred joints pass the rotation
+    # and residual checks, but the centres of the trial's two halves lie 13-133 mm (7.9-30
+    # standard errors) apart, and none of the 6 rule-based joints is within 25 mm of them
+    from kinelab.joint_centres.props import drop_props
+    from tests.conftest import shared_file
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kinelab.KinelabWarning)  # its 10 empty columns
+        ds = kinelab.load(shared_file("UE_ADLdatabase/ADL001FR2.csv"))
+    body_markers, props = drop_props(ds)
+    assert set(props) == {"LFB", "LTHUM"}  # static
+    body = infer_body(body_markers)
+    assert len(body.joints) == 4
+    assert all(j["rotation"] >= 20.0 and j["quality"] < 0.05 for j in body.joints)
+    assert all(j["split_z"] > 6.0 and not j["determined"] for j in body.joints)
+    # the synthetic dancers' joints, all within 18 mm of the truth, stay below 6 (measured
+    # at most 4.7 on the 12 default and held-out dancers, 2.8 on the 6 unseen ones)
