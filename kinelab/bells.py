@@ -79,16 +79,20 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
     if missing_cols:
         raise ValidationError([f"missing column(s) {', '.join(missing_cols)}"], "extrema table")
     column_of = {name: j for j, name in enumerate(joints)}
-    unknown = set(extrema["joint"].astype(str)) - set(column_of)
+    # the columns read once, from a frame without the attrs (each column of a table with
+    # attrs, and each conversion of it, gets a deep copy of them)
+    bare = pd.DataFrame(extrema, copy=False)
+    bare.attrs = {}
+    names = bare["joint"].astype(str).to_numpy()
+    unknown = set(names.tolist()) - set(column_of)
     if unknown:
         raise MissingMarkersError(unknown, needed_for="find_bells (not in the speed array)")
 
     n_time = times.size
     # one pass over the table's columns (no per-joint pandas: a group of a table with
     # attrs copies them deeply); rows by joint (sorted names), then frame, stable
-    names = extrema["joint"].astype(str).to_numpy()
-    all_idx = extrema["index"].to_numpy(dtype=np.int64)
-    all_kind = extrema["kind"].astype(str).to_numpy()
+    all_idx = bare["index"].to_numpy(dtype=np.int64)
+    all_kind = bare["kind"].astype(str).to_numpy()
     uniq, code = np.unique(names, return_inverse=True)
     order = np.lexsort((all_idx, code))
     code, all_idx, all_kind = code[order], all_idx[order], all_kind[order]

@@ -486,11 +486,11 @@ def _floor_indices(s: np.ndarray, idx: np.ndarray, kind: np.ndarray) -> np.ndarr
         return out
     d = np.diff(s)
     # first k >= i with s[k+1] >= s[k] (speed stops falling going forward; n-1 at the end)
-    stop_fwd = np.r_[np.flatnonzero(d >= 0), n - 1]
+    stop_fwd = np.concatenate((np.flatnonzero(d >= 0), [n - 1]))
     # last k <= i with s[k-1] >= s[k] (speed stops falling going back; 0 at the start)
-    stop_back = np.r_[0, np.flatnonzero(d <= 0) + 1]
-    lo = np.r_[0, idx[:-1]]
-    hi = np.r_[idx[1:], n - 1]
+    stop_back = np.concatenate(([0], np.flatnonzero(d <= 0) + 1))
+    lo = np.concatenate(([0], idx[:-1]))
+    hi = np.concatenate((idx[1:], [n - 1]))
     fwd = stop_fwd[np.searchsorted(stop_fwd, idx[arrive], side="left")]
     back = stop_back[np.searchsorted(stop_back, idx[depart], side="right") - 1]
     out[arrive] = np.minimum(fwd, hi[arrive])
@@ -517,14 +517,14 @@ def _onset_indices(
     if ks.size == 0:
         return out
     depart = kind[ks] == _REST_END
-    nxt = np.r_[idx[1:], n - 1][ks]
-    prv = np.r_[0, idx[:-1]][ks]
+    nxt = np.concatenate((idx[1:], [n - 1]))[ks]
+    prv = np.concatenate(([0], idx[:-1]))[ks]
     fl = floor[ks]
     far = np.where(depart, nxt, prv)
     step = np.where(depart, 1, -1)
     length = np.abs(far - fl) + 1
     # every flank's samples, from its floor towards its peak, one after the other
-    first = np.r_[0, np.cumsum(length)[:-1]]
+    first = np.concatenate(([0], np.cumsum(length)[:-1]))
     seg = np.repeat(np.arange(ks.size), length)
     local = np.arange(int(length.sum())) - first[seg]
     vals = s[fl[seg] + step[seg] * local]
@@ -679,7 +679,7 @@ def _run_extrema(
             [_EDGE],
         )
     )
-    tie = np.select([kind == _REST_START, kind == _REST_END], [1, 2], default=2)
+    tie = np.where(kind == _REST_START, 1, 2)  # rest-end and the others: 2
     tie[0], tie[-1] = 0, 3
     order = np.lexsort((tie, idx))
     idx, kind = idx[order].astype(np.int64), kind[order].astype(np.int64)

@@ -203,9 +203,13 @@ def test_inputs_are_checked_and_not_mutated():
     v = speed(ds)
     ext = find_extrema(v)
     ext_before, v_before = ext.copy(), v.copy(deep=True)
-    find_bells(ext, v)
+    bells = find_bells(ext, v)
     pd.testing.assert_frame_equal(ext, ext_before)
     xr.testing.assert_identical(v, v_before)
+    # the columns are read from a copy without the attrs; the table's own stay, and the
+    # bells get a copy of them
+    assert ext.attrs == ext_before.attrs and "rest_speed_by_joint" in ext.attrs
+    assert bells.attrs == ext.attrs and bells.attrs is not ext.attrs
     with pytest.raises(MissingMarkersError, match="LHand"):
         find_bells(ext.assign(joint="LHand"), v)
     with pytest.raises(ValidationError, match="kind"):

@@ -559,7 +559,7 @@ def _verdicts(
             # by loser, then strength (highest first), then winner's name; stable
             names, code = np.unique(winner, return_inverse=True)
             order = np.lexsort((code, -score, loser))
-            first = order[np.r_[True, loser[order][1:] != loser[order][:-1]]]
+            first = order[np.concatenate(([True], loser[order][1:] != loser[order][:-1]))]
             kept[loser[first]] = False
             dependent_on[loser[first]] = names[code[first]]
     return pd.DataFrame({"kept": kept, "dependent_on": dependent_on}, index=index)
@@ -790,9 +790,9 @@ def _covered(starts: np.ndarray, ends: np.ndarray, t0: np.ndarray, t1: np.ndarra
     """Time (s) within each ``[t0, t1]`` covered by the union of intervals ``[starts, ends]``."""
     order = np.argsort(starts, kind="mergesort")
     s, e = starts[order], np.maximum.accumulate(ends[order])
-    new = np.r_[True, s[1:] > e[:-1]]
+    new = np.concatenate(([True], s[1:] > e[:-1]))
     first = np.flatnonzero(new)
-    last = np.r_[first[1:] - 1, s.size - 1]
+    last = np.concatenate((first[1:] - 1, [s.size - 1]))
     s, e = s[first], e[last]
     knots = np.column_stack([s, e]).ravel()
     cum = np.column_stack([np.zeros_like(s), e - s]).ravel()
