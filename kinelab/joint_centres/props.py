@@ -187,6 +187,26 @@ def find_props(
     {'M3': 'static', 'Stick_tip': "label 'stick'"}
     """
     validate_positions(ds)
+    return _find_props(
+        ds,
+        candidates=candidates,
+        body=body,
+        include=include,
+        static_range=static_range,
+        rigid_std=rigid_std,
+    )
+
+
+def _find_props(
+    ds: xr.Dataset,
+    *,
+    candidates: Sequence[str] | None = None,
+    body: Sequence[str] = (),
+    include: Sequence[str] = (),
+    static_range: float = DEFAULTS.prop_static_range,
+    rigid_std: float = DEFAULTS.prop_rigid_std,
+) -> dict[str, str]:
+    """:func:`find_props` of a dataset already validated (by the caller of the joints)."""
     from kinelab.joint_centres.markersets import recognise
 
     for name, value in (("static_range", static_range), ("rigid_std", rigid_std)):
@@ -244,7 +264,9 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
     the markers no joint uses are tested (label, static, moving with no body marker). Either
     way they are named in one :class:`NonBodyWarning` and in
     ``attrs["excluded_markers"]`` (``["label=reason", ...]``). ``attrs["include"]`` of
-    ``ds`` (patterns) keeps markers out of the detection.
+    ``ds`` (patterns) keeps markers out of the detection. ``ds`` must have been validated
+    (:func:`kinelab.validate_positions`; its callers, the ``*_unchecked`` joint centres, are
+    given validated data): it is not validated again.
     """
     include = _include(ds)
     with warnings.catch_warnings(record=True) as caught:
@@ -263,7 +285,7 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
         for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
             used.update(str(item).partition("=")[2].split("+"))
         unused = [m for m in labels if m not in used]
-        props = find_props(ds, candidates=unused, body=sorted(used & set(labels)), include=include)
+        props = _find_props(ds, candidates=unused, body=sorted(used & set(labels)), include=include)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     _report(ds, joints, props, stacklevel=5)
