@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/bench_segment.py [--minutes 1 10 60] [--repeats 3]
+    python benchmarks/bench_segment.py [--minutes 1 10 60] [--repeats 3] [--clock cpu]
 
 For each duration, in a fresh process, a synthetic dancer (``kinelab.synthetic_dancer``,
 39 Plug-in Gait markers, 120 Hz, no gaps) is generated in memory, then measured:
@@ -20,6 +20,12 @@ For each duration, in a fresh process, a synthetic dancer (``kinelab.synthetic_d
   size of the position array;
 - ``segment_chunked`` (``kinelab.pipeline``) on the dask-backed dataset
   ``ds.chunk({"marker": 5})``, sync scheduler: time and peak memory.
+
+``--clock cpu`` times with the process's CPU time (``time.process_time``, all its threads)
+instead of the wall clock: on a shared, loaded machine the waits for a core drop out of
+both ``segment`` and the baseline, so ratios and before/after comparisons are steadier
+(everything timed runs in one thread, so on an idle machine the two clocks agree). The
+goals are stated for the wall clock on an idle machine.
 
 Goals (issue 16): ``segment`` within 1.0x one sosfiltfilt pass on recordings of up to 10 min,
 within 0.55x at 60 min with a peak memory below 1x the position array (below 3x on shorter
@@ -47,15 +53,17 @@ from benchmarks._common import MB, RESULTS, run_worker, table  # noqa: E402
 
 RATE = 120.0
 STAGES = ("validate", "joint_centres", "speed", "extrema", "bells", "prune")
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+_clock = time.perf_counter  # the worker's clock (--clock)
 
 
 def _median_time(func, repeats: int) -> tuple[float, list[float]]:
     times = []
     for _ in range(repeats):
         gc.collect()
-        start = time.perf_counter()
+        start = _clock()
         result = func()
-        times.append(time.perf_counter() - start)
+        times.append(_clock() - start)
         del result
     return statistics.median(times), times
 
@@ -159,6 +167,7 @@ def worker(minutes: float, repeats: int) -> None:
         "nan_free": bool(np.isfinite(pos).all()),
         "cores": os.cpu_count(),
         "loadavg": os.getloadavg()[0],
+        "clock": next(name for name, f in CLOCKS.items() if f is _clock),
     }
     print(json.dumps(report))
 
@@ -177,9 +186,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--repeats-long", type=int, default=1, help="repeats for recordings of >= 30 min"
     )
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="wall: elapsed time (the goals); cpu: the process's CPU time (steadier under load)",
+    )
     parser.add_argument("--worker", type=float, metavar="MINUTES", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker is not None:
+        global _clock
+        _clock = CLOCKS[args.clock]
         worker(args.worker, args.repeats)
         return 0
     if args.repeats < 3:
@@ -188,12 +205,13 @@ def main(argv: list[str] | None = None) -> int:
     reports = []
     for minutes in args.minutes:
         repeats = args.repeats if minutes < 30 else max(1, args.repeats_long)
-        r = run_worker(script, f"{minutes:g}", "--repeats", str(repeats))
+        r = run_worker(script, f"{minutes:g}", "--repeats", str(repeats), "--clock", args.clock)
         reports.append(r)
         print(
             f"\n{minutes:g} min x {r['markers']} markers x {RATE:g} Hz = {r['frames']} frames "
             f"(positions {r['position_mb']:.0f} MB), {r['bells']} bells, "
-            f"median of {r['repeats']}"
+            f"median of {r['repeats']}, {r['clock']} clock, {r['cores']} cores, "
+            f"load {r['loadavg']:.1f}"
         )
         rows = [
             [
