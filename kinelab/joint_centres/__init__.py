@@ -834,6 +834,8 @@ class _PigRules:
         self.pelvis_size: tuple[float, float] | None = None  # (PW, PD) in mm
         self.elbow_axis: dict[str, np.ndarray | None] = {}  # in the upper-arm frame
         self.shoulders: dict[str, np.ndarray] = {}  # (3, time) centres met by calibrate()
+        # (normal, e1, e2, e3) of every frame, met by calibrate() (short recordings only)
+        self.elbow_frames: dict[str, tuple[np.ndarray, ...]] = {}
 
     def _upper_arm_marker(self, s: str) -> bool:
         return self.ok[f"{s}Elbow"] and self.resolve(f"{s}UPA") is not None
@@ -849,6 +851,8 @@ class _PigRules:
         local = {s: np.empty((n, 3), dtype) for s in sides}
         weight = {s: np.empty(n, dtype) for s in sides}
         self.shoulders = {s: np.empty((3, n), dtype) for s in sides}
+        if 3 * n <= _KEPT_ELBOW_VALUES:  # joints() then reads them instead of recomputing
+            self.elbow_frames = {s: tuple(np.empty((3, n), dtype) for _ in range(4)) for s in sides}
         for frames, block in _frame_blocks(ds):
             m = _getter(block, self.resolve)
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -866,6 +870,9 @@ class _PigRules:
                     raw, normal, frame = _elbow_frame(sjc, m(f"{s}ELB"), wri, m(f"{s}UPA"))
                     assert frame is not None
                     local[s][frames] = np.stack([_dot(normal, e) for e in frame], axis=-1)
+                    if s in self.elbow_frames:
+                        for kept, value in zip(self.elbow_frames[s], (normal, *frame), strict=True):
+                            kept[:, frames] = value
                     weight[s][frames] = _dot(raw, raw)
         if self.ok["Pelvis"]:
             self.pelvis_size = (_trial_median(width) / self.mm, _trial_median(depth) / self.mm)
@@ -939,8 +946,12 @@ class _PigRules:
                 elb = m(f"{s}ELB")
             if ok[f"{s}Elbow"] and sjc is not None:
                 axis = self.elbow_axis.get(s)
-                upa = m(f"{s}UPA") if axis is not None else None
-                _, normal, frame = _elbow_frame(sjc, elb, wri, upa)
+                if s in self.elbow_frames:  # the same values, met by calibrate()
+                    normal, *axes = (v[:, frames] for v in self.elbow_frames[s])
+                    frame = (axes[0], axes[1], axes[2]) if axis is not None else None
+                else:
+                    upa = m(f"{s}UPA") if axis is not None else None
+                    _, normal, frame = _elbow_frame(sjc, elb, wri, upa)
                 if axis is not None and frame is not None:
                     e1, e2, e3 = frame
                     calibrated = axis[0] * e1 + axis[1] * e2 + axis[2] * e3
@@ -1078,6 +1089,13 @@ def _chord(plane: np.ndarray, joint: np.ndarray, marker: np.ndarray, delta: floa
 #: Frames computed at once: the working set of a block (a few dozen arrays of this length)
 #: stays in the processor's cache, and no temporary as long as the recording is made.
 _BLOCK_FRAMES = 2048
+
+#: Recordings of at most this many values per (3, n) array (4.6 min at 120 Hz) keep the
+#: elbow frames that the Plug-in Gait calibration computes for every frame (4 such arrays
+#: per arm), so that the joints pass reads them instead of computing them again; longer
+#: ones compute them twice (at 10 min keeping them saved nothing: writing and reading
+#: them back cost what computing them does), their working memory staying a few blocks.
+_KEPT_ELBOW_VALUES = 100_000
 
 
 def _frame_blocks(ds: xr.Dataset) -> Iterator[tuple[slice, np.ndarray]]:

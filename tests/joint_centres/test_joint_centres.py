@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import sys
 import warnings
 from importlib import resources
 
@@ -587,3 +588,26 @@ def test_dask_input_is_read_by_time_chunk_and_inf_raises_the_in_memory_error(dan
     with pytest.raises(ValidationError) as lazily:
         joint_centres(bad.chunk({"time": 300}))
     assert str(lazily.value) == str(in_memory.value)
+
+
+def test_elbow_frames_kept_from_the_calibration_equal_those_computed_again(dancer, monkeypatch):
+    # short recordings: the joints pass reads the elbow frames the calibration met rather
+    # than computing them again; the joints must be the same, bit for bit (with gaps, UPA)
+    module = importlib.import_module("kinelab.joint_centres")
+    callers: list[str] = []
+    real = module._elbow_frame
+
+    def counted(*args):
+        callers.append(sys._getframe(1).f_code.co_name)  # calibrate or joints
+        return real(*args)
+
+    monkeypatch.setattr(module, "_elbow_frame", counted)
+    ds = dancer.positions
+    kept = joint_centres(ds)
+    assert "calibrate" in callers and "joints" not in callers  # the kept path was taken
+    callers.clear()
+    monkeypatch.setattr(module, "_KEPT_ELBOW_VALUES", 0)
+    computed = joint_centres(ds)
+    assert "joints" in callers
+    xr.testing.assert_identical(kept, computed)
+    assert kept["position"].values.tobytes() == computed["position"].values.tobytes()
