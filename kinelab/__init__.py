@@ -65,7 +65,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time __getattr__ im
     from kinelab.viz.animation import AttentionAnimator, animate
     from kinelab.viz.export import export_animation
     from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
-    from kinelab.viz.widgets import AttentionPlayer
+    from kinelab.viz.widgets import AttentionPlayer, LiveAttention
 
 # public name -> (module, attribute in that module); kept in step with the imports above
 # by tests/test_imports.py
@@ -103,6 +103,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "plot_speed_bells": ("kinelab.viz.figures", "plot_speed_bells"),
     "plot_timeline": ("kinelab.viz.figures", "plot_timeline"),
     "AttentionPlayer": ("kinelab.viz.widgets", "AttentionPlayer"),
+    "LiveAttention": ("kinelab.viz.widgets", "LiveAttention"),
 }
 
 
@@ -130,6 +131,7 @@ __all__ = [
     "FileReadError",
     "KinelabError",
     "KinelabWarning",
+    "LiveAttention",
     "MissingMarkersError",
     "OnlineSegmenter",
     "OutputError",

@@ -59,6 +59,7 @@ GROUPS: list[tuple[str, list[str]]] = [
             "AttentionAnimator",
             "export_animation",
             "AttentionPlayer",
+            "LiveAttention",
         ],
     ),
     ("Synthetic data", ["synthetic_dancer", "SyntheticRecording"]),

@@ -127,9 +127,11 @@ export function formatTime(t) {
 
 /**
  * The predictions shown at time t (s): indices of those with emitted_at <= t < shown_until
- * (the movement's end, else its predicted end), written into `out` (an Int32Array, filled
- * in order up to its length); returns how many. `predictions` holds one list per key as
- * kinelab.viz.webgl.predictions_payload sends them; null or empty: none. Allocates nothing.
+ * (the movement's end, else its predicted end; null: until the kernel removes it, as
+ * kinelab.viz.widgets.LiveAttention sends the movements not yet ended), written into `out`
+ * (an Int32Array, filled in order up to its length); returns how many. `predictions` holds
+ * one list per key as kinelab.viz.webgl.predictions_payload sends them; null or empty: none.
+ * Allocates nothing.
  */
 export function activePredictions(predictions, t, out) {
   if (!predictions || !predictions.emitted_at) return 0;
@@ -138,7 +140,7 @@ export function activePredictions(predictions, t, out) {
   let count = 0;
   // sorted by emitted_at: stop at the first one not yet emitted
   for (let k = 0; k < emitted.length && emitted[k] <= t; k++) {
-    if (t < until[k] && count < out.length) out[count++] = k;
+    if ((until[k] === null || t < until[k]) && count < out.length) out[count++] = k;
   }
   return count;
 }

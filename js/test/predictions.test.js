@@ -51,3 +51,22 @@ test("the time left counts down to the predicted end and stops at zero", () => {
   assert.equal(timeLeft(1.32, 1.32), "0.00 s");
   assert.equal(timeLeft(1.32, 1.5), "0.00 s");
 });
+
+test("a live prediction (shown_until null) is shown from its emission until it is removed", () => {
+  // as kinelab.viz.widgets.LiveAttention sends them: the movements past their peak, not yet ended
+  const live = {
+    joint: [0, 1],
+    time: [0.9, 1.2],
+    emitted_at: [0.95, 1.25],
+    predicted_end: [1.32, 1.6],
+    position: [[0.3, 0, 1], [0, 0.2, 1]],
+    shown_until: [null, 1.4],
+  };
+  const out = new Int32Array(4);
+  const at = (t) => Array.from(out.subarray(0, activePredictions(live, t, out)));
+  assert.deepEqual(at(0.9), []); // not yet emitted
+  assert.deepEqual(at(0.95), [0]);
+  assert.deepEqual(at(1.3), [0, 1]);
+  assert.deepEqual(at(1.4), [0]); // a number still ends it
+  assert.deepEqual(at(5.0), [0]); // past its predicted end: still moving, still shown
+});

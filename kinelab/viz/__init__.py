@@ -9,11 +9,12 @@ drawn, not when kinelab is imported.
 from kinelab.viz.animation import AttentionAnimator, animate
 from kinelab.viz.export import export_animation
 from kinelab.viz.figures import plot_pose, plot_speed_bells, plot_timeline
-from kinelab.viz.widgets import AttentionPlayer
+from kinelab.viz.widgets import AttentionPlayer, LiveAttention
 
 __all__ = [
     "AttentionAnimator",
     "AttentionPlayer",
+    "LiveAttention",
     "animate",
     "export_animation",
     "plot_pose",

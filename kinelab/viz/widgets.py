@@ -18,6 +18,11 @@ with research controls around it:
   trait), plus the new speeds when the cut-off changed; the positions (``payload``) are
   sent once.
 
+:class:`LiveAttention` shows the live state of a :class:`kinelab.OnlineSegmenter` on a
+player, as frames arrive in chunks: the viewer's time follows the last frame pushed, and the
+predicted landing point and time of each active attention point is drawn from its ``peak``
+event until its ``end`` event.
+
 Headless (e.g. under ``nbval``) the widgets display as text and can be driven from code.
 ipywidgets and anywidget are imported here only: ``import kinelab`` does not import them.
 """
@@ -34,7 +39,7 @@ import numpy as np
 from kinelab.errors import KinelabError
 from kinelab.settings import DEFAULTS, PAPER
 
-__all__ = ["AttentionPlayer", "viewer_widget_class"]
+__all__ = ["AttentionPlayer", "LiveAttention", "viewer_widget_class"]
 
 
 @functools.cache
@@ -416,6 +421,167 @@ class AttentionPlayer:
             elif owner is getattr(self, f"{key}_auto", None):
                 settings[key] = "auto" if change["new"] else getattr(self, key).value
         self._resegment(settings)
+
+
+class LiveAttention:
+    """Show an online segmenter's live state on a player, chunk by chunk.
+
+    Each :meth:`push` feeds frames to the segmenter and updates the player's viewer from the
+    events: its ``time`` goes to the last frame pushed (:attr:`kinelab.OnlineSegmenter.time`,
+    clamped to the player's window) and its ``predictions`` trait holds the movements past
+    their ``peak`` event whose ``end`` event has not come yet, on the joints that are
+    attention points (not found dependent by the online pruning: the ``dependent`` of the
+    last ``attention`` event): the browser draws a cross at each
+    predicted landing point, labelled with the joint and the time left to the predicted end,
+    until the ``end`` event removes it. Only what changed is sent (a trait set to an equal
+    value sends nothing).
+
+    Parameters
+    ----------
+    player : AttentionPlayer
+        Where the state is shown. Its payload holds the positions it draws, so the frames
+        pushed should be those of its recording (a replay); the predictions it drew before
+        are replaced by the live ones.
+    segmenter : kinelab.OnlineSegmenter
+        The segmenter fed by :meth:`push` (or by the caller, its events then passed to
+        :meth:`update`). Its joints are matched to the player's by name; the others are
+        left out.
+
+    Attributes
+    ----------
+    player : AttentionPlayer
+    segmenter : kinelab.OnlineSegmenter
+    active : dict of str to dict
+        The ``peak`` event of each joint's movement in progress (joint name -> event as
+        emitted: ``time``, ``emitted_at``, ``predicted_end`` in s, ``predicted_position``
+        in m in the data frame), whether or not the joint is an attention point.
+    dependent : set of str
+        The joints found dependent by the last ``attention`` event (no prediction shown).
+
+    Notes
+    -----
+    The ``predictions`` trait has the keys of :func:`kinelab.viz.webgl.predictions_payload`
+    (``joint`` as an index into the player's joints, ``position`` in m in the viewer's
+    display frame, rounded to 0.1 mm), with ``end`` None and ``shown_until`` None (shown
+    until removed); ``emitted_at`` is rounded down to 0.1 ms, so the frame that emitted a
+    prediction shows it. Joint names travel as data (the payload's ``joints``), never as
+    markup. A new ``peak`` of a joint replaces its previous prediction; an ``end`` removes
+    the prediction whose peak lies between the end's ``start`` and ``time``. The attention
+    event that closes a bell (its speed back at rest) comes before its ``end`` at the fitted
+    end of the movement: the prediction stays until that ``end``.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], noise=0.0005)
+    >>> live = LiveAttention(AttentionPlayer(kinelab.segment(ds)),
+    ...                      kinelab.OnlineSegmenter.for_dataset(ds))
+    >>> frames = ds["position"].values
+    >>> for k in range(0, 100, 5):                 # up to 0.99 s: the peak (0.9 s) is known
+    ...     _ = live.push(frames[k : k + 5])
+    >>> shown = live.player.viewer.predictions
+    >>> live.player.time, shown["joint"], [round(v, 1) + 0.0 for v in shown["position"][0]]
+    (0.99, [0], [0.3, 0.0, 1.0])
+    >>> for k in range(100, len(frames), 5):       # the reach ends at 1.3 s
+    ...     _ = live.push(frames[k : k + 5])
+    >>> live.player.viewer.predictions["joint"], live.active
+    ([], {})
+    """
+
+    def __init__(self, player: AttentionPlayer, segmenter: Any, /) -> None:
+        from kinelab.viz.webgl import display_matrix
+
+        if not isinstance(player, AttentionPlayer):
+            raise KinelabError(
+                f"LiveAttention needs an AttentionPlayer, got {type(player).__name__}"
+            )
+        for needed in ("push", "close", "joints", "attention", "time"):
+            if not hasattr(segmenter, needed):
+                raise KinelabError(
+                    f"LiveAttention needs a kinelab.OnlineSegmenter, got {type(segmenter).__name__}"
+                )
+        self.player = player
+        self.segmenter = segmenter
+        self.active: dict[str, dict[str, Any]] = {}
+        self.dependent: set[str] = set()
+        self._index = {name: i for i, name in enumerate(player._names)}
+        self._matrix = display_matrix(player.result)
+        self.player.viewer.predictions = self.payload()
+
+    def __repr__(self) -> str:
+        return (
+            f"<LiveAttention: t = {self.segmenter.time:g} s, {len(self.active)} movements "
+            f"past their peak>"
+        )
+
+    def push(self, frames: Any, /) -> list[dict[str, Any]]:
+        """Feed frames to the segmenter, show the new state; return the events.
+
+        Parameters
+        ----------
+        frames : array_like, shape (n, n_markers, 3) or (n_markers, 3)
+            As for :meth:`kinelab.OnlineSegmenter.push` (the stream's units).
+
+        Returns
+        -------
+        list of dict
+            The events the frames made known (:meth:`kinelab.OnlineSegmenter.push`).
+        """
+        events = self.segmenter.push(frames)
+        self.update(events)
+        return events
+
+    def close(self) -> list[dict[str, Any]]:
+        """End the stream (:meth:`kinelab.OnlineSegmenter.close`), show the state; the events."""
+        events = self.segmenter.close()
+        self.update(events)
+        return events
+
+    def update(self, events: Sequence[dict[str, Any]], /) -> None:
+        """Apply events of :attr:`segmenter` (in the order emitted) and update the viewer."""
+        for ev in events:
+            kind, joint = ev.get("type"), str(ev.get("joint"))
+            if kind == "peak":
+                where = np.asarray(ev.get("predicted_position", ()), dtype=float)
+                end = float(ev.get("predicted_end", math.nan))
+                if where.shape == (3,) and np.isfinite(where).all() and math.isfinite(end):
+                    self.active[joint] = dict(ev)
+            elif kind == "attention":
+                self.dependent = {str(j) for j in dict(ev.get("dependent") or {})}
+            elif kind == "end" and joint in self.active:
+                peak = float(self.active[joint]["time"])
+                start = float(ev.get("start", -math.inf))
+                if start - 1e-9 <= peak <= float(ev["time"]) + 1e-9:
+                    del self.active[joint]
+        self.player.viewer.predictions = self.payload()
+        self.player.show_time(self.segmenter.time)
+
+    def payload(self) -> dict[str, Any]:
+        """The ``predictions`` trait for the current state (see the class Notes).
+
+        Returns
+        -------
+        dict
+            One list per key, one item per prediction shown, sorted by ``emitted_at``.
+        """
+        keys = ("joint", "time", "emitted_at", "predicted_end", "position", "end", "shown_until")
+        out: dict[str, Any] = {k: [] for k in keys}
+        shown = [
+            (joint, ev)
+            for joint, ev in self.active.items()
+            if joint in self._index and joint not in self.dependent
+        ]
+        for joint, ev in sorted(shown, key=lambda item: (item[1]["emitted_at"], item[0])):
+            out["joint"].append(self._index[joint])
+            out["time"].append(round(float(ev["time"]), 4))
+            out["emitted_at"].append(math.floor(float(ev["emitted_at"]) * 1e4) / 1e4)
+            out["predicted_end"].append(round(float(ev["predicted_end"]), 4))
+            where = self._matrix @ np.asarray(ev["predicted_position"], dtype=float)
+            out["position"].append([round(float(v), 4) for v in where])
+            out["end"].append(None)
+            out["shown_until"].append(None)
+        return out
 
 
 def _number(value: Any) -> float | None:

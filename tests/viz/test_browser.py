@@ -484,3 +484,49 @@ def test_a_prediction_is_drawn_from_its_peak_until_its_movement_ends(browser, tm
     rows, cols = np.nonzero(changed)
     assert np.ptp(rows) < 60 and np.ptp(cols) < 60  # one small marker, not the whole picture
     assert p.errors == []
+
+
+def test_a_live_prediction_is_drawn_until_the_kernel_removes_it(browser, tmp_path):
+    import json
+
+    pytest.importorskip("anywidget")
+    from kinelab.synthetic.reaches import Reach, reach_positions
+    from kinelab.viz.widgets import AttentionPlayer, LiveAttention
+
+    reach = Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RHand",))
+    ds = reach_positions([reach], joints=["RHand", "Head"], noise=5e-4)
+    result = kinelab.segment(ds)
+    live = LiveAttention(AttentionPlayer(result), kinelab.OnlineSegmenter.for_dataset(ds))
+    frames, states = ds["position"].values, []
+    for k in range(0, len(frames), 10):  # the states the widget's trait takes, in order
+        live.push(frames[k : k + 10])
+        if not states or live.player.viewer.predictions != states[-1][1]:
+            states.append((live.player.time, live.player.viewer.predictions))
+    (_, empty), (t_peak, drawn), (t_end, removed) = states
+    path = tmp_path / "live.html"
+    kinelab.export_animation(result, path, autoplay=False)
+    p = Page(browser, path.as_uri())
+    try:
+        page = p.page
+        seen = {}
+        for name, payload, t in (
+            ("at the peak", drawn, t_peak),
+            ("past its predicted end", drawn, drawn["predicted_end"][0] + 0.3),
+            ("after the end event", removed, t_end),
+        ):
+            p.drawn(lambda t=t, payload=payload: page.evaluate(
+                f"window.kinelabViewer.setPredictions({json.dumps(payload)});"
+                f"window.kinelabViewer.seek({t})"
+            ))  # fmt: skip
+            seen[name] = p.snapshot()["predicted"]
+    finally:
+        p.close()
+    assert empty["joint"] == [] and drawn["shown_until"] == [None] and removed["joint"] == []
+    (at_peak,) = seen["at the peak"]
+    assert at_peak["joint"] == "RHand" and at_peak["position"] == drawn["position"][0]
+    left = f"{max(0.0, drawn['predicted_end'][0] - t_peak):.2f} s"
+    assert at_peak["label"] == f"RHand {left}"
+    (late,) = seen["past its predicted end"]  # still moving: shown until removed, at 0 s left
+    assert {**late, "label": ""} == {**at_peak, "label": ""} and late["label"] == "RHand 0.00 s"
+    assert seen["after the end event"] == []
+    assert p.errors == []

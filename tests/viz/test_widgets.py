@@ -229,3 +229,92 @@ def test_predictions_are_sent_apart_and_follow_a_resegmentation(result):
         player.result, player.viewer.payload["joints"], player._matrix, *player._window
     )
     assert again["predicted_end"] != sent["predicted_end"]
+
+
+# ---------------------------------------------------------------------- live state
+HOSTILE = '<img src=x onerror="alert(1)">&amp;'
+
+
+def _live_reach(hand="RHand", chunk=7):
+    """Two joints, the second reaching 0.3 m in 0.8 s from 0.5 s; pushed ``chunk`` at a time."""
+    from kinelab.synthetic.reaches import Reach, reach_positions
+    from kinelab.viz.widgets import LiveAttention
+
+    ds = reach_positions(
+        [Reach(0.5, 0.8, (0.3, 0.1, 0.0), (hand,))], joints=["Head", hand], noise=0.0005
+    )
+    live = LiveAttention(
+        AttentionPlayer(kinelab.segment(ds)), kinelab.OnlineSegmenter.for_dataset(ds)
+    )
+    frames = ds["position"].values
+    steps = []  # per push: (events, predictions trait, viewer time)
+    for k in range(0, len(frames), chunk):
+        events = live.push(frames[k : k + chunk])
+        steps.append((events, live.player.viewer.predictions, live.player.time))
+    return live, steps
+
+
+def test_live_prediction_appears_at_the_peak_and_goes_with_the_end():
+    from kinelab.viz.webgl import display_matrix
+
+    live, steps = _live_reach(chunk=3)
+    kinds = [[e["type"] for e in events if e["joint"] == "RHand"] for events, _, _ in steps]
+    at_peak = next(k for k, types in enumerate(kinds) if "peak" in types)
+    at_end = next(k for k, types in enumerate(kinds) if "end" in types)
+    # the bell closes (RHand leaves the attention) before its end event, at the fitted end
+    at_rest = next(
+        k
+        for k, (events, _, _) in enumerate(steps)
+        if k > at_peak and any(e["type"] == "attention" and not e["joints"] for e in events)
+    )
+    assert at_peak < at_rest < at_end
+    shown = [len(p["joint"]) for _, p, _ in steps]
+    assert shown == [0] * at_peak + [1] * (at_end - at_peak) + [0] * (len(steps) - at_end)
+    peak = next(e for e in steps[at_peak][0] if e["type"] == "peak")
+    for _, predictions, _ in steps[at_peak:at_end]:  # drawn unchanged until the end event
+        assert predictions["joint"] == [1]  # RHand, the player's second joint
+        assert predictions["predicted_end"] == [pytest.approx(peak["predicted_end"], abs=1e-4)]
+        assert predictions["emitted_at"][0] <= peak["emitted_at"]
+        assert predictions["shown_until"] == [None]  # until removed
+        where = display_matrix(live.player.result) @ np.asarray(peak["predicted_position"])
+        assert np.abs(np.asarray(predictions["position"][0]) - where).max() < 0.001  # m
+    # the prediction itself lands near the true end point (0.3, 0.2, 1.0) at about 1.3 s
+    assert np.linalg.norm(np.asarray(peak["predicted_position"]) - [0.3, 0.2, 1.0]) < 0.03
+    assert abs(peak["predicted_end"] - 1.3) < 0.05
+    # the viewer follows the last frame pushed
+    for k, (_, _, t) in enumerate(steps):
+        assert t == pytest.approx(min(3 * (k + 1) - 1, 179) / 100.0)
+    assert live.active == {}
+    # only the changes went to the browser: the empty state, the prediction, its removal
+    assert live.player.sent["predictions"] == 3
+
+
+def test_live_prediction_of_a_dependent_joint_is_not_drawn():
+    live, steps = _live_reach()
+    events = next(events for events, predictions, _ in steps if predictions["joint"])
+    assert live.active == {}  # the reach is over: replay its peak, then find RHand dependent
+    live.update([e for e in events if e["type"] == "peak"])
+    assert live.player.viewer.predictions["joint"] == [1]
+    live.update([{"type": "attention", "joint": "", "joints": [], "dependent": {"RHand": "Head"}}])
+    assert live.player.viewer.predictions["joint"] == []
+    assert set(live.active) == {"RHand"}  # kept: drawn again if it becomes independent
+
+
+def test_live_joint_labels_stay_data():
+    import json
+
+    live, steps = _live_reach(hand=HOSTILE)
+    assert live.player.viewer.payload["joints"] == ["Head", HOSTILE]  # the label, as data
+    drawn = [p for _, p, _ in steps if p["joint"]]
+    assert drawn and all(p["joint"] == [1] for p in drawn)  # an index, never the label
+    text = json.dumps(drawn)
+    assert "<" not in text and "&" not in text
+
+
+def test_live_attention_refuses_what_is_not_a_player_and_a_segmenter(result):
+    from kinelab.viz.widgets import LiveAttention
+
+    with pytest.raises(KinelabError, match="AttentionPlayer"):
+        LiveAttention(result, object())
+    with pytest.raises(KinelabError, match="OnlineSegmenter"):
+        LiveAttention(AttentionPlayer(result), object())
