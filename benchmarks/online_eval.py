@@ -41,6 +41,37 @@ def separate_reaches(
     return ds, reaches
 
 
+def arc_reaches(seed: int, n: int = 8, rate: float = 100.0, noise: float = 0.0005):
+    """Separate reaches of RHand along circular arcs (radius 0.1-0.3 m, 30-120 degrees),
+    minimum-jerk along the arc; (dataset in m, [(start s, end s, start point, end point)])."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, n * 2.2 + 1.5, 1 / rate)
+    x = np.zeros((t.size, 3)) + (0.0, 0.0, 1.0)
+    here, t0, truth = x[0].copy(), 0.7, []
+    for _ in range(n):
+        dur, radius = rng.uniform(0.5, 1.2), rng.uniform(0.1, 0.3)
+        angle = np.radians(rng.uniform(30.0, 120.0))
+        e1, e2 = rng.normal(size=3), rng.normal(size=3)
+        e1 /= np.linalg.norm(e1)
+        e2 -= (e2 @ e1) * e1
+        e2 /= np.linalg.norm(e2)
+        s = np.clip((t - t0) / dur, 0.0, 1.0)
+        theta = angle * s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        arc = (
+            here
+            - radius * e1
+            + radius * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+        )
+        x[t >= t0] = arc[t >= t0]
+        truth.append((t0, t0 + dur, here.copy(), arc[-1].copy()))
+        here, t0 = arc[-1].copy(), t0 + dur + rng.uniform(0.5, 1.0)
+    ds = reach_positions([Reach(0.5, 0.5, (0.1, 0.0, 0.0))], rate=rate, joints=["RHand"])
+    ds = ds.isel(time=slice(0, 1)).reindex(time=t, method="nearest")  # the dataset's layout
+    out = x + np.random.default_rng(seed + 1).normal(0.0, noise, x.shape)
+    ds["position"] = (ds["position"].dims, out[:, None, :], ds["position"].attrs)
+    return ds, truth
+
+
 def run_online(ds: Any, /, *, chunk: int = 1, **settings: Any) -> list[dict[str, Any]]:
     """All events of a dataset pushed through an :class:`OnlineSegmenter` in chunks."""
     seg = OnlineSegmenter.for_dataset(ds, **settings)

@@ -63,6 +63,11 @@ _TIME_RATIOS, _DISTANCE_RATIOS = (0.25, 4.0), (1.0, 8.0)
 #: The minimum-jerk shape: the peak at half the time and half the distance.
 _MJ_TIME, _MJ_DISTANCE = 1.0, 2.0
 _PREDICTIONS = ("adaptive", "minimum-jerk")
+_DIRECTIONS = ("onset", "heading")
+#: ``direction="heading"``: the joint's heading is the least-squares direction of its
+#: positions over this long before the peak event, s (chosen on synthetic reaches and
+#: subject 1 of the labelled vMCI reaches, scored on subject 2, and the reverse: README).
+_HEADING = 0.083
 _PLACEMENTS = ("onset", "crossing", "flank")
 #: An end at rest is placed at most this long after the compensated rest crossing, s.
 _END_REACH = 0.25
@@ -557,6 +562,10 @@ class OnlineSegmenter:
     prediction : {"minimum-jerk", "adaptive"}, default "minimum-jerk"
         How the rising half is extended to the end at the peak (see Notes): symmetric, or
         with the bell shape learnt per joint from the bells the stream has completed.
+    direction : {"heading", "onset"}, default "heading"
+        Along which direction the predicted landing point lies (see Notes): the joint's
+        heading at the peak event, or the line from its onset position through its
+        position then (:attr:`kinelab.settings.Settings.online_prediction_direction`).
     shape_prior : float, default :attr:`kinelab.settings.Settings.online_shape_prior`
         Weight of the minimum-jerk shape in the learnt one, bells.
     shape_memory : int, default :attr:`kinelab.settings.Settings.online_shape_memory`
@@ -637,9 +646,20 @@ class OnlineSegmenter:
     peak ``t0 + D / 2``, ``A / 2`` travelled. The prediction extends it by two ratios,
     ``r_t`` (time from the peak to the end over ``D / 2``) and ``r_d`` (straight distance
     from the onset to the end over ``A / 2``): ``predicted_end = t0 + (1 + r_t) D / 2``
-    and ``predicted_position = p(t0) + r_d (A / 2) u``, with ``p(t0)`` the joint's
-    position at the onset and ``u`` the unit vector from there to its position now (the
-    straight path). ``prediction="minimum-jerk"``: ``r_t = 1``, ``r_d = 2`` (the
+    and, with ``direction="onset"``, ``predicted_position = p(t0) + r_d (A / 2) u``, with
+    ``p(t0)`` the joint's position at the onset and ``u`` the unit vector from there to its
+    position now ``p(t)`` (the straight path). With ``direction="heading"`` (the default)
+    the rest of that distance is laid along the joint's heading instead:
+    ``predicted_position = p(t) + max(r_d A / 2 - |p(t) - p(t0)|, 0) h``, ``h`` the unit
+    least-squares direction of the joint's raw positions over the last 83 ms (its mean
+    velocity there). On a straight reach ``h = u`` and the two agree (separate synthetic
+    minimum-jerk reaches: median end-point error 1.6 % vs 1.5 % of the amplitude); on a
+    curved or overlapping path the heading has turned with it (circular-arc reaches of
+    30-120°: 17.2 % vs 30.2 %; overlapping submovements: 26.4 % vs 32.0 %), and on the
+    labelled vMCI reaches it lowers the median error from 36.4 to 34.0 % (subject 1) and
+    40.0 to 33.9 % (subject 2), the window chosen on one subject and scored on the other
+    (``benchmarks/online_direction.py``).
+    ``prediction="minimum-jerk"``: ``r_t = 1``, ``r_d = 2`` (the
     symmetric bell, the default). ``prediction="adaptive"`` learns them per joint, causally:
     when a bell of the joint ends (at rest or at a speed minimum; not at an edge), its
     observed ratios (its end — at rest, read off the falling flank by the offline onset
@@ -714,6 +734,7 @@ class OnlineSegmenter:
         kind: str | None = None,
         calibration: float = DEFAULTS.online_calibration,
         prediction: str = DEFAULTS.online_prediction,
+        direction: str = DEFAULTS.online_prediction_direction,
         shape_prior: float = DEFAULTS.online_shape_prior,
         shape_memory: float = DEFAULTS.online_shape_memory,
         attrs: dict[str, Any] | None = None,
@@ -759,6 +780,11 @@ class OnlineSegmenter:
                 f"prediction must be one of {', '.join(_PREDICTIONS)}, got {prediction!r}"
             )
         self.prediction = prediction
+        if direction not in _DIRECTIONS:
+            raise KinelabError(
+                f"direction must be one of {', '.join(_DIRECTIONS)}, got {direction!r}"
+            )
+        self.direction = direction
         self.shape_prior = positive(shape_prior, "shape_prior", "bells")
         if (
             isinstance(shape_memory, bool)
@@ -833,6 +859,8 @@ class OnlineSegmenter:
             "placement": self.placement,
             "calibration": self.calibration,
             "prediction": self.prediction,
+            "direction": self.direction,
+            "heading_window": _HEADING,
             "shape_prior": self.shape_prior,
             "shape_memory": self.shape_memory,
             "delay": self.delay,
@@ -1558,6 +1586,8 @@ class OnlineSegmenter:
             chord = p_now - p0
             norm = float(np.linalg.norm(chord))
             where = p0 + distance * chord / norm if norm > 0 else p_now
+            if self.direction == "heading":
+                where = self._along_heading(j, n_now, p_now, max(distance - norm, 0.0), where)
         else:  # pragma: no cover - too few samples for a fit
             end, dur, duration, distance, where = now, math.nan, math.nan, math.nan, p_now
             bell.fit_end = end
@@ -1583,6 +1613,26 @@ class OnlineSegmenter:
             if bell.confirmed:  # placement="flank": the flank is known now
                 self._start(j, bell, n_now, now, events)
         return True
+
+    def _along_heading(
+        self, j: int, n_now: int, p_now: np.ndarray, remaining: float, fallback: np.ndarray
+    ) -> np.ndarray:
+        """The landing point ``remaining`` m from ``p_now`` along joint ``j``'s heading.
+
+        The heading is the least-squares slope of the joint's (raw) positions over the last
+        ``_HEADING`` s (at least three samples, within the current run), i.e. the direction
+        of its mean velocity there; ``fallback`` when it is undefined.
+        """
+        back = max(2, int(round(_HEADING * self.rate)))
+        (pw,) = self._window(j, n_now - back, n_now, "p")
+        if len(pw) < 3 or not np.isfinite(pw).all():
+            return fallback
+        w = np.arange(len(pw)) - 0.5 * (len(pw) - 1)
+        heading = w @ (pw - pw.mean(axis=0))
+        norm = float(np.linalg.norm(heading))
+        if not norm > 0:
+            return fallback
+        return np.asarray(p_now + remaining * heading / norm)
 
     def _emit_end(
         self,

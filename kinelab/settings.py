@@ -189,6 +189,14 @@ class Settings:
         ``"adaptive"`` (the bell's shape learnt from the bells the stream has completed,
         see :class:`kinelab.OnlineSegmenter`; no better on the labelled real reaches, see
         the README, hence not the default).
+    online_prediction_direction : str
+        Along which direction the online segmenter places the predicted landing point:
+        ``"heading"`` (from the joint's position at the peak event along its heading over
+        the last 83 ms, see :class:`kinelab.OnlineSegmenter`) or ``"onset"`` (the straight
+        line from the bell's onset position through the joint's position at the peak
+        event). ``"heading"`` ties on straight synthetic reaches and is better on curved
+        ones and on the labelled vMCI reaches, chosen on one subject and scored on the
+        other, both ways (see the README).
     online_shape_prior : float
         ``online_prediction="adaptive"``: weight of the minimum-jerk shape (ratios 1 and 2)
         in the learnt shape, in bells (the weighted median of the bells learnt and of the
@@ -278,6 +286,7 @@ class Settings:
     publish_speed: float = 1.0
     online_calibration: float = 10.0
     online_prediction: str = "minimum-jerk"
+    online_prediction_direction: str = "heading"
     online_shape_prior: float = 2.0
     online_shape_memory: int = 20
     replay_chunk: float = 1.0

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from benchmarks.online_eval import (
+    arc_reaches,
     of,
     offline_agreement,
     run_online,
@@ -485,3 +486,59 @@ def test_the_shape_settings_are_checked_and_recorded():
                 {"shape_prior": 0.0}):  # fmt: skip
         with pytest.raises(KinelabError):
             OnlineSegmenter(["A"], rate=100.0, model="markers", **bad)
+
+
+def _point_errors(events, truth):
+    """Per reach, the first peak event inside it: |predicted - true end point| / amplitude."""
+    peaks = of(events, "peak", "RHand")
+    out = []
+    for t0, end, start, stop in truth:
+        (p, *_) = [p for p in peaks if t0 <= p["time"] <= end]
+        out.append(np.linalg.norm(np.asarray(p["predicted_position"]) - stop))
+        out[-1] /= np.linalg.norm(stop - start)
+    return np.array(out)
+
+
+def test_the_heading_ties_on_straight_reaches_and_wins_on_curved_ones(synthetic):
+    """``direction="heading"`` (the default) against ``"onset"``: on straight minimum-jerk
+    reaches the heading is the onset-to-peak direction, so the two agree; on reaches along
+    circular arcs the heading has turned with the path and lands much closer."""
+    for ds, reaches, events in synthetic:  # straight: the default, frame by frame
+        heading = np.array(score_reaches(events, reaches)["point_errors"])
+        onset = np.array(
+            score_reaches(run_online(ds, chunk=50, direction="onset"), reaches)["point_errors"]
+        )
+        # measured: medians 1.8 vs 1.4 % and 1.8 vs 1.6 % of the amplitude, worst 7.2 %
+        assert abs(np.median(heading) - np.median(onset)) <= 0.006, (heading, onset)
+        assert np.median(heading) <= 0.03 and heading.max() <= 0.08, heading
+    ds, truth = arc_reaches(0)
+    heading_events = run_online(ds, chunk=1)
+    heading = _point_errors(heading_events, truth)
+    onset = _point_errors(run_online(ds, chunk=1, direction="onset"), truth)
+    # measured: median 14.3 vs 25.4 % of the amplitude, closer on all 8 reaches
+    assert np.median(heading) <= 0.7 * np.median(onset), (heading, onset)
+    assert (heading < onset).all(), (heading, onset)
+    for e in heading_events:
+        assert e["emitted_at"] >= e["time"] - 1e-12, e
+    # the direction changes where the landing point lies, nothing else
+    for a, b in zip(heading_events, run_online(ds, chunk=1, direction="onset"), strict=True):
+        assert {k: v for k, v in a.items() if k != "predicted_position"} == {
+            k: v for k, v in b.items() if k != "predicted_position"
+        }
+
+
+def test_the_direction_setting_is_checked_recorded_and_reaches_the_cli():
+    import argparse
+
+    from kinelab.cli.stream import add_online_options, online_options
+
+    seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50)
+    assert seg.params["direction"] == "heading" and seg.params["heading_window"] == 0.083
+    seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50, direction="onset")
+    assert seg.params["direction"] == "onset"
+    with pytest.raises(KinelabError, match="direction must be one of"):
+        OnlineSegmenter(["A"], rate=100.0, model="markers", direction="chord")
+    parser = argparse.ArgumentParser(prog="demo")
+    add_online_options(parser)
+    assert online_options(parser.parse_args([]))["direction"] == "heading"
+    assert online_options(parser.parse_args(["--direction", "onset"]))["direction"] == "onset"

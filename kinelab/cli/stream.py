@@ -125,6 +125,13 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
         help="the end predicted at a peak: the symmetric minimum-jerk bell (default), or "
         "the bell shape learnt from the stream's completed bells",
     )
+    p.add_argument(
+        "--direction",
+        default=DEFAULTS.online_prediction_direction,
+        choices=("heading", "onset"),
+        help="the landing point predicted at a peak: along the joint's current heading "
+        "(default), or along the line from the movement's onset through the joint now",
+    )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
 
@@ -142,7 +149,7 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
     ... )
     >>> options = online_options(args)
     >>> sorted(options)
-    ['cutoff', 'min_overlap', 'model', 'placement', 'prediction', 'rule']
+    ['cutoff', 'direction', 'min_overlap', 'model', 'placement', 'prediction', 'rule']
     >>> options["model"], options["rule"], options["cutoff"], options["min_overlap"]
     ('markers', 'paper', 8.0, 0.5)
     >>> online_options(parser.parse_args(["--rule-param", "gap=1"]))
@@ -155,6 +162,7 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
         "rule": args.rule,
         "placement": args.placement,
         "prediction": args.prediction,
+        "direction": args.direction,
     }
     for name in ("cutoff", "max_gap", "rest_speed", "min_distance"):
         value = getattr(args, name)
