@@ -9,6 +9,7 @@ boundary–maximum–boundary triples are the bell-shaped waveforms of
 from __future__ import annotations
 
 import heapq
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -85,6 +86,8 @@ def find_extrema(
     merge: str = DEFAULTS.merge,
     min_prominence: float = DEFAULTS.min_prominence,
     min_pause: float = DEFAULTS.min_pause,
+    pause_noise: float = DEFAULTS.pause_noise,
+    noise_speed: Mapping[str, float] | None = None,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -126,6 +129,19 @@ def find_extrema(
         shorter one -- a brief stop between two movements -- gives one boundary at its
         middle, as a dip does. Measured between the placed boundaries; 0 keeps
         every pause (the paper; ``placement="crossing"`` with 0 applies no such rule).
+    pause_noise : float, default 4.75
+        A brief stop (shorter than ``min_pause``) keeps its two boundaries when its mean
+        speed between the placed arrival and departure is below ``pause_noise`` times
+        ``noise_speed[joint]``, the speed the joint's position noise alone gives at rest:
+        the joint truly rests. A hand that creeps through a grasp (the labelled reaches:
+        15-52 mm/s, 4.9-45 times its noise speed) gives one boundary, as its labellers
+        mark one; a true 0.1-0.2 s rest averages 1.0-4.7 times it (the synthetic TRAIN
+        recordings). 0: every brief stop gives one boundary (kinelab's rule before this setting).
+    noise_speed : mapping of str to float, optional
+        Each joint's speed at rest from its position noise alone, m/s
+        (``kinelab.speed.rest_noise(joints)["speed"]``, which :func:`kinelab.segment`
+        passes). A speed does not show its noise: without it (or for a joint missing or
+        NaN in it) the limit is 0 and every brief stop gives one boundary.
 
     Returns
     -------
@@ -137,7 +153,9 @@ def find_extrema(
         ``.attrs`` holds ``rest_speed``, ``min_distance`` (the settings as given:
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
-        ``min_prominence``, ``min_pause``, ``rate``, ``source``.
+        ``min_prominence``, ``min_pause``, ``pause_noise``,
+        ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s), ``rate``,
+        ``source``.
 
     Raises
     ------
@@ -275,6 +293,7 @@ def find_extrema(
     _choice(merge, "merge", MERGES)
     prominence = non_negative(min_prominence, "min_prominence", "(a fraction)")
     pause = non_negative(min_pause, "min_pause", "s")
+    noise_k = non_negative(pause_noise, "pause_noise", "(a multiple of the noise speed)")
     if prominence > 1:
         raise KinelabError(
             f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
@@ -286,6 +305,7 @@ def find_extrema(
     order = np.argsort(np.asarray(joints, dtype=str), kind="stable")
     rests = _rest_speeds(values) if rest is None else np.full(len(joints), rest)
     used_rest: dict[str, float] = {}
+    used_pause: dict[str, float] = {}
     used_dist: dict[str, float] = {}
     parts: list[tuple[int, np.ndarray, np.ndarray]] = []
     for j in order:
@@ -293,7 +313,10 @@ def find_extrema(
         r = rests[j]
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
-        idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause)
+        n_j = np.nan if noise_speed is None else float(noise_speed.get(joints[j], np.nan))
+        limit = noise_k * n_j if np.isfinite(n_j) else 0.0
+        used_pause[joints[j]] = float(limit)
+        idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause, limit)
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
@@ -325,6 +348,8 @@ def find_extrema(
         merge=str(merge),
         min_prominence=float(min_prominence),
         min_pause=float(pause),
+        pause_noise=float(noise_k),
+        pause_speed_by_joint=used_pause,
         rate=float(speed.attrs.get("rate", np.nan)),
         source=str(speed.attrs.get("source", "")),
     )
@@ -553,7 +578,12 @@ def _onset_indices(
 
 
 def _collapse_brief(
-    s: np.ndarray, crossing: np.ndarray, placed: np.ndarray, kind: np.ndarray, min_pause: float
+    s: np.ndarray,
+    crossing: np.ndarray,
+    placed: np.ndarray,
+    kind: np.ndarray,
+    min_pause: float,
+    rest_limit: float = 0.0,
 ) -> np.ndarray:
     """Collapse brief stops into one boundary at their middle.
 
@@ -562,7 +592,8 @@ def _collapse_brief(
     stop's true arrival and departure within it, the middle is at most half the stop
     from each, where the lowest speed of a flat, noisy stop may lie anywhere in it. When
     placement crossed the two (departure before arrival) the boundary is the lowest speed
-    between the two threshold crossings.
+    between the two threshold crossings. A stop whose mean speed between the placed
+    arrival and departure is below ``rest_limit`` (m/s) keeps both (a true rest).
     """
     out = placed.copy()
     pairs = np.flatnonzero(
@@ -571,6 +602,9 @@ def _collapse_brief(
     for k in pairs:
         if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
             if out[k + 1] >= out[k]:
+                a, b = int(out[k]), int(out[k + 1])
+                if b > a and np.trapezoid(s[a : b + 1]) / (b - a) < rest_limit:
+                    continue  # a true rest: its arrival and departure stay
                 out[k] = out[k + 1] = (int(out[k]) + int(out[k + 1])) // 2
             else:
                 lo, hi = int(crossing[k]), int(crossing[k + 1])
@@ -619,6 +653,7 @@ def _joint_extrema(
     prominence: float = 0.0,
     floor: bool | str = False,
     min_pause: float = 0.0,
+    rest_limit: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order."""
     starts, stops = valid_runs(np.isfinite(s))
@@ -634,7 +669,7 @@ def _joint_extrema(
         else:
             placed = idx
         if min_pause > 0 or floor:
-            placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt)
+            placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt, rest_limit)
         idx = placed
         out_idx.append(idx + a)
         out_kind.append(kind)

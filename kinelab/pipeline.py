@@ -544,6 +544,7 @@ class _Request:
                 "merge",
                 "min_prominence",
                 "min_pause",
+                "pause_noise",
             }
             unknown = sorted(set(map(str, extrema)) - allowed)
             if unknown:
@@ -575,6 +576,11 @@ class _Request:
             extrema_kw["rest_speed"] = self.rest_speed
         if self.min_distance is not None:
             extrema_kw["min_distance"] = self.min_distance
+        if float(extrema_kw.get("pause_noise", DEFAULTS.pause_noise)) > 0:
+            from kinelab.speed import rest_noise_unchecked
+
+            noise = rest_noise_unchecked(joints, cutoff=self.cutoff)["speed"]
+            extrema_kw["noise_speed"] = {str(k): float(x) for k, x in noise.items()}
         extrema = find_extrema(v, **extrema_kw)
         subs = None
         if self.level == "submovement":
@@ -613,8 +619,9 @@ class _Request:
             "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
             "extrema": {
                 k: _jsonable(extrema.attrs.get(k))
-                for k in ("placement", "merge", "min_prominence", "min_pause")
+                for k in ("placement", "merge", "min_prominence", "min_pause", "pause_noise")
             },
+            "pause_speed_by_joint": _jsonable(extrema.attrs.get("pause_speed_by_joint", {})),
             "edges": bool(self.edges),
             "rule": self.rule_name,
             "rule_params": _jsonable(self.used_rule_params),

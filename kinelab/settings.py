@@ -51,6 +51,10 @@ class Settings:
         Relative dip depth below which ``merge="prominence"`` merges a dip (fraction).
     min_pause : float
         A shorter stop gives one boundary, at its middle, s.
+    pause_noise : float
+        A brief stop slower on average than this multiple of the joint's speed at rest
+        from position noise alone (:func:`kinelab.speed.rest_noise`) keeps two
+        boundaries (0: every brief stop gives one).
     extrema : str
         Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
         :data:`PAPER`'s).
@@ -233,6 +237,7 @@ class Settings:
     merge: str = "prominence"
     min_prominence: float = 0.15
     min_pause: float = 0.2
+    pause_noise: float = 4.75
     extrema: str = "auto"
     level: str = "bells"
     rule: str = "lineage"

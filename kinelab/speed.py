@@ -11,6 +11,7 @@ import math
 from collections.abc import Iterator
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 
 from kinelab._params import record_params
@@ -18,7 +19,7 @@ from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
 from kinelab.settings import DEFAULTS
 
-__all__ = ["speed", "speed_unchecked", "valid_runs"]
+__all__ = ["rest_noise", "rest_noise_unchecked", "speed", "speed_unchecked", "valid_runs"]
 
 # Upper bound on the number of values of a dask-backed input computed at once (joints are
 # processed one at a time; numpy input is read in place).
@@ -261,6 +262,140 @@ def speed_unchecked(
             "(sosfiltfilt) per run; central differences; Euclidean norm"
         ),
     )
+
+
+#: rest_noise: at most this many frame triplets per joint (evenly spaced).
+_NOISE_TRIPLETS = 6_000
+#: Normal consistency of the median absolute deviation (1 / Phi^-1(3/4)).
+_MAD_TO_SD = 1.482602218505602
+
+
+def rest_noise(
+    joints: xr.Dataset,
+    /,
+    *,
+    cutoff: float | None = DEFAULTS.cutoff,
+    order: int = DEFAULTS.order,
+) -> pd.DataFrame:
+    """Position noise of every joint, and the speed that noise alone gives at rest.
+
+    Parameters
+    ----------
+    joints : xarray.Dataset
+        A position dataset (markers or joint centres), in mm or m.
+    cutoff : float or None, default 6.0
+        Low-pass cut-off of :func:`speed`, Hz (``None``: no filter).
+    order : int, default 2
+        Butterworth order of :func:`speed` (one pass).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by joint (``marker``), columns ``sigma`` (the standard deviation of the
+        white position noise on each axis, m) and ``speed`` (the mean speed, m/s, that
+        :func:`speed` gives for a joint at rest carrying only that noise). NaN for a joint
+        with fewer than three consecutive valid frames.
+
+    Notes
+    -----
+    **Noise.** The second difference ``x[t+1] - 2 x[t] + x[t-1]`` of white noise of
+    standard deviation sigma has standard deviation ``sqrt(6) sigma``, and that of a smooth
+    movement ``a dt^2`` is small beside it at motion-capture rates, so
+    ``sigma = 1.4826 MAD / sqrt(6)`` per axis (the median absolute deviation from the
+    median: robust to the fast phases and to marker swaps), the median of the three axes.
+    On recordings longer than 6,002 frames, 6,000 evenly spaced frame triplets are used per
+    joint. On the synthetic
+    families' TRAIN recordings (still and dense, seeds 0-3: 120-240 Hz, 0.14-0.95 mm) it
+    gives each recording's marker noise within 1 % on the markers and 2-5 % above it on
+    the RHand joint centre (built from several markers).
+
+    **Speed at rest.** The filtered velocity of white noise is Gaussian on each axis with
+    variance ``sigma^2 (1/pi) int_0^pi |H(w)|^4 sin(w)^2 / dt^2 dw``: ``|H|^2`` the
+    Butterworth magnitude applied forwards and backwards, ``sin(w) / dt`` the central
+    difference; the norm of three such axes is a chi-3 variable of mean
+    ``sqrt(8/pi)`` times their standard deviation. For the default 6 Hz filter: 14.0,
+    13.1, 9.8 and 7.0 (m/s per m of noise) at 50, 60, 120 and 240 Hz.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab.model.positions import make_positions
+    >>> rng = np.random.default_rng(0)
+    >>> xyz = rng.normal(0.0, 1.0, (20_000, 1, 3))  # still, 1 mm noise
+    >>> ds = make_positions(xyz, ["RHand"], rate=100.0, units="mm")
+    >>> noise = rest_noise(ds)
+    >>> round(1000 * float(noise.loc["RHand", "sigma"]), 1)  # mm
+    1.0
+    >>> est, seen = float(noise.loc["RHand", "speed"]), float(speed(ds).mean())
+    >>> abs(est / seen - 1) < 0.02
+    True
+    """
+    return rest_noise_unchecked(
+        validate_positions(joints, what="joints"), cutoff=cutoff, order=order
+    )
+
+
+def rest_noise_unchecked(
+    joints: xr.Dataset,
+    /,
+    *,
+    cutoff: float | None = DEFAULTS.cutoff,
+    order: int = DEFAULTS.order,
+) -> pd.DataFrame:
+    """:func:`rest_noise` of a dataset already validated (no second validation pass).
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 1.0, (0.3, 0.0, 0.0))], noise=0.001, duration=20.0)
+    >>> round(1000 * float(rest_noise_unchecked(ds).loc["RHand", "sigma"]), 1)  # mm
+    1.0
+    """
+    rate = float(joints.attrs["rate"])
+    factor = UNITS_TO_METRES[joints.attrs["units"]]
+    filt, _, _ = _filter_design(rate, cutoff, order)
+    names = [str(m) for m in joints["marker"].values]
+    n = joints.sizes["time"]
+    sigma = np.full(len(names), np.nan)
+    mid = None  # every frame, or evenly spaced triplets on long recordings
+    if n > _NOISE_TRIPLETS + 2:
+        mid = np.linspace(1, n - 2, _NOISE_TRIPLETS).astype(np.int64)
+        frames = np.stack([mid - 1, mid, mid + 1]).ravel()
+    position = joints["position"]
+    data = None if is_dask(position) else np.asarray(position.data)
+    for j in range(len(names) if n >= 3 else 0):  # one joint at a time: bounded memory
+        if data is not None:
+            x = data[:, j] if mid is None else data[frames, j]
+        else:
+            col = position.isel(marker=j)
+            x = (col if mid is None else col.isel(time=frames)).values
+        x = np.asarray(x, dtype=np.float64)
+        if mid is None:
+            d = x[2:] - 2.0 * x[1:-1] + x[:-2]
+        else:
+            x = x.reshape(3, -1, 3)
+            d = x[2] - 2.0 * x[1] + x[0]
+        d = d[np.isfinite(d).all(axis=1)] * factor
+        if d.shape[0]:
+            mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+            sigma[j] = float(np.median(mad)) * _MAD_TO_SD / math.sqrt(6.0)
+    return pd.DataFrame(
+        {"sigma": sigma, "speed": sigma * _noise_speed_gain(rate, filt)},
+        index=pd.Index(names, name="marker"),
+    )
+
+
+def _noise_speed_gain(rate: float, filt: tuple[np.ndarray, np.ndarray] | None) -> float:
+    """Mean speed at rest (m/s) per metre of white position noise (see :func:`rest_noise`)."""
+    w = np.linspace(0.0, np.pi, 4097)
+    power = (np.sin(w) * rate) ** 2
+    if filt is not None:
+        from scipy.signal import sosfreqz
+
+        _, h = sosfreqz(filt[0], worN=w)
+        power = power * np.abs(h) ** 4
+    sd = math.sqrt(float(np.trapezoid(power, w)) / np.pi)
+    return sd * math.sqrt(8.0 / np.pi)
 
 
 #: Joints copied to (joint, axis, time) rows at once by :func:`speed`, in blocks of

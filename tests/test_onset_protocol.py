@@ -279,3 +279,65 @@ def test_a_brief_stop_is_one_boundary_at_its_middle(rate):
     every = kinelab.find_bells(find_extrema(v, min_pause=0.0), v)  # every stop: two
     assert len(every) == len(chain)
     assert (every["start"].to_numpy()[1:] > every["end"].to_numpy()[:-1]).all()
+
+
+def _brief_stop(creep: bool, rate: float, noise_mm: float, **kw):
+    """The arrival and departure frames of a 0.12 s stop between two reaches.
+
+    ``creep``: the hand drifts 7 mm through the stop (mean 30-40 mm/s, below the rest
+    speed), as the labelled hands do through a grasp; otherwise it truly rests.
+    """
+    from kinelab.speed import rest_noise, speed
+
+    reaches = [Reach(0.5, 0.8, (0.3, 0.0, 0.0)), Reach(1.42, 0.8, (-0.2, 0.1, 0.0))]
+    if creep:
+        reaches.append(Reach(1.21, 0.3, (0.0, 0.0, 0.007)))
+    ds = reach_positions(reaches, rate=rate, noise=noise_mm / 1000, duration=3.0)
+    noise = rest_noise(ds)["speed"].to_dict()
+    ex = find_extrema(speed(ds), rest_speed=0.05, noise_speed=noise, **kw)
+    stop = ex[(ex.time > 1.0) & (ex.time < 1.7)]
+    assert stop["kind"].tolist() == ["rest-start", "rest-end"]
+    return stop["index"].tolist()
+
+
+@pytest.mark.parametrize(
+    ("rate", "noise_mm"), [(50.0, 0.3), (120.0, 0.3), (120.0, 1.0), (240.0, 0.3), (240.0, 1.0)]
+)
+def test_a_brief_true_rest_keeps_two_boundaries_a_creeping_stop_one(rate, noise_mm):
+    # pause_noise: the true rest averages 1-1.4 times the noise speed, the creep 4-15 times
+    arrive, depart = _brief_stop(False, rate, noise_mm, pause_noise=3.0)
+    assert (depart - arrive) / rate > 0.08  # both kept, about the true 0.12 s apart
+    arrive, depart = _brief_stop(True, rate, noise_mm, pause_noise=3.0)
+    assert arrive == depart  # one boundary, at the middle
+    # pause_noise=0 (and pause_speed=0): every brief stop is collapsed
+    arrive, depart = _brief_stop(False, rate, noise_mm, pause_noise=0.0)
+    assert arrive == depart
+
+
+def test_pause_noise_limit_is_recorded_and_zero_without_the_noise_speed():
+    ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], noise=0.0005)
+    v = kinelab.speed(ds)
+    with pytest.raises(KinelabError, match="pause_noise"):
+        find_extrema(v, pause_noise=-1.0, noise_speed={"RHand": 0.01})
+    ex = find_extrema(v, pause_noise=3.0, noise_speed={"RHand": 0.01})
+    assert ex.attrs["pause_noise"] == 3.0
+    assert ex.attrs["pause_speed_by_joint"] == {"RHand": pytest.approx(0.03)}
+    for given in (None, {}, {"RHand": float("nan")}):  # no noise term: limit 0
+        ex = find_extrema(v, pause_noise=3.0, noise_speed=given)
+        assert ex.attrs["pause_speed_by_joint"] == {"RHand": 0.0}
+    seg = kinelab.segment(ds)  # the default passes each joint's noise speed
+    assert seg.params["extrema"]["pause_noise"] == kinelab.settings.DEFAULTS.pause_noise
+    limit = seg.params["pause_speed_by_joint"]["RHand"]
+    assert 0.002 < limit / kinelab.settings.DEFAULTS.pause_noise < 0.01  # 0.5 mm: ~5 mm/s
+
+
+def test_the_default_keeps_true_brief_rests_on_a_training_recording():
+    # TRAIN family still, seed 3 (120 Hz, 0.86 mm noise; measured by bench_accuracy's
+    # protocol): with every brief stop collapsed (pause_noise=0) F1 at +-50 ms is 0.926,
+    # the default keeps the true 0.1-0.2 s rests' two boundaries: 1.000
+    rec = random_recording("still", 3, duration=40.0)
+    default = evaluate_family(rec, kinelab.segment(rec.positions))
+    collapsed = evaluate_family(rec, kinelab.segment(rec.positions, extrema={"pause_noise": 0.0}))
+    assert default["f1@50"] == pytest.approx(1.0, abs=1e-9)
+    assert collapsed["f1@50"] == pytest.approx(0.926, abs=0.002)
+    assert default["f1@100"] == collapsed["f1@100"] == pytest.approx(1.0)

@@ -302,3 +302,32 @@ def test_zero_phase_is_scipy_sosfiltfilt_bit_for_bit(order, cutoff, shape, padle
     cached_sos, cached_zi = kinematics._butter_low(order, cutoff, 100.0)
     assert not cached_sos.flags.writeable and not cached_zi.flags.writeable
     assert sos is not cached_sos and sos.flags.writeable
+
+
+@pytest.mark.parametrize("rate", [50.0, 120.0, 240.0])
+@pytest.mark.parametrize("noise_mm", [0.3, 1.0, 2.0])
+@pytest.mark.parametrize("units", ["m", "mm"])
+def test_rest_noise_recovers_the_known_noise_during_reaches(rate, noise_mm, units):
+    # 30 cm reaches a third of the time: the fast phases do not bias the robust estimate
+    reaches = [Reach(t, 0.8, (0.3 * (-1) ** k, 0.1, 0.0)) for k, t in enumerate(range(1, 20, 3))]
+    ds = reach_positions(
+        reaches, rate=rate, noise=noise_mm / 1000, units=units, duration=21.0, seed=3
+    )
+    noise = kinematics.rest_noise(ds)
+    assert list(noise.columns) == ["sigma", "speed"] and list(noise.index) == ["RHand"]
+    assert noise.loc["RHand", "sigma"] == pytest.approx(noise_mm / 1000, rel=0.06)
+    # the speed of the same noise on a still joint, as speed() computes it
+    still = reach_positions([], rate=rate, noise=noise_mm / 1000, duration=60.0, seed=4)
+    seen = float(speed(still).mean())
+    gain = noise.loc["RHand", "speed"] / noise.loc["RHand", "sigma"]
+    assert gain * noise_mm / 1000 == pytest.approx(seen, rel=0.03)
+
+
+def test_rest_noise_of_a_noiseless_joint_is_zero_and_of_a_missing_one_nan():
+    ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], joints=("RHand", "LHand"))
+    ds["position"].loc[{"marker": "LHand"}] = np.nan
+    noise = kinematics.rest_noise(ds)
+    assert noise.loc["RHand", "sigma"] < 1e-6 and noise.loc["RHand", "speed"] < 1e-4
+    assert np.isnan(noise.loc["LHand"]).all()
+    with pytest.raises(KinelabError, match="cutoff"):
+        kinematics.rest_noise(ds, cutoff=80.0)
