@@ -8,8 +8,9 @@ boundary–maximum–boundary triples are the bell-shaped waveforms of
 
 from __future__ import annotations
 
+import functools
 import heapq
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -140,8 +141,10 @@ def find_extrema(
     noise_speed : mapping of str to float, optional
         Each joint's speed at rest from its position noise alone, m/s
         (``kinelab.speed.rest_noise(joints)["speed"]``, which :func:`kinelab.segment`
-        passes). A speed does not show its noise: without it (or for a joint missing or
-        NaN in it) the limit is 0 and every brief stop gives one boundary.
+        passes, as a :class:`kinelab.speed.RestNoise` that estimates a joint's noise only
+        when one of its brief stops needs it). A speed does not show its noise: without it
+        (or for a joint missing or NaN in it) the limit is 0 and every brief stop gives one
+        boundary.
 
     Returns
     -------
@@ -154,7 +157,8 @@ def find_extrema(
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
         ``min_prominence``, ``min_pause``, ``pause_noise``,
-        ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s), ``rate``,
+        ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s; None for a joint
+        with no brief stop whose noise ``noise_speed`` did not estimate), ``rate``,
         ``source``.
 
     Raises
@@ -305,7 +309,17 @@ def find_extrema(
     order = np.argsort(np.asarray(joints, dtype=str), kind="stable")
     rests = _rest_speeds(values) if rest is None else np.full(len(joints), rest)
     used_rest: dict[str, float] = {}
-    used_pause: dict[str, float] = {}
+    used_pause: dict[str, float | None] = {}
+
+    def pause_limit(name: str) -> float:
+        """The brief-stop speed limit of a joint (m/s), its noise read the first time."""
+        if name not in used_pause:
+            n_j = np.nan
+            if noise_speed is not None and noise_k > 0:
+                n_j = float(noise_speed.get(name, np.nan))
+            used_pause[name] = float(noise_k * n_j) if np.isfinite(n_j) else 0.0
+        return float(used_pause[name])  # type: ignore[arg-type]
+
     used_dist: dict[str, float] = {}
     parts: list[tuple[int, np.ndarray, np.ndarray]] = []
     for j in order:
@@ -313,15 +327,24 @@ def find_extrema(
         r = rests[j]
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
-        n_j = np.nan if noise_speed is None else float(noise_speed.get(joints[j], np.nan))
-        limit = noise_k * n_j if np.isfinite(n_j) else 0.0
-        used_pause[joints[j]] = float(limit)
+        limit = functools.partial(pause_limit, joints[j])  # read where a brief stop needs it
         idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause, limit)
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
         if idx.size:
             parts.append((int(j), idx.astype(np.int64), kind))
+    # the limits of joints without a brief stop: where the noise is known without estimating
+    # it (a plain mapping; a kinelab.speed.RestNoise only for the joints it estimated)
+    known = getattr(noise_speed, "known", noise_speed)
+    for name in joints:
+        if name not in used_pause:
+            if noise_speed is None or noise_k == 0 or name in (known or {}):
+                pause_limit(name)
+            elif name not in noise_speed:
+                used_pause[name] = 0.0
+            else:
+                used_pause[name] = None  # not estimated: the joint has no brief stop
     if parts:  # the table is built once, from every joint's arrays
         idx = np.concatenate([p[1] for p in parts])
         cols = np.concatenate([np.full(p[1].size, p[0]) for p in parts])
@@ -583,7 +606,7 @@ def _collapse_brief(
     placed: np.ndarray,
     kind: np.ndarray,
     min_pause: float,
-    rest_limit: float = 0.0,
+    rest_limit: float | Callable[[], float] = 0.0,
 ) -> np.ndarray:
     """Collapse brief stops into one boundary at their middle.
 
@@ -593,9 +616,11 @@ def _collapse_brief(
     from each, where the lowest speed of a flat, noisy stop may lie anywhere in it. When
     placement crossed the two (departure before arrival) the boundary is the lowest speed
     between the two threshold crossings. A stop whose mean speed between the placed
-    arrival and departure is below ``rest_limit`` (m/s) keeps both (a true rest).
+    arrival and departure is below ``rest_limit`` (m/s; a callable is called once, at the
+    first brief stop) keeps both (a true rest).
     """
     out = placed.copy()
+    limit = None if callable(rest_limit) else float(rest_limit)
     pairs = np.flatnonzero(
         (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)
     )
@@ -603,8 +628,11 @@ def _collapse_brief(
         if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
             if out[k + 1] >= out[k]:
                 a, b = int(out[k]), int(out[k + 1])
-                if b > a and np.trapezoid(s[a : b + 1]) / (b - a) < rest_limit:
-                    continue  # a true rest: its arrival and departure stay
+                if b > a:
+                    if limit is None:
+                        limit = float(rest_limit())  # type: ignore[operator]
+                    if np.trapezoid(s[a : b + 1]) / (b - a) < limit:
+                        continue  # a true rest: its arrival and departure stay
                 out[k] = out[k + 1] = (int(out[k]) + int(out[k + 1])) // 2
             else:
                 lo, hi = int(crossing[k]), int(crossing[k + 1])
@@ -653,7 +681,7 @@ def _joint_extrema(
     prominence: float = 0.0,
     floor: bool | str = False,
     min_pause: float = 0.0,
-    rest_limit: float = 0.0,
+    rest_limit: float | Callable[[], float] = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order."""
     starts, stops = valid_runs(np.isfinite(s))

@@ -577,10 +577,10 @@ class _Request:
         if self.min_distance is not None:
             extrema_kw["min_distance"] = self.min_distance
         if float(extrema_kw.get("pause_noise", DEFAULTS.pause_noise)) > 0:
-            from kinelab.speed import rest_noise_unchecked
+            from kinelab.speed import RestNoise
 
-            noise = rest_noise_unchecked(joints, cutoff=self.cutoff)["speed"]
-            extrema_kw["noise_speed"] = {str(k): float(x) for k, x in noise.items()}
+            # estimated for the joints with a brief stop only, when find_extrema reads it
+            extrema_kw["noise_speed"] = RestNoise(joints, cutoff=self.cutoff)
         extrema = find_extrema(v, **extrema_kw)
         subs = None
         if self.level == "submovement":

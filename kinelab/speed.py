@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 import pandas as pd
@@ -19,7 +19,14 @@ from kinelab.errors import KinelabError
 from kinelab.model.contracts import UNITS_TO_METRES, is_dask, raise_if_inf, validate_positions
 from kinelab.settings import DEFAULTS
 
-__all__ = ["rest_noise", "rest_noise_unchecked", "speed", "speed_unchecked", "valid_runs"]
+__all__ = [
+    "RestNoise",
+    "rest_noise",
+    "rest_noise_unchecked",
+    "speed",
+    "speed_unchecked",
+    "valid_runs",
+]
 
 # Upper bound on the number of values of a dask-backed input computed at once (joints are
 # processed one at a time; numpy input is read in place).
@@ -353,40 +360,126 @@ def rest_noise_unchecked(
     """
     rate = float(joints.attrs["rate"])
     factor = UNITS_TO_METRES[joints.attrs["units"]]
-    filt, _, _ = _filter_design(rate, cutoff, order)
     names = [str(m) for m in joints["marker"].values]
-    n = joints.sizes["time"]
+    data, frames = _noise_frames(joints)
     sigma = np.full(len(names), np.nan)
-    mid = None  # every frame, or evenly spaced triplets on long recordings
-    if n > _NOISE_TRIPLETS + 2:
-        mid = np.linspace(1, n - 2, _NOISE_TRIPLETS).astype(np.int64)
-        frames = np.stack([mid - 1, mid, mid + 1]).ravel()
-    position = joints["position"]
-    data = None if is_dask(position) else np.asarray(position.data)
-    for j in range(len(names) if n >= 3 else 0):  # one joint at a time: bounded memory
-        if data is not None:
-            x = data[:, j] if mid is None else data[frames, j]
-        else:
-            col = position.isel(marker=j)
-            x = (col if mid is None else col.isel(time=frames)).values
-        x = np.asarray(x, dtype=np.float64)
-        if mid is None:
-            d = x[2:] - 2.0 * x[1:-1] + x[:-2]
-        else:
-            x = x.reshape(3, -1, 3)
-            d = x[2] - 2.0 * x[1] + x[0]
-        d = d[np.isfinite(d).all(axis=1)] * factor
-        if d.shape[0]:
-            mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
-            sigma[j] = float(np.median(mad)) * _MAD_TO_SD / math.sqrt(6.0)
+    for j in range(len(names) if data.shape[0] >= 3 else 0):  # one joint at a time
+        sigma[j] = _noise_sigma(data, frames, j, factor)
     return pd.DataFrame(
-        {"sigma": sigma, "speed": sigma * _noise_speed_gain(rate, filt)},
+        {"sigma": sigma, "speed": sigma * _noise_speed_gain(rate, cutoff, order)},
         index=pd.Index(names, name="marker"),
     )
 
 
-def _noise_speed_gain(rate: float, filt: tuple[np.ndarray, np.ndarray] | None) -> float:
+def _noise_frames(joints: xr.Dataset) -> tuple[np.ndarray, np.ndarray | None]:
+    """The positions :func:`rest_noise` reads, and its frame triplets (None: every frame).
+
+    A numpy array is returned as it is (the triplets index it); a dask array is computed
+    once, for the frames used only (at most 18,006 per joint).
+    """
+    n = joints.sizes["time"]
+    frames = None  # every frame, or evenly spaced triplets on long recordings
+    if n > _NOISE_TRIPLETS + 2:
+        mid = np.linspace(1, n - 2, _NOISE_TRIPLETS).astype(np.int64)
+        frames = np.stack([mid - 1, mid, mid + 1]).ravel()
+    position = joints["position"]
+    if not is_dask(position):
+        return np.asarray(position.data), frames
+    data = np.asarray((position if frames is None else position.isel(time=frames)).values)
+    return data, None if frames is None else np.arange(data.shape[0])
+
+
+def _noise_sigma(data: np.ndarray, frames: np.ndarray | None, j: int, factor: float) -> float:
+    """Position noise SD (m) of joint ``j`` of ``data`` (time, joint, axis): see rest_noise."""
+    if data.shape[0] < 3:
+        return math.nan
+    x = np.asarray(data[:, j] if frames is None else data[frames, j], dtype=np.float64)
+    if frames is None:
+        d = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    else:
+        x = x.reshape(3, -1, 3)
+        d = x[2] - 2.0 * x[1] + x[0]
+    d = d[np.isfinite(d).all(axis=1)] * factor
+    if not d.shape[0]:
+        return math.nan
+    mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+    return float(np.median(mad)) * _MAD_TO_SD / math.sqrt(6.0)
+
+
+class RestNoise(Mapping[str, float]):
+    """Each joint's speed at rest from its position noise alone, estimated when asked for.
+
+    A read-only mapping joint name -> ``rest_noise(joints)["speed"]`` (m/s) that estimates
+    a joint's noise the first time its value is read (the frames it reads are taken once;
+    dask-backed data is computed once, for those frames): :func:`kinelab.segment` passes it to
+    :func:`kinelab.extrema.find_extrema`, which reads a joint's noise only where the joint
+    has a brief stop (most joints of a recording have none), so the estimate costs
+    nothing for the others.
+
+    Parameters
+    ----------
+    joints : xarray.Dataset
+        A validated position dataset (markers or joint centres), in mm or m.
+    cutoff : float or None, default 6.0
+        Low-pass cut-off of :func:`speed`, Hz.
+    order : int, default 2
+        Butterworth order of :func:`speed`.
+
+    Attributes
+    ----------
+    known : dict of str to float
+        The values estimated so far (m/s).
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 1.0, (0.3, 0.0, 0.0))], noise=0.001, duration=20.0)
+    >>> noise = RestNoise(ds)
+    >>> noise.known, list(noise)
+    ({}, ['RHand'])
+    >>> round(1000 * noise["RHand"], 1), list(noise.known)  # mm/s
+    (10.4, ['RHand'])
+    """
+
+    def __init__(
+        self,
+        joints: xr.Dataset,
+        /,
+        *,
+        cutoff: float | None = DEFAULTS.cutoff,
+        order: int = DEFAULTS.order,
+    ) -> None:
+        self._gain = _noise_speed_gain(float(joints.attrs["rate"]), cutoff, order)  # checks
+        self._factor = UNITS_TO_METRES[joints.attrs["units"]]
+        self._joints = joints
+        self._names = [str(m) for m in joints["marker"].values]
+        self._index = {name: i for i, name in enumerate(self._names)}
+        self._data: tuple[np.ndarray, np.ndarray | None] | None = None  # read when first asked
+        self.known: dict[str, float] = {}
+
+    def __getitem__(self, name: str) -> float:
+        if name not in self.known:
+            i = self._index[name]  # KeyError for a joint the dataset lacks
+            if self._data is None:
+                self._data = _noise_frames(self._joints)
+            data, frames = self._data
+            self.known[name] = _noise_sigma(data, frames, i, self._factor) * self._gain
+        return self.known[name]
+
+    def __contains__(self, name: object) -> bool:  # without estimating anything
+        return name in self._index
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+
+@functools.lru_cache(maxsize=32)
+def _noise_speed_gain(rate: float, cutoff: float | None, order: int) -> float:
     """Mean speed at rest (m/s) per metre of white position noise (see :func:`rest_noise`)."""
+    filt, _, _ = _filter_design(rate, cutoff, order)
     w = np.linspace(0.0, np.pi, 4097)
     power = (np.sin(w) * rate) ** 2
     if filt is not None:

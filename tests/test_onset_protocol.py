@@ -15,6 +15,7 @@ import kinelab
 from kinelab.errors import KinelabError
 from kinelab.evaluation import evaluate_family, interval_iou, signed_errors
 from kinelab.extrema import PAPER, calibrate_rest, find_extrema, place_at_floor
+from kinelab.speed import rest_noise
 from kinelab.synthetic.families import FAMILIES, random_recording
 from kinelab.synthetic.reaches import Reach, reach_positions
 
@@ -325,10 +326,49 @@ def test_pause_noise_limit_is_recorded_and_zero_without_the_noise_speed():
     for given in (None, {}, {"RHand": float("nan")}):  # no noise term: limit 0
         ex = find_extrema(v, pause_noise=3.0, noise_speed=given)
         assert ex.attrs["pause_speed_by_joint"] == {"RHand": 0.0}
-    seg = kinelab.segment(ds)  # the default passes each joint's noise speed
+    seg = kinelab.segment(ds)  # one reach: no brief stop, so no noise estimated
     assert seg.params["extrema"]["pause_noise"] == kinelab.settings.DEFAULTS.pause_noise
+    assert seg.params["pause_speed_by_joint"] == {"RHand": None}
+    # two reaches with a 0.15 s stop between them: the default estimates the hand's noise
+    two = reach_positions(
+        [Reach(0.5, 0.8, (0.3, 0.0, 0.0)), Reach(1.45, 0.8, (-0.3, 0.0, 0.0))],
+        duration=3.0,
+        noise=0.0005,
+    )
+    seg = kinelab.segment(two)
     limit = seg.params["pause_speed_by_joint"]["RHand"]
     assert 0.002 < limit / kinelab.settings.DEFAULTS.pause_noise < 0.01  # 0.5 mm: ~5 mm/s
+    assert limit == pytest.approx(
+        kinelab.settings.DEFAULTS.pause_noise * rest_noise(two).loc["RHand", "speed"], rel=1e-12
+    )
+
+
+def test_the_noise_is_estimated_only_for_joints_with_a_brief_stop():
+    from kinelab.speed import RestNoise
+
+    two = reach_positions(
+        [Reach(0.5, 0.8, (0.3, 0.0, 0.0)), Reach(1.45, 0.8, (-0.3, 0.0, 0.0))],
+        duration=3.0,
+        noise=0.0005,
+        joints=("RHand", "Head"),
+        origin={"Head": (0.0, 0.0, 1.7)},
+    )
+    still = two.copy(deep=True)  # the head does not move: no brief stop
+    still["position"].values[:, 1] = (0.0, 0.0, 1.7)
+    still["position"].values[:, 1] += np.random.default_rng(1).normal(0, 0.0005, (len(two.time), 3))
+    noise = RestNoise(still)
+    assert "Head" in noise and "Nose" not in noise and noise.known == {}  # nothing estimated
+    ex = find_extrema(kinelab.speed(still), noise_speed=noise)
+    assert list(noise.known) == ["RHand"]
+    assert ex.attrs["pause_speed_by_joint"]["Head"] is None
+    assert noise["Head"] == pytest.approx(rest_noise(still).loc["Head", "speed"], rel=1e-12)
+    # the same boundaries as with every joint's noise given at once
+    every = {str(k): float(x) for k, x in rest_noise(still)["speed"].items()}
+    eager = find_extrema(kinelab.speed(still), noise_speed=every)
+    assert ex.equals(eager)
+    assert eager.attrs["pause_speed_by_joint"]["Head"] == pytest.approx(
+        kinelab.settings.DEFAULTS.pause_noise * every["Head"]
+    )
 
 
 def test_the_default_keeps_true_brief_rests_on_a_training_recording():
