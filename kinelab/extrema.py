@@ -318,7 +318,8 @@ def find_extrema(
             if noise_speed is not None and noise_k > 0:
                 n_j = float(noise_speed.get(name, np.nan))
             used_pause[name] = float(noise_k * n_j) if np.isfinite(n_j) else 0.0
-        return float(used_pause[name])  # type: ignore[arg-type]
+        value = used_pause[name]
+        return 0.0 if value is None else value
 
     used_dist: dict[str, float] = {}
     parts: list[tuple[int, np.ndarray, np.ndarray]] = []
@@ -620,7 +621,8 @@ def _collapse_brief(
     first brief stop) keeps both (a true rest).
     """
     out = placed.copy()
-    limit = None if callable(rest_limit) else float(rest_limit)
+    read = rest_limit if callable(rest_limit) else functools.partial(float, rest_limit)
+    limit: float | None = None  # read at the first brief stop
     pairs = np.flatnonzero(
         (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)
     )
@@ -630,7 +632,7 @@ def _collapse_brief(
                 a, b = int(out[k]), int(out[k + 1])
                 if b > a:
                     if limit is None:
-                        limit = float(rest_limit())  # type: ignore[operator]
+                        limit = float(read())
                     if np.trapezoid(s[a : b + 1]) / (b - a) < limit:
                         continue  # a true rest: its arrival and departure stay
                 out[k] = out[k + 1] = (int(out[k]) + int(out[k + 1])) // 2
