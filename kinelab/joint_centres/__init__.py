@@ -238,7 +238,7 @@ def joint_centres(
     -----
     **Missing data.** A label that is absent skips the joints needing it (with a warning);
     a NaN sample gives NaN joints in that frame (nothing is filled or interpolated).
-    Everything is vectorised over frames, in blocks of 2048 frames written into the output
+    Everything is vectorised over frames, in blocks of 8192 frames written into the output
     (cost linear in the duration, working memory a few blocks; the trial constants below
     are measured first, over all frames). A dask-backed ``position`` is computed one time
     chunk at a time (twice over for Plug-in Gait, whose trial constants come first); ±inf
@@ -946,17 +946,26 @@ class _PigRules:
                 elb = m(f"{s}ELB")
             if ok[f"{s}Elbow"] and sjc is not None:
                 axis = self.elbow_axis.get(s)
+                normal: np.ndarray | None = None
                 if s in self.elbow_frames:  # the same values, met by calibrate()
                     normal, *axes = (v[:, frames] for v in self.elbow_frames[s])
                     frame = (axes[0], axes[1], axes[2]) if axis is not None else None
+                elif axis is not None:  # the per-frame normal only where it is needed
+                    frame = _upper_arm_frame(_unit(sjc - elb), elb, m(f"{s}UPA"))
                 else:
-                    upa = m(f"{s}UPA") if axis is not None else None
-                    _, normal, frame = _elbow_frame(sjc, elb, wri, upa)
+                    frame = None
                 if axis is not None and frame is not None:
                     e1, e2, e3 = frame
                     calibrated = axis[0] * e1 + axis[1] * e2 + axis[2] * e3
-                    # frames where only UPA is missing keep the per-frame normal
-                    normal = np.where(np.isfinite(calibrated), calibrated, normal)
+                    finite = np.isfinite(calibrated)
+                    if finite.all():
+                        normal = calibrated
+                    else:  # frames where only UPA is missing keep the per-frame normal
+                        if normal is None:
+                            normal = _elbow_frame(sjc, elb, wri, None)[1]
+                        normal = np.where(finite, calibrated, normal)
+                elif normal is None:
+                    normal = _elbow_frame(sjc, elb, wri, None)[1]
                 delta = (params["elbow_width"] / 2.0 + radius) * mm
                 out[f"{s}Elbow"] = _chord3(elb - side * normal, sjc, elb, delta)
             if ok[f"{s}Hand"]:
@@ -996,13 +1005,20 @@ def _elbow_frame(
     frame: nearly straight arms, whose plane is undefined, borrow the axis of the flexed
     frames. Frames where UPA alone is missing keep their own normal.
     """
-    raw = _cross(_unit(sjc - elb), _unit(wri - elb))  # |raw| = sin(elbow angle)
+    e1 = _unit(sjc - elb)
+    raw = _cross(e1, _unit(wri - elb))  # |raw| = sin(elbow angle)
     normal = _unit(raw)
     if upa is None:
         return raw, normal, None
-    e1 = _unit(sjc - elb)
+    return raw, normal, _upper_arm_frame(e1, elb, upa)
+
+
+def _upper_arm_frame(
+    e1: np.ndarray, elb: np.ndarray, upa: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The upper-arm frame (e1, e2, e3) of :func:`_elbow_frame`, from ``e1`` (ELB to SJC, unit)."""
     e2 = _unit(_reject(upa - elb, e1))
-    return raw, normal, (e1, e2, _cross(e1, e2))
+    return e1, e2, _cross(e1, e2)
 
 
 def _mean_axis(local: np.ndarray, weight: np.ndarray) -> np.ndarray | None:
@@ -1086,9 +1102,11 @@ def _chord(plane: np.ndarray, joint: np.ndarray, marker: np.ndarray, delta: floa
 # Shared helpers
 # --------------------------------------------------------------------------------------
 
-#: Frames computed at once: the working set of a block (a few dozen arrays of this length)
-#: stays in the processor's cache, and no temporary as long as the recording is made.
-_BLOCK_FRAMES = 2048
+#: Frames computed at once: no temporary as long as the recording is made (a block's few
+#: dozen arrays take a few MB), and few enough numpy calls that their fixed cost is small:
+#: on the 10-min dancer (benchmarks/bench_segment.py) 8192 took 0.13 s, 2048 0.16 s (the
+#: calls), 256 0.42 s, and one block of all frames 0.21 s (its arrays leave the cache).
+_BLOCK_FRAMES = 8192
 
 #: Recordings of at most this many values per (3, n) array (4.6 min at 120 Hz) keep the
 #: elbow frames that the Plug-in Gait calibration computes for every frame (4 such arrays
