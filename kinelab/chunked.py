@@ -24,9 +24,9 @@ from kinelab.joint_centres import (
 )
 from kinelab.model.contracts import is_dask, raise_if_inf
 from kinelab.settings import DEFAULTS
-from kinelab.speed import speed_unchecked
+from kinelab.speed import RestNoise, rest_noise_frames, speed_unchecked
 
-__all__ = ["joints_and_speed"]
+__all__ = ["joints_and_speed", "joints_speed_and_noise"]
 
 
 def _group_joints(sub: xr.Dataset, model: Any, names: list[str]) -> xr.Dataset:
@@ -38,15 +38,19 @@ def _group_joints(sub: xr.Dataset, model: Any, names: list[str]) -> xr.Dataset:
 
 def _group_speed(
     sub: xr.Dataset, model: Any, names: list[str], speed_kw: dict
-) -> xr.DataArray | None:
-    """Speed of the joints ``names``; None when the markers ``sub`` hold ±inf.
+) -> tuple[xr.DataArray, np.ndarray] | None:
+    """Speed of the joints ``names`` and their positions at :func:`rest_noise_frames`.
 
-    (The caller raises the error: a :class:`kinelab.ValidationError` raised in a task
-    would not survive the pickling of a distributed scheduler intact.)
+    None when the markers ``sub`` hold ±inf. (The caller raises the error: a
+    :class:`kinelab.ValidationError` raised in a task would not survive the pickling of a
+    distributed scheduler intact.)
     """
     if np.isinf(sub["position"].values).any():
         return None
-    return speed_unchecked(_group_joints(sub, model, names), **speed_kw)
+    joints = _group_joints(sub, model, names)
+    position = np.asarray(joints["position"].values)
+    frames = rest_noise_frames(position.shape[0])
+    return speed_unchecked(joints, **speed_kw), position if frames is None else position[frames]
 
 
 def _joint_inputs(probe: xr.Dataset, labels: list[str], resolved: Any) -> list[list[str]]:
@@ -118,6 +122,53 @@ def joints_and_speed(
     >>> type(joints.position.data).__name__, v.sizes["marker"]
     ('Array', 2)
     """
+    joints, v, _ = joints_speed_and_noise(
+        ds,
+        model=model,
+        cutoff=cutoff,
+        max_gap=max_gap,
+        joints_per_chunk=joints_per_chunk,
+        scheduler=scheduler,
+    )
+    return joints, v
+
+
+def joints_speed_and_noise(
+    ds: xr.Dataset,
+    /,
+    *,
+    model: Any = DEFAULTS.model,
+    cutoff: float = DEFAULTS.cutoff,
+    max_gap: float = DEFAULTS.max_gap,
+    joints_per_chunk: int = DEFAULTS.joints_per_chunk,
+    scheduler: Any = None,
+) -> tuple[xr.Dataset, xr.DataArray, RestNoise]:
+    """:func:`joints_and_speed` and the joints' position noise, in the same tasks.
+
+    Parameters
+    ----------
+    ds, model, cutoff, max_gap, joints_per_chunk, scheduler
+        As for :func:`joints_and_speed` (cut-off in Hz, gaps in s).
+
+    Returns
+    -------
+    tuple of (xarray.Dataset, xarray.DataArray, kinelab.speed.RestNoise)
+        The joint centres and speed of :func:`joints_and_speed`, and
+        ``RestNoise(joints, cutoff=cutoff)`` (m/s at rest per joint) from the joints'
+        positions at :func:`kinelab.speed.rest_noise_frames`, which each task keeps
+        beside its speed: reading them from the dask-backed joints would compute the
+        joint centres a second time.
+
+    Examples
+    --------
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 1.0, (0.2, 0.0, 0.0), ("RElbow", "RHand"))],
+    ...                      joints=["RElbow", "RHand"], noise=0.001, duration=20.0)
+    >>> joints, v, noise = joints_speed_and_noise(ds.chunk({"marker": 1}), joints_per_chunk=1)
+    >>> from kinelab.speed import RestNoise
+    >>> round(1000 * noise["RHand"], 1), noise["RHand"] == RestNoise(joints.compute())["RHand"]
+    (10.5, True)
+    """
     import dask
     import dask.array as da
 
@@ -125,7 +176,8 @@ def joints_and_speed(
     probe = joint_centres(ds.isel(time=slice(0, 1)).compute(), model=model)
     if probe.attrs.get("joint_subjects") is not None:  # several people: .subjects, in memory
         whole = joint_centres(ds.compute(), model=model)
-        return whole, speed_unchecked(whole, cutoff=cutoff, max_gap=max_gap)
+        v = speed_unchecked(whole, cutoff=cutoff, max_gap=max_gap)
+        return whole, v, RestNoise(whole, cutoff=cutoff)
     resolved = model
     if isinstance(model, str) and model == "auto":
         with warnings.catch_warnings():
@@ -163,9 +215,11 @@ def joints_and_speed(
         bad.append(unused)
     for markers in bad:  # raise the in-memory error (the values are read again)
         raise_if_inf(ds, np.asarray(ds["position"].data[:, markers, :]), marker=markers)
-    v = xr.concat(parts, dim="marker", combine_attrs="override")
+    done = [part for part in parts if part is not None]  # all of them: a None raised above
+    v = xr.concat([part[0] for part in done], dim="marker", combine_attrs="override")
 
     joints = probe.drop_vars("position").assign_coords(time=ds["time"].copy(deep=True))
     joints["position"] = (("time", "marker", "axis"), da.concatenate(joint_chunks, axis=1))
     joints["position"].attrs = dict(probe["position"].attrs)
-    return joints, v
+    at_frames = np.concatenate([part[1] for part in done], axis=1)
+    return joints, v, RestNoise(joints, cutoff=cutoff, at_frames=at_frames)

@@ -472,9 +472,9 @@ def _segment_dask(
     ds: xr.Dataset, request: _Request, *, joints_per_chunk: int, scheduler: Any
 ) -> Segmentation:
     """:func:`segment_chunked` of a validated dataset, its settings checked (``request``)."""
-    from kinelab.chunked import joints_and_speed
+    from kinelab.chunked import joints_speed_and_noise
 
-    joints, v = joints_and_speed(
+    joints, v, noise = joints_speed_and_noise(
         ds,
         model=request.model,
         cutoff=request.cutoff,
@@ -482,7 +482,7 @@ def _segment_dask(
         joints_per_chunk=joints_per_chunk,
         scheduler=scheduler,
     )
-    return request.finish(ds, joints, v)
+    return request.finish(ds, joints, v, noise=noise)
 
 
 @dataclass(frozen=True)
@@ -558,8 +558,13 @@ class _Request:
         settings = (model, rule, cutoff, max_gap, rest_speed, min_distance, edges)
         return cls(*settings, dict(rule_params), rule_name, used, extrema_kw, level)
 
-    def finish(self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray) -> Segmentation:
-        """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record."""
+    def finish(
+        self, ds: xr.Dataset, joints: xr.Dataset, v: xr.DataArray, *, noise: Any = None
+    ) -> Segmentation:
+        """Extrema, bells and pruning of the joint speed ``v`` (m/s); the parameter record.
+
+        ``noise``: the joints' :class:`kinelab.speed.RestNoise`, when the caller has it.
+        """
         from kinelab._version import __version__
         from kinelab.bells import find_bells
         from kinelab.extrema import find_extrema
@@ -580,7 +585,9 @@ class _Request:
             from kinelab.speed import RestNoise
 
             # estimated for the joints with a brief stop only, when find_extrema reads it
-            extrema_kw["noise_speed"] = RestNoise(joints, cutoff=self.cutoff)
+            extrema_kw["noise_speed"] = (
+                noise if noise is not None else RestNoise(joints, cutoff=self.cutoff)
+            )
         extrema = find_extrema(v, **extrema_kw)
         subs = None
         if self.level == "submovement":

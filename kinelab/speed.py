@@ -22,6 +22,7 @@ from kinelab.settings import DEFAULTS
 __all__ = [
     "RestNoise",
     "rest_noise",
+    "rest_noise_frames",
     "rest_noise_unchecked",
     "speed",
     "speed_unchecked",
@@ -371,17 +372,42 @@ def rest_noise_unchecked(
     )
 
 
+def rest_noise_frames(n_time: int, /) -> np.ndarray | None:
+    """The frames :func:`rest_noise` reads of a recording of ``n_time`` frames.
+
+    Parameters
+    ----------
+    n_time : int
+        Number of frames of the recording.
+
+    Returns
+    -------
+    numpy.ndarray of int or None
+        None (every frame) up to 6,002 frames; beyond, 6,000 evenly spaced triplets of
+        consecutive frames: the first frames of all triplets, then their middle frames,
+        then their last frames (18,000 indices).
+
+    Examples
+    --------
+    >>> rest_noise_frames(100) is None
+    True
+    >>> frames = rest_noise_frames(72_000)
+    >>> frames.size, frames[[0, 6000, 12000]].tolist()
+    (18000, [0, 1, 2])
+    """
+    if n_time <= _NOISE_TRIPLETS + 2:
+        return None
+    mid = np.linspace(1, n_time - 2, _NOISE_TRIPLETS).astype(np.int64)
+    return np.stack([mid - 1, mid, mid + 1]).ravel()
+
+
 def _noise_frames(joints: xr.Dataset) -> tuple[np.ndarray, np.ndarray | None]:
     """The positions :func:`rest_noise` reads, and its frame triplets (None: every frame).
 
     A numpy array is returned as it is (the triplets index it); a dask array is computed
     once, for the frames used only (at most 18,006 per joint).
     """
-    n = joints.sizes["time"]
-    frames = None  # every frame, or evenly spaced triplets on long recordings
-    if n > _NOISE_TRIPLETS + 2:
-        mid = np.linspace(1, n - 2, _NOISE_TRIPLETS).astype(np.int64)
-        frames = np.stack([mid - 1, mid, mid + 1]).ravel()
+    frames = rest_noise_frames(joints.sizes["time"])
     position = joints["position"]
     if not is_dask(position):
         return np.asarray(position.data), frames
@@ -393,16 +419,20 @@ def _noise_sigma(data: np.ndarray, frames: np.ndarray | None, j: int, factor: fl
     """Position noise SD (m) of joint ``j`` of ``data`` (time, joint, axis): see rest_noise."""
     if data.shape[0] < 3:
         return math.nan
-    x = np.asarray(data[:, j] if frames is None else data[frames, j], dtype=np.float64)
+    # one contiguous row per axis (axis, frame): the differences and the medians'
+    # partitions read rows, not strided columns (half the time; the same values)
+    picked = data[:, j] if frames is None else data[frames, j]
+    x = np.ascontiguousarray(picked.T, dtype=np.float64)
     if frames is None:
-        d = x[2:] - 2.0 * x[1:-1] + x[:-2]
+        d = x[:, 2:] - 2.0 * x[:, 1:-1] + x[:, :-2]
     else:
-        x = x.reshape(3, -1, 3)
-        d = x[2] - 2.0 * x[1] + x[0]
-    d = d[np.isfinite(d).all(axis=1)] * factor
-    if not d.shape[0]:
+        x = x.reshape(3, 3, -1)
+        d = x[:, 2] - 2.0 * x[:, 1] + x[:, 0]
+    ok = np.isfinite(d).all(axis=0)
+    if not ok.any():
         return math.nan
-    mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+    rows = (d if ok.all() else d[:, ok]) * factor
+    mad = np.median(np.abs(rows - np.median(rows, axis=1)[:, None]), axis=1)
     return float(np.median(mad)) * _MAD_TO_SD / math.sqrt(6.0)
 
 
@@ -424,6 +454,11 @@ class RestNoise(Mapping[str, float]):
         Low-pass cut-off of :func:`speed`, Hz.
     order : int, default 2
         Butterworth order of :func:`speed`.
+    at_frames : numpy.ndarray, optional
+        ``joints``' positions (frame, joint, axis; in its units) at the frames
+        :func:`rest_noise_frames` names, already in memory: then ``joints``' positions are
+        never read (:func:`kinelab.pipeline.segment_chunked` takes them in the tasks that
+        compute the joint centres, which would otherwise be computed a second time).
 
     Attributes
     ----------
@@ -448,6 +483,7 @@ class RestNoise(Mapping[str, float]):
         *,
         cutoff: float | None = DEFAULTS.cutoff,
         order: int = DEFAULTS.order,
+        at_frames: np.ndarray | None = None,
     ) -> None:
         self._gain = _noise_speed_gain(float(joints.attrs["rate"]), cutoff, order)  # checks
         self._factor = UNITS_TO_METRES[joints.attrs["units"]]
@@ -455,6 +491,16 @@ class RestNoise(Mapping[str, float]):
         self._names = [str(m) for m in joints["marker"].values]
         self._index = {name: i for i, name in enumerate(self._names)}
         self._data: tuple[np.ndarray, np.ndarray | None] | None = None  # read when first asked
+        if at_frames is not None:  # as _noise_frames reads a dask array: the frames in order
+            data = np.asarray(at_frames)
+            read = rest_noise_frames(joints.sizes["time"])
+            shape = (joints.sizes["time"] if read is None else read.size, len(self._names), 3)
+            if data.shape != shape:
+                raise KinelabError(
+                    f"at_frames must hold the positions at rest_noise_frames, shape {shape}, "
+                    f"got {data.shape}"
+                )
+            self._data = (data, None if read is None else np.arange(shape[0]))
         self.known: dict[str, float] = {}
 
     def __getitem__(self, name: str) -> float:

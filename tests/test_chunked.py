@@ -55,3 +55,45 @@ def test_dask_segmentation_of_a_full_body_warns_about_nothing():
             warnings.simplefilter("error", KinelabWarning)
             bells = segment(ds.chunk({"marker": 5})).bells
         np.testing.assert_allclose(bells["start"], expected["start"])
+
+
+def test_chunked_noise_is_read_in_the_speed_tasks_not_by_computing_the_joints_again(
+    monkeypatch,
+):
+    """The brief-stop rule reads each joint's position noise: on the chunked path it comes
+    from the tasks that compute the joint centres (each group computed once), and it equals
+    the in-memory estimate (7,200 frames: the triplets of long recordings)."""
+    pytest.importorskip("dask")
+    import kinelab.chunked as chunked
+    from kinelab.pipeline import segment_chunked
+
+    ds = synthetic_dancer(duration=60.0, rate=120.0, seed=1).positions
+    expected = segment(ds)
+    calls = []
+    group_joints = chunked._group_joints
+
+    def counted(sub, model, names):
+        calls.append(tuple(names))
+        return group_joints(sub, model, names)
+
+    monkeypatch.setattr(chunked, "_group_joints", counted)
+    seg = segment_chunked(ds.chunk({"marker": 5}), joints_per_chunk=4, scheduler="sync")
+    brief = [j for j, v in seg.params["pause_speed_by_joint"].items() if v is not None]
+    assert brief  # some joint has a brief stop: its noise was read
+    assert len(calls) == len(set(calls)) == -(-seg.joints.sizes["marker"] // 4)
+    assert seg.params == expected.params
+    assert seg.bells.equals(expected.bells)
+
+
+def test_rest_noise_at_frames_must_match_the_frames_it_reads():
+    from kinelab.errors import KinelabError
+    from kinelab.speed import RestNoise, rest_noise_frames
+
+    ds = synthetic_dancer(duration=60.0, rate=120.0, seed=1).positions.isel(marker=[0, 1])
+    frames = rest_noise_frames(ds.sizes["time"])
+    assert frames is not None  # 7,200 frames: triplets
+    at = ds["position"].values[frames]
+    noise = RestNoise(ds, at_frames=at)
+    assert dict(noise.items()) == dict(RestNoise(ds).items())
+    with pytest.raises(KinelabError, match="at_frames"):
+        RestNoise(ds, at_frames=at[:-1])
