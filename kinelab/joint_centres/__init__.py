@@ -238,7 +238,7 @@ def joint_centres(
     -----
     **Missing data.** A label that is absent skips the joints needing it (with a warning);
     a NaN sample gives NaN joints in that frame (nothing is filled or interpolated).
-    Everything is vectorised over frames, in blocks of 8192 frames written into the output
+    Everything is vectorised over frames, in blocks of 4096 frames written into the output
     (cost linear in the duration, working memory a few blocks; the trial constants below
     are measured first, over all frames). A dask-backed ``position`` is computed one time
     chunk at a time (twice over for Plug-in Gait, whose trial constants come first); ±inf
@@ -1102,11 +1102,13 @@ def _chord(plane: np.ndarray, joint: np.ndarray, marker: np.ndarray, delta: floa
 # Shared helpers
 # --------------------------------------------------------------------------------------
 
-#: Frames computed at once: no temporary as long as the recording is made (a block's few
-#: dozen arrays take a few MB), and few enough numpy calls that their fixed cost is small:
-#: on the 10-min dancer (benchmarks/bench_segment.py) 8192 took 0.13 s, 2048 0.16 s (the
-#: calls), 256 0.42 s, and one block of all frames 0.21 s (its arrays leave the cache).
-_BLOCK_FRAMES = 8192
+#: Frames computed at once: no temporary as long as the recording is made, and few enough
+#: numpy calls that their fixed cost is small: on the 10-min dancer (cpu time) 8192 took
+#: 0.13 s, 4096 0.14 s, 2048 0.16-0.17 s (the calls), 256 0.42 s, and one block of all
+#: frames 0.21 s (its arrays leave the cache). A block holds its markers and joints
+#: (about 170 values a frame): 8192 took segment's peak on a 2-min recording to 1.5x the
+#: positions (tests/test_pipeline.py asks < 1.5x), 4096 to 1.3x, 2048 1.0x.
+_BLOCK_FRAMES = 4096
 
 #: Recordings of at most this many values per (3, n) array (4.6 min at 120 Hz) keep the
 #: elbow frames that the Plug-in Gait calibration computes for every frame (4 such arrays
