@@ -468,7 +468,17 @@ def label_resolver(labels: Sequence[str]) -> _Resolver:
     >>> resolve = label_resolver(["Ann:LSHO", "Ann:RSHO", "Bob:LSHO"])
     >>> resolve("Ann:LSHO"), resolve("RSHO"), resolve("LSHO")
     (0, 1, None)
+
+    Notes
+    -----
+    The same labels give the same resolver (made once: what is derived from a resolver,
+    such as the Plug-in Gait joints its labels allow, is then worked out once too).
     """
+    return _label_resolver(tuple(labels))
+
+
+@functools.lru_cache(maxsize=64)
+def _label_resolver(labels: tuple[str, ...]) -> _Resolver:
     exact = {label: i for i, label in enumerate(labels)}
     short: dict[str, list[int]] = {}
     for i, label in enumerate(labels):
@@ -495,6 +505,15 @@ def _missing(tokens: Sequence[str], resolve: _Resolver) -> list[str]:
         others = " or ".join("+".join(alt) for alt in alternatives[1:])
         out.append(f"{first} (or {others})" if others else first)
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _pig_missing(resolve: _Resolver) -> dict[str, list[str]]:
+    """Plug-in Gait joint → :func:`_missing` of its requirements (empty: computable).
+
+    Cached per resolver (one per label list, :func:`label_resolver`); read it, never change it.
+    """
+    return {j: _missing(req, resolve) for j, req in _PIG_REQUIRES.items()}
 
 
 def _used(tokens: Sequence[str], resolve: _Resolver, labels: Sequence[str]) -> list[str]:
@@ -545,7 +564,7 @@ def choose_model(ds: xr.Dataset, resolve: _Resolver, /) -> Any:
         return recognised if recognised.model != MARKERS_NAME else MARKERS_NAME
     if ds.attrs.get("kind") == "joints" or str(ds.attrs.get("format", "")).lower() == "bvh":
         return MARKERS_NAME
-    pig_ok = [j for j, req in _PIG_REQUIRES.items() if not _missing(req, resolve)]
+    pig_ok = [j for j, missing in _pig_missing(resolve).items() if not missing]
     if len(pig_ok) == len(_PIG_REQUIRES):
         return PIG_NAME
     candidates = []
@@ -782,8 +801,9 @@ def _plug_in_gait(
     ds: xr.Dataset, resolve: _Resolver, measurements: Mapping[str, float] | None
 ) -> xr.Dataset:
     params = _pig_measurements(measurements)
-    ok = {j: not _missing(req, resolve) for j, req in _PIG_REQUIRES.items()}
-    skipped = [(j, _missing(req, resolve)) for j, req in _PIG_REQUIRES.items() if not ok[j]]
+    missing = _pig_missing(resolve)
+    ok = {j: not missing[j] for j in _PIG_REQUIRES}
+    skipped = [(j, list(missing[j])) for j in _PIG_REQUIRES if not ok[j]]
     _report(ds, PIG_NAME, skipped, computed=[j for j in ok if ok[j]])
 
     rules = _PigRules(resolve, ok, params, mm=1e-3 / UNITS_TO_METRES[ds.attrs["units"]])
@@ -797,22 +817,31 @@ def _plug_in_gait(
             names = [j for j in _PIG_REQUIRES if j in joints]
             data = np.empty((ds.sizes["time"], len(names), 3))
         for j, name in enumerate(names):
-            data[frames, j, :] = joints[name].T
+            for a, row in enumerate(joints[name]):  # one axis at a time: a faster copy
+                data[frames, j, a] = row
         _nan_for_non_finite(data[frames])
 
-    labels = [str(x) for x in ds["marker"].values]
-    used = {j: _used(_PIG_REQUIRES[j], resolve, labels) for j in names}
-    for s in "RL":  # the optional upper-arm marker steadies the elbow axis
-        upa = resolve(f"{s}UPA")
-        if f"{s}Elbow" in used and upa is not None:
-            used[f"{s}Elbow"].append(labels[upa])
-    sources = [f"{j}={'+'.join(used[j])}" for j in names]
+    labels = tuple(str(x) for x in ds["marker"].values)
+    sources = list(_pig_sources(resolve, labels, tuple(names)))
     edges = bridge_edges(PIG_EDGES, set(names))
     extra = {
         "joint_markers": sources,
         "joint_measurements": [f"{k}={v:g} mm" for k, v in params.items()],
     }
     return _result(ds, names, data, PIG_NAME, edges, extra)
+
+
+@functools.lru_cache(maxsize=64)
+def _pig_sources(
+    resolve: _Resolver, labels: tuple[str, ...], names: tuple[str, ...]
+) -> tuple[str, ...]:
+    """``"Joint=M1+M2"``: the data labels each Plug-in Gait joint of ``names`` came from."""
+    used = {j: _used(_PIG_REQUIRES[j], resolve, labels) for j in names}
+    for s in "RL":  # the optional upper-arm marker steadies the elbow axis
+        upa = resolve(f"{s}UPA")
+        if f"{s}Elbow" in used and upa is not None:
+            used[f"{s}Elbow"].append(labels[upa])
+    return tuple(f"{j}={'+'.join(used[j])}" for j in names)
 
 
 class _PigRules:

@@ -115,7 +115,7 @@ def validate_positions(ds: Any, /, *, what: str | None = None) -> xr.Dataset:
         raise ValidationError(
             [f"no variable 'position' (variables: {list(ds.data_vars) or 'none'})"], what=label
         )
-    pos = ds["position"]
+    pos = ds.variables["position"]  # the Variable: no DataArray built (a fixed cost)
     if pos.dims != DIMS:
         problems.append(f"position has dims {pos.dims}, expected {DIMS}")
     if not np.issubdtype(pos.dtype, np.floating):
@@ -124,7 +124,7 @@ def validate_positions(ds: Any, /, *, what: str | None = None) -> xr.Dataset:
     if "axis" in pos.dims:
         if "axis" not in ds.coords:
             problems.append("no 'axis' coordinate (expected ['x', 'y', 'z'])")
-        elif [str(a) for a in ds["axis"].values] != ["x", "y", "z"]:
+        elif [str(a) for a in ds.variables["axis"].values] != ["x", "y", "z"]:
             problems.append(f"axis is {list(ds['axis'].values)}, expected ['x', 'y', 'z']")
 
     if "marker" in pos.dims:
@@ -154,7 +154,7 @@ def validate_positions(ds: Any, /, *, what: str | None = None) -> xr.Dataset:
         if "time" not in ds.coords:
             problems.append("no 'time' coordinate (seconds)")
         else:
-            problems.extend(_check_time(ds["time"].values, rate_f if rate_ok else None))
+            problems.extend(_check_time(ds.variables["time"].values, rate_f if rate_ok else None))
     if "marker" in pos.dims and pos.sizes["marker"] == 0:
         problems.append("no markers (marker has length 0)")
 
@@ -172,7 +172,7 @@ def validate_positions(ds: Any, /, *, what: str | None = None) -> xr.Dataset:
 def _check_markers(ds: xr.Dataset) -> list[str]:
     if "marker" not in ds.coords:
         return ["no 'marker' coordinate (labels)"]
-    labels = [m for m in ds["marker"].values]
+    labels = [m for m in ds.variables["marker"].values]
     problems = []
     not_str = [m for m in labels if not isinstance(m, str)]
     if not_str:
@@ -219,6 +219,8 @@ def is_dask(array: xr.DataArray) -> bool:
     >>> is_dask(xr.DataArray(np.zeros(3))), is_dask(xr.DataArray(np.zeros(3)).chunk())
     (False, True)
     """
+    if isinstance(array.data, np.ndarray):  # in memory: no need of xarray's protocol check
+        return False
     return array.chunks is not None
 
 

@@ -16,11 +16,14 @@ A recording is an :class:`xarray.Dataset` with one variable, ``position``, on di
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import xarray as xr
+from xarray.indexes import PandasIndex
 
 from kinelab.model.contracts import UNITS_TO_METRES, validate_positions
 
@@ -182,18 +185,32 @@ def derived_positions(
     all_attrs.update(attrs)
     # one construction with ds's times: the dataset make_positions builds and then gives ds's
     # time coordinate (assign_coords), with its coordinates in that order (time, and any
-    # other coordinate along time, last), without building and indexing the times twice
-    coords: dict[str, Any] = {
-        "marker": xr.Variable("marker", np.array(labels, dtype=object)),
-        "axis": xr.Variable("axis", np.array(AXES, dtype=object)),
-    }
-    coords.update((k, v.variable) for k, v in ds["time"].copy(deep=True).coords.items())
+    # other coordinate along time, last). The indexes are given, not built: ds's own for
+    # its times (an xarray index is immutable, its values read-only), one kept for the axis
+    # labels, a new one for the point labels only; building them was most of the cost of
+    # the joints of a short recording (1.4 ms of 120 frames' 7 ms).
+    marker = PandasIndex(pd.Index(np.array(labels, dtype=object), dtype=object), "marker")
+    variables: dict[Hashable, xr.Variable] = dict(marker.create_variables())
+    indexes: dict[Hashable, Any] = {"marker": marker, "axis": _axis_index()}
+    variables.update(indexes["axis"].create_variables())
+    for name in ds["time"].coords:
+        if name in ds.xindexes:
+            variables[name] = ds.variables[name].copy(deep=False)  # its attrs a copy
+            indexes[name] = ds.xindexes[name]
+        else:
+            variables[name] = ds.variables[name].copy(deep=True)
     out = xr.Dataset(
         {"position": (("time", "marker", "axis"), array, dict(ds["position"].attrs))},
-        coords=coords,
+        coords=xr.Coordinates(variables, indexes=indexes),
         attrs=all_attrs,
     )
     return validate_positions(out)
+
+
+@functools.cache
+def _axis_index() -> PandasIndex:
+    """The index of the ``axis`` coordinate ``["x", "y", "z"]`` (made once, immutable)."""
+    return PandasIndex(pd.Index(np.array(AXES, dtype=object), dtype=object), "axis")
 
 
 def _from(source: str) -> str:
