@@ -519,11 +519,16 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     # pause_noise 0: every brief stop collapsed, as these were measured before it
     "crossing": {"extrema": {"placement": "crossing", "pause_noise": 0.0}},
     "floor": {"extrema": {"placement": "floor", "pause_noise": 0.0}},
-    # the defaults (min_pause 0.2 s; pause_noise 4.75: a brief stop is collapsed only where
-    # its mean speed is above 4.75 times the speed the joint's own position noise gives at
-    # rest, kinelab.speed.rest_noise). On TRAIN still+dense seeds 0-3 the true >= 0.1 s
-    # rests average 1.0-4.7 times it, the labelled reaches' brief stops 4.9-45 times
+    # the defaults (min_pause 0.2 s; knee_level 2: see "onset, knee 0"; pause_noise 4.75:
+    # a brief stop is collapsed only where its mean speed is above 4.75 times the speed
+    # the joint's own position noise gives at rest, kinelab.speed.rest_noise). On TRAIN
+    # still+dense seeds 0-3 the true >= 0.1 s rests average 1.0-4.7 times it, the
+    # labelled reaches' brief stops 4.9-45 times
     "onset": {},
+    # without rule 7 of find_extrema (knee_level 2, the default since issue 10's placement
+    # work: a creeping stop's boundaries at the knee where the flank meets twice the stop's
+    # own median speed, when that is >= knee_tail 0.15 s from the onset)
+    "onset, knee 0": {"extrema": {"knee_level": 0.0}},
     "onset, pause_noise 0": {"extrema": {"pause_noise": 0.0}},  # every brief stop collapsed
     "onset, pause_noise 3": {"extrema": {"pause_noise": 3.0}},  # 3 x: bounds noise alone
     "onset, pause 0.1": {"extrema": {"min_pause": 0.1, "pause_noise": 0.0}},

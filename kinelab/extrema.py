@@ -89,6 +89,8 @@ def find_extrema(
     min_pause: float = DEFAULTS.min_pause,
     pause_noise: float = DEFAULTS.pause_noise,
     noise_speed: Mapping[str, float] | None = None,
+    knee_level: float = DEFAULTS.knee_level,
+    knee_tail: float = DEFAULTS.knee_tail,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -145,6 +147,17 @@ def find_extrema(
         when one of its brief stops needs it). A speed does not show its noise: without it
         (or for a joint missing or NaN in it) the limit is 0 and every brief stop gives one
         boundary.
+    knee_level : float, default 2.0
+        With ``placement="onset"``: a stop the joint creeps through (its mean speed at or
+        above the ``pause_noise`` limit, as for a brief stop) that keeps two boundaries
+        has its arrival moved back, and its departure forward, to the *knee*, where the
+        flank meets ``knee_level`` times the stop's own level (its median speed while below
+        ``rest_speed``), when the flank reaches that level at least ``knee_tail`` from the
+        onset read from it (a slow tail, which belongs to the stop). 0: off (every boundary
+        at the onset, kinelab's rule before this setting). See Notes, rule 7.
+    knee_tail : float, default 0.15
+        Shortest tail, s, that moves a creeping stop's boundary to the knee: a minimum-jerk
+        flank reaches twice its stop's level a few tens of ms before its onset.
 
     Returns
     -------
@@ -156,7 +169,7 @@ def find_extrema(
         ``.attrs`` holds ``rest_speed``, ``min_distance`` (the settings as given:
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
-        ``min_prominence``, ``min_pause``, ``pause_noise``,
+        ``min_prominence``, ``min_pause``, ``pause_noise``, ``knee_level``, ``knee_tail``,
         ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s; None for a joint
         with no brief stop whose noise ``noise_speed`` did not estimate), ``rate``,
         ``source``.
@@ -215,6 +228,19 @@ def find_extrema(
        stop between two movements) gives one boundary, at its middle (a human labeller
        marks such a stop once, as a dip); a longer pause keeps two, where the movement
        reaches and leaves it.
+    7. **Knees** (``knee_level > 0``, ``placement="onset"``). A stop that keeps two
+       boundaries and that the joint creeps through (mean speed between them at or above
+       the ``pause_noise`` limit) has a level of its own, *c*: the median speed while
+       below ``rest_speed``. Its arrival goes back to the last sample before the stop's
+       slowest one where speed is above ``knee_level * c`` (never past the previous
+       extremum), and its departure forward to the first after it, when that moves it by
+       at least ``knee_tail``; otherwise the onset stays. The onset is exact for a
+       minimum-jerk flank, which meets ``2 c`` a few tens of ms from it; a flank that
+       brakes steadily (a straight line from the peak) overshoots: the minimum-jerk
+       profile through its 20 % and 50 % points reaches zero 18 % of the flank's duration
+       past its knee, deep in the stop. Hands homing in on an object and creeping through
+       the grasp do that, and their labellers mark the end of the movement at the knee,
+       where creeping begins (``benchmarks/placement_errors.py``).
 
     Rest and edge boundaries are never removed except by rule 5.
 
@@ -298,6 +324,8 @@ def find_extrema(
     prominence = non_negative(min_prominence, "min_prominence", "(a fraction)")
     pause = non_negative(min_pause, "min_pause", "s")
     noise_k = non_negative(pause_noise, "pause_noise", "(a multiple of the noise speed)")
+    knee = non_negative(knee_level, "knee_level", "(a multiple of the stop's speed)")
+    tail_s = non_negative(knee_tail, "knee_tail", "s")
     if prominence > 1:
         raise KinelabError(
             f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
@@ -329,7 +357,9 @@ def find_extrema(
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
         limit = functools.partial(pause_limit, joints[j])  # read where a brief stop needs it
-        idx, kind = _joint_extrema(column, times, r, d, prominence, where, pause, limit)
+        idx, kind = _joint_extrema(
+            column, times, r, d, prominence, where, pause, limit, (knee, tail_s)
+        )
         if not edges:
             keep = kind != _EDGE
             idx, kind = idx[keep], kind[keep]
@@ -373,6 +403,8 @@ def find_extrema(
         min_prominence=float(min_prominence),
         min_pause=float(pause),
         pause_noise=float(noise_k),
+        knee_level=float(knee),
+        knee_tail=float(tail_s),
         pause_speed_by_joint=used_pause,
         rate=float(speed.attrs.get("rate", np.nan)),
         source=str(speed.attrs.get("source", "")),
@@ -601,6 +633,63 @@ def _onset_indices(
     return _collapse_brief(s, idx, out, kind, min_pause)
 
 
+def _knee_indices(
+    s: np.ndarray,
+    crossing: np.ndarray,
+    placed: np.ndarray,
+    kind: np.ndarray,
+    level: float,
+    tail: float,
+    rest_limit: float | Callable[[], float] = 0.0,
+) -> np.ndarray:
+    """Creeping stops' boundaries at the knee of a flank with a slow tail (rule 7).
+
+    ``crossing``: the indices before placement (threshold crossings and the other
+    extrema), ``placed`` after it; ``tail`` in samples. A stop (a rest-start followed by a
+    rest-end, placed apart) has the level *c*, the median of ``s`` between its two
+    crossings; its arrival moves back to the last sample before the stop's slowest one
+    above ``level * c`` (never past the previous extremum), its departure forward to the
+    first after it, each only when that moves it by at least ``tail`` samples, and only
+    when the stop's mean speed between its placed boundaries is at least ``rest_limit``
+    (m/s, read as in :func:`_collapse_brief`, and only for a stop with a tail).
+    """
+    out = placed.copy()
+    n = s.size
+    pairs = np.flatnonzero(
+        (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (placed[1:] > placed[:-1])
+    )
+    if level <= 0 or pairs.size == 0:
+        return out
+    read = rest_limit if callable(rest_limit) else functools.partial(float, rest_limit)
+    limit: float | None = None
+    for k in pairs.tolist():
+        ca, cb = int(crossing[k]), int(crossing[k + 1])
+        if cb < ca:
+            continue
+        stop = s[ca : cb + 1]
+        knee = level * float(np.median(stop))
+        bottom = ca + int(np.argmin(stop))
+        lo = int(crossing[k - 1]) if k > 0 else 0
+        hi = int(crossing[k + 2]) if k + 2 < crossing.size else n - 1
+        above = np.flatnonzero(s[lo:bottom] > knee)
+        arrive = lo + int(above[-1]) + 1 if above.size else lo
+        above = np.flatnonzero(s[bottom + 1 : hi + 1] > knee)
+        depart = bottom + int(above[0]) if above.size else hi
+        a, b = int(placed[k]), int(placed[k + 1])
+        move_a, move_b = a - arrive >= tail, depart - b >= tail
+        if not (move_a or move_b):
+            continue
+        if limit is None:
+            limit = float(read())
+        if np.trapezoid(s[a : b + 1]) / (b - a) < limit:
+            continue  # the joint truly rests: its onsets stay
+        if move_a:
+            out[k] = arrive
+        if move_b:
+            out[k + 1] = depart
+    return out
+
+
 def _collapse_brief(
     s: np.ndarray,
     crossing: np.ndarray,
@@ -684,8 +773,12 @@ def _joint_extrema(
     floor: bool | str = False,
     min_pause: float = 0.0,
     rest_limit: float | Callable[[], float] = 0.0,
+    knee: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Extrema of one joint's speed: (frame indices, kind codes), in order."""
+    """Extrema of one joint's speed: (frame indices, kind codes), in order.
+
+    ``knee``: (``knee_level``, ``knee_tail`` in s) of rule 7.
+    """
     starts, stops = valid_runs(np.isfinite(s))
     out_idx: list[np.ndarray] = []
     out_kind: list[np.ndarray] = []
@@ -700,6 +793,8 @@ def _joint_extrema(
             placed = idx
         if min_pause > 0 or floor:
             placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt, rest_limit)
+        if knee[0] > 0 and floor == "onset":
+            placed = _knee_indices(s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit)
         idx = placed
         out_idx.append(idx + a)
         out_kind.append(kind)

@@ -545,6 +545,8 @@ class _Request:
                 "min_prominence",
                 "min_pause",
                 "pause_noise",
+                "knee_level",
+                "knee_tail",
             }
             unknown = sorted(set(map(str, extrema)) - allowed)
             if unknown:
@@ -626,7 +628,15 @@ class _Request:
             "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
             "extrema": {
                 k: _jsonable(extrema.attrs.get(k))
-                for k in ("placement", "merge", "min_prominence", "min_pause", "pause_noise")
+                for k in (
+                    "placement",
+                    "merge",
+                    "min_prominence",
+                    "min_pause",
+                    "pause_noise",
+                    "knee_level",
+                    "knee_tail",
+                )
             },
             "pause_speed_by_joint": _jsonable(extrema.attrs.get("pause_speed_by_joint", {})),
             "edges": bool(self.edges),

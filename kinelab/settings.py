@@ -55,6 +55,13 @@ class Settings:
         A brief stop slower on average than this multiple of the joint's speed at rest
         from position noise alone (:func:`kinelab.speed.rest_noise`) keeps two
         boundaries (0: every brief stop gives one).
+    knee_level : float
+        A stop the joint creeps through keeps its arrival and departure at the knee, where
+        the flank meets this multiple of the stop's own (median) speed, when that is at
+        least ``knee_tail`` from the onset (0: off, boundaries at the onset).
+    knee_tail : float
+        Shortest slow tail of a flank, between the knee and the onset, that moves a
+        creeping stop's boundary to the knee, s.
     extrema : str
         Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
         :data:`PAPER`'s).
@@ -238,6 +245,8 @@ class Settings:
     min_prominence: float = 0.15
     min_pause: float = 0.2
     pause_noise: float = 4.75
+    knee_level: float = 2.0
+    knee_tail: float = 0.15
     extrema: str = "auto"
     level: str = "bells"
     rule: str = "lineage"

@@ -383,7 +383,9 @@ def test_cli_writes_submovements_csv(tmp_path) -> None:
 # vMCI pick-and-place, subjects 1-2 (15 runs, 60 Hz), right hand, union of the labels, TP/FP/FN
 # pooled over runs per subject; the boundaries of the hand's kept segments of
 # segment(ds, level="submovement") beside the kept hand bells of the default pipeline.
-# Measured 2026-12-22 (F1 ±100 / ±200 ms): subject 1 segments 0.559 / 0.768, bells 0.557 /
+# Measured 2026-12-22 (F1 ±100 / ±200 ms), with the knees of creeping stops (knee_level 2):
+# subject 1 segments 0.597 / 0.825, bells 0.594 / 0.821; subject 2 both 0.848 / 0.929.
+# Before them (knee_level 0): subject 1 segments 0.559 / 0.768, bells 0.557 /
 # 0.764; subject 2 both 0.828 / 0.909 (with min_pause 0.2 s; with 0.1 s, subject 1 segments
 # 0.539 / 0.758, bells 0.536 / 0.755, subject 2 both 0.774 / 0.849). Before the evidence
 # rule (every fitted onset, every end not overlapped): subject 1 0.416 / 0.647, subject 2
@@ -464,5 +466,5 @@ def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
             gap = scores["bells"][tol] - scores["subs"][tol]
             assert gap <= MAX_GAP_TO_BELLS, (subject, tol, f1)
     # the numbers measured (see above), so that a change shows
-    assert f1[1]["subs"][0.1] == pytest.approx(0.559, abs=0.005), f1
-    assert f1[2]["subs"][0.2] == pytest.approx(0.909, abs=0.005), f1
+    assert f1[1]["subs"][0.1] == pytest.approx(0.597, abs=0.005), f1
+    assert f1[2]["subs"][0.2] == pytest.approx(0.929, abs=0.005), f1

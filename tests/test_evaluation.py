@@ -319,7 +319,8 @@ def test_brief_stops_match_the_labels_of_subject_2():
     """Subject 2's labels put one boundary in each brief stop, as the default ``min_pause``
     (0.2 s, chosen with subject 1) does: the default bells' F1 beats the speed-minima
     baseline (0.804 at +-100 ms, 0.887 at +-200 ms) and reaches 0.90 at +-200 ms.
-    Measured 2026-12-22: 0.828 and 0.909; with ``min_pause=0.1``, 0.774 and 0.849."""
+    Measured 2026-12-22: 0.848 and 0.929 (``knee_level=0``: 0.828 and 0.909, and with
+    ``min_pause=0.1`` as well, 0.774 and 0.849)."""
     runs = []
     for r in range(1, 7):
         path = shared_file(f"vMCI_segmentation/subject2_run{r}.tsv")

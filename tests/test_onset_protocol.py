@@ -381,3 +381,73 @@ def test_the_default_keeps_true_brief_rests_on_a_training_recording():
     assert default["f1@50"] == pytest.approx(1.0, abs=1e-9)
     assert collapsed["f1@50"] == pytest.approx(0.926, abs=0.002)
     assert default["f1@100"] == collapsed["f1@100"] == pytest.approx(1.0)
+
+
+def _braking_stop(rate: float, creep: float = 0.02, end: float = 2.2, start: float = 3.2):
+    """Hand speed (m/s) of two reaches that brake steadily into a stop the hand creeps through.
+
+    The first reach rises to 0.6 m/s at 0.7 s and slows *linearly* to the creep at ``end``
+    (the knee, where its labellers mark the end of the movement); the next leaves the creep
+    at ``start`` the same way. During the stop the hand creeps at 10-30 mm/s (slowest at
+    its middle). A linear flank is not minimum-jerk: the onset read from its 20 % and 50 %
+    points lands 18 % of its 1.5 s beyond the knee (0.27 s).
+    """
+    t = np.arange(0.0, 5.5, 1.0 / rate)
+    up = 0.6 * np.sin(np.pi / 2 * np.clip((t - 0.2) / 0.5, 0, 1)) ** 2
+    down = 0.6 * np.sin(np.pi / 2 * np.clip((5.2 - t) / 0.5, 0, 1)) ** 2
+    reach = np.where(t < 0.7, up, np.where(t < end, 0.6 * (end - t) / (end - 0.7), 0.0))
+    reach += np.where(t > 4.7, down, np.where(t > start, 0.6 * (t - start) / (4.7 - start), 0.0))
+    middle = 0.5 * (end + start)
+    wobble = creep * (1 - 0.5 * np.cos(2 * np.pi * (t - middle) / (start - end)))
+    s = reach + wobble * ((t > 0.7) & (t < 4.7))
+    return xr.DataArray(
+        s[:, None], dims=("time", "marker"), coords={"time": t, "marker": ["RHand"]}
+    )
+
+
+def _stop_times(v, **kw):
+    ex = find_extrema(v, rest_speed=0.05, **kw)
+    stop = ex[(ex.time > 1.0) & (ex.time < 4.5)]
+    assert stop["kind"].tolist() == ["rest-start", "rest-end"]
+    return stop["time"].tolist()
+
+
+@pytest.mark.parametrize("rate", [50.0, 60.0, 100.0, 240.0])
+def test_knee_places_a_creeping_stop_where_the_braking_flank_meets_its_level(rate):
+    v = _braking_stop(rate)
+    creeping = {"RHand": 0.002}  # the stop's mean speed, ~0.02 m/s, is 10x this noise speed
+    # the onset read from the flank: 0.27-0.30 s inside the stop at every rate (measured)
+    arrive, depart = _stop_times(v, noise_speed=creeping, knee_level=0.0)
+    assert 0.25 < arrive - 2.2 < 0.32 and 0.25 < 3.2 - depart < 0.32
+    # the knee: where the flank comes down to twice the stop's median speed (~0.04 m/s),
+    # 0.4 m/s^2 braking -> 30-35 ms before the true knee (measured 2.167-2.18 / 3.22-3.233 s)
+    arrive, depart = _stop_times(v, noise_speed=creeping, knee_level=2.0)
+    assert -0.045 < arrive - 2.2 < -0.015 and -0.045 < 3.2 - depart < -0.015
+    # a joint resting there (the stop below pause_noise x its noise speed): the onset stays
+    rest = _stop_times(v, noise_speed={"RHand": 0.01}, knee_level=2.0)
+    assert rest == _stop_times(v, noise_speed=creeping, knee_level=0.0)
+    # a tail shorter than knee_tail is read as a minimum-jerk flank: the onset stays
+    short = _stop_times(v, noise_speed=creeping, knee_level=2.0, knee_tail=0.35)
+    assert short == rest
+
+
+def test_knee_leaves_minimum_jerk_reaches_into_creep_and_rest_alone():
+    # the synthetic truth: minimum-jerk reaches ending in still pauses (TRAIN family) or in
+    # pauses the hand wobbles through at 5-25 mm/s (held-out family `creep`, a seed it is
+    # never scored on): the flank meets twice the stop's level within knee_tail (0.15 s) of
+    # the onset, so every boundary stays where the onset placement puts it
+    for family, seed in (("still", 0), ("creep", 7)):
+        rec = random_recording(family, seed, duration=30.0)
+        off = kinelab.segment(rec.positions, extrema={"knee_level": 0.0})
+        on = kinelab.segment(rec.positions, extrema={"knee_level": 2.0})
+        a = off.extrema[["joint", "index", "kind"]].reset_index(drop=True)
+        b = on.extrema[["joint", "index", "kind"]].reset_index(drop=True)
+        assert a.equals(b), family
+        assert on.params["extrema"]["knee_level"] == 2.0
+        assert on.extrema.attrs["knee_tail"] == kinelab.settings.DEFAULTS.knee_tail
+
+
+@pytest.mark.parametrize("kw", [{"knee_level": -1.0}, {"knee_tail": float("nan")}])
+def test_bad_knee_settings_raise(kw):
+    with pytest.raises(KinelabError, match="knee"):
+        find_extrema(_braking_stop(60.0), **kw)

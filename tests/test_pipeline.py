@@ -271,6 +271,8 @@ def test_params_are_complete_and_json_serialisable(seg):
             "min_prominence": 0.15,
             "min_pause": 0.2,
             "pause_noise": 4.75,
+            "knee_level": 2.0,
+            "knee_tail": 0.15,
         },
         "pause_speed_by_joint": seg.extrema.attrs["pause_speed_by_joint"],
         "edges": True,
@@ -347,10 +349,11 @@ def test_vmci_reaches_attention_on_the_hand_and_chain_keeps_a_superset():
                 k, n = totals[name].get(joint, (0, 0))
                 totals[name][joint] = (k + int(g["kept"].sum()), n + len(g))
     frac = {r: {j: k / n for j, (k, n) in t.items()} for r, t in totals.items()}
-    # measured over runs 1-9 (paper): RHand 91/96, RShoulder 16/126, Thorax 5/98 kept
+    # measured over runs 1-9 (paper, 2026-12-22): RHand 64/64, RShoulder 3/80, Thorax 9/83
+    # kept (knee_level 0: 3/81 and 8/84; the knees widen one creeping thorax stop)
     assert frac["paper"]["RHand"] >= 0.9
     assert frac["paper"]["RShoulder"] <= 0.2
-    assert frac["paper"]["Thorax"] <= 0.1
+    assert frac["paper"]["Thorax"] <= 0.12
     assert frac["chain"]["Thorax"] >= frac["paper"]["Thorax"]
 
 
