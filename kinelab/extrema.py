@@ -641,17 +641,19 @@ def _knee_indices(
     level: float,
     tail: float,
     rest_limit: float | Callable[[], float] = 0.0,
+    rest: float = np.inf,
 ) -> np.ndarray:
     """Creeping stops' boundaries at the knee of a flank with a slow tail (rule 7).
 
     ``crossing``: the indices before placement (threshold crossings and the other
     extrema), ``placed`` after it; ``tail`` in samples. A stop (a rest-start followed by a
     rest-end, placed apart) has the level *c*, the median of ``s`` between its two
-    crossings; its arrival moves back to the last sample before the stop's slowest one
-    above ``level * c`` (never past the previous extremum), its departure forward to the
-    first after it, each only when that moves it by at least ``tail`` samples, and only
-    when the stop's mean speed between its placed boundaries is at least ``rest_limit``
-    (m/s, read as in :func:`_collapse_brief`, and only for a stop with a tail).
+    crossings (at most ``rest``, the rest speed, m/s); its arrival moves back to the last
+    sample before the stop's slowest one above ``level * c`` (never past the previous
+    extremum), its departure forward to the first after it, each only when that moves it
+    by at least ``tail`` samples, and only when the stop's mean speed between its placed
+    boundaries is at least ``rest_limit`` (m/s, read as in :func:`_collapse_brief`, and
+    only for a stop with a tail).
     """
     out = placed.copy()
     n = s.size
@@ -660,6 +662,15 @@ def _knee_indices(
     )
     if level <= 0 or pairs.size == 0:
         return out
+    if level >= 1 and np.isfinite(rest):
+        # a boundary moves by >= tail only if the sample tail before the arrival (after the
+        # departure) is at most the knee level, itself at most level * rest: one test for
+        # every pair, so the loop below sees only the stops that may have a tail
+        t = int(np.ceil(tail))
+        cap = level * rest
+        before = s[np.clip(placed[pairs] - t, 0, n - 1)]
+        after = s[np.clip(placed[pairs + 1] + t, 0, n - 1)]
+        pairs = pairs[(before <= cap) | (after <= cap)]
     read = rest_limit if callable(rest_limit) else functools.partial(float, rest_limit)
     limit: float | None = None
     for k in pairs.tolist():
@@ -667,7 +678,7 @@ def _knee_indices(
         if cb < ca:
             continue
         stop = s[ca : cb + 1]
-        knee = level * float(np.median(stop))
+        knee = level * min(float(np.median(stop)), rest)
         bottom = ca + int(np.argmin(stop))
         lo = int(crossing[k - 1]) if k > 0 else 0
         hi = int(crossing[k + 2]) if k + 2 < crossing.size else n - 1
@@ -794,7 +805,9 @@ def _joint_extrema(
         if min_pause > 0 or floor:
             placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt, rest_limit)
         if knee[0] > 0 and floor == "onset":
-            placed = _knee_indices(s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit)
+            placed = _knee_indices(
+                s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit, rest
+            )
         idx = placed
         out_idx.append(idx + a)
         out_kind.append(kind)
