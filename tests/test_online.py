@@ -67,7 +67,9 @@ def test_done_when_numbers_on_synthetic_reaches(synthetic):
 FLANK_OFFLINE = {
     "rest_speed": 0.05,
     "min_distance": 0.02,
-    "extrema": {"placement": "onset", "merge": "osaki", "min_pause": 0.0},
+    # knee_level 0: the onset read from the flank alone, the rule the online flank placement
+    # reads causally (it has no knees of creeping stops)
+    "extrema": {"placement": "onset", "merge": "osaki", "min_pause": 0.0, "knee_level": 0.0},
 }
 
 
