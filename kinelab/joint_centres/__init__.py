@@ -1080,8 +1080,15 @@ def _getter(block: np.ndarray, resolve: _Resolver) -> _Getter:
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Frame-wise dot product of (3, n) vectors."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    """Frame-wise dot product of (3, n) vectors: ``(a0 b0 + a1 b1) + a2 b2``.
+
+    The three products in one call, then summed in that order (the values of
+    ``a[0] * b[0] + a[1] * b[1] + a[2] * b[2]``, in 3 numpy calls instead of 5).
+    """
+    products = a * b
+    out = products[0] + products[1]
+    out += products[2]
+    return out
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
@@ -1098,21 +1105,38 @@ def _reject(v: np.ndarray, unit: np.ndarray) -> np.ndarray:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Frame-wise cross product of (3, n) vectors (the operations of ``np.cross``)."""
-    return np.stack(
-        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-    )
+    """Frame-wise cross product of (3, n) vectors of one shape (the operations of ``np.cross``)."""
+    assert a.shape == b.shape
+    out = np.empty(a.shape, dtype=np.result_type(a, b))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # out_i = a_j b_k - a_k b_j
+        np.multiply(a[j], b[k], out=out[i])
+        out[i] -= a[k] * b[j]
+    return out
 
 
 def _chord3(plane: np.ndarray, joint: np.ndarray, marker: np.ndarray, delta: float) -> np.ndarray:
-    """:func:`_chord` on (3, n) vectors."""
-    to_joint = joint - marker
-    length = _norm(to_joint)
-    u = to_joint / length
-    v = -_unit(_reject(plane - marker, u))
+    """:func:`_chord` on (3, n) vectors.
+
+    ``marker + delta (cos u + sin v)`` with ``v = -unit(reject(plane - marker, u))``,
+    computed in place in two arrays (the same operations, in the same order, so the same
+    values: ``x + s (-w) = x - s w`` exactly).
+    """
+    u = joint - marker
+    length = _norm(u)
+    u /= length
+    w = plane - marker
+    w -= _dot(w, u) * u
+    w /= _norm(w)  # the unit vector towards plane: v = -w
     cos = delta / length
-    sin = np.sqrt(1.0 - cos**2)  # NaN when cos > 1
-    return marker + delta * (cos * u + sin * v)
+    sin = cos * cos
+    np.subtract(1.0, sin, out=sin)
+    np.sqrt(sin, out=sin)  # NaN when cos > 1
+    u *= cos
+    w *= sin
+    u -= w
+    u *= delta
+    u += marker
+    return u
 
 
 def _chord(plane: np.ndarray, joint: np.ndarray, marker: np.ndarray, delta: float) -> np.ndarray:
