@@ -429,10 +429,10 @@ def _rest_speeds(values: np.ndarray) -> np.ndarray:
     if n == 0:
         out[cols] = _REST_FLOOR
         return out
-    v = values[:, cols]
-    if n > _SAMPLE_CAP:
-        v = v[:: int(np.ceil(n / _SAMPLE_CAP))]
-    v = np.ascontiguousarray(v.T)  # (joint, sample): one row per joint, as calibrate_rest
+    step = int(np.ceil(n / _SAMPLE_CAP)) if n > _SAMPLE_CAP else 1
+    # (joint, sample): one row per joint, as calibrate_rest; the samples picked first (the
+    # whole columns copied, then thinned, cost a tenth of a filter pass at 10 min)
+    v = np.ascontiguousarray(values.T[cols, ::step])
     m, width = v.shape[1], 8
     if m >= width:
         blocks = v[:, : (m // width) * width].reshape(cols.size, -1, width)

@@ -631,22 +631,53 @@ def _zero_phase(sos: np.ndarray, zi: np.ndarray, x: np.ndarray, *, padlen: int) 
     The same operations as scipy's (odd extension, ``sosfilt`` forward from the steady
     state of the first sample, backward from that of the last, the padding cut), with
     ``zi = scipy.signal.sosfilt_zi(sos)`` given, designed once (:func:`_butter_low`), rather
-    than per call. ``x`` is (..., n) with ``0 <= padlen < n``.
+    than per call. ``x`` is (..., n) with ``0 <= padlen < n``; it is not modified.
     """
-    from scipy.signal import sosfilt
+    n = x.shape[-1]
+    ext = np.empty((*x.shape[:-1], n + 2 * padlen), dtype=np.float64)
+    ext[..., padlen : padlen + n] = x
+    return _zero_phase_extended(sos, zi, ext, padlen=padlen)
 
+
+def _zero_phase_extended(
+    sos: np.ndarray, zi: np.ndarray, ext: np.ndarray, *, padlen: int
+) -> np.ndarray:
+    """:func:`_zero_phase` of the signal ``ext[..., padlen:-padlen]`` (C-contiguous float64).
+
+    ``ext`` holds the signal with room for ``padlen`` samples on each side; the odd
+    extension is written there and the forward pass filters ``ext`` in place (it is
+    overwritten), the backward pass a reversed copy: scipy's ``sosfilt`` copies its input
+    on every call, twice the copies. Returns the filtered signal (a view).
+    """
     n = padlen
-    if n > 0:  # scipy.signal._arraytools.odd_ext
-        left_end, left_ext = x[..., 0:1], x[..., n:0:-1]
-        right_end, right_ext = x[..., -1:], x[..., -2 : -(n + 2) : -1]
-        ext = np.concatenate((2 * left_end - left_ext, x, 2 * right_end - right_ext), axis=-1)
-    else:
-        ext = x
-    zi = zi.reshape((zi.shape[0],) + (1,) * (x.ndim - 1) + (2,))
-    y, _ = sosfilt(sos, ext, axis=-1, zi=zi * ext[..., 0:1])
-    y, _ = sosfilt(sos, y[..., ::-1], axis=-1, zi=zi * y[..., -1:])
-    y = y[..., ::-1]
+    if n > 0:  # scipy.signal._arraytools.odd_ext, written into the margins
+        x = ext[..., n:-n]
+        np.subtract(2 * x[..., 0:1], x[..., n:0:-1], out=ext[..., :n])
+        np.subtract(2 * x[..., -1:], x[..., -2 : -(n + 2) : -1], out=ext[..., -n:])
+    flat = ext.reshape(-1, ext.shape[-1])  # a view: ext is C-contiguous
+    _sosfilt_rows(sos, zi, flat)
+    back = flat[:, ::-1].copy()
+    _sosfilt_rows(sos, zi, back)
+    y = back[:, ::-1].reshape(ext.shape)
     return y[..., n:-n] if n > 0 else y
+
+
+def _sosfilt_rows(sos: np.ndarray, zi: np.ndarray, rows: np.ndarray) -> None:
+    """``rows[:] = sosfilt(sos, rows, axis=-1, zi=zi * rows[:, :1])[0]``, in place.
+
+    ``rows`` is a C-contiguous float64 (m, n) array. scipy's compiled kernel is called on it
+    directly where scipy has it (the same kernel ``sosfilt`` calls, on the same values);
+    otherwise ``sosfilt`` itself.
+    """
+    state = zi[None, :, :] * rows[:, None, 0:1]  # (m, sections, 2), zi * the first sample
+    try:
+        from scipy.signal._sosfilt import _sosfilt
+    except ImportError:  # a scipy without the private kernel
+        from scipy.signal import sosfilt
+
+        rows[...] = sosfilt(sos, rows, axis=-1, zi=state.transpose(1, 0, 2))[0]
+        return
+    _sosfilt(sos, rows, state)
 
 
 def _filter_detrended(
@@ -656,7 +687,7 @@ def _filter_detrended(
 
     A linear filter maps a line onto itself except for start-up transients at the ends;
     filtering only the residual keeps constant-velocity stretches exact. ``filt`` is
-    ``(sos, sosfilt_zi(sos))``; ``seg`` is overwritten when it is float64 (a scratch copy).
+    ``(sos, sosfilt_zi(sos))``; ``seg`` is not modified.
     """
     n = seg.shape[-1]
     tt = np.arange(n, dtype=np.float64) - 0.5 * (n - 1)
@@ -666,8 +697,10 @@ def _filter_detrended(
     slope = np.einsum("...t,t->...", seg, tt)[..., None] / float(np.einsum("t,t->", tt, tt))
     line = slope * tt
     line += mean
-    residual = np.subtract(seg, line, out=seg if seg.dtype == line.dtype else None)
-    filtered = _zero_phase(*filt, residual, padlen=padlen)
+    # the residual written straight into the filter's padded buffer
+    ext = np.empty((*seg.shape[:-1], n + 2 * padlen), dtype=np.float64)
+    np.subtract(seg, line, out=ext[..., padlen : padlen + n])
+    filtered = _zero_phase_extended(*filt, ext, padlen=padlen)
     filtered += line
     return filtered
 

@@ -331,3 +331,15 @@ def test_rest_noise_of_a_noiseless_joint_is_zero_and_of_a_missing_one_nan():
     assert np.isnan(noise.loc["LHand"]).all()
     with pytest.raises(KinelabError, match="cutoff"):
         kinematics.rest_noise(ds, cutoff=80.0)
+
+
+def test_zero_phase_without_scipys_private_kernel_is_the_same(monkeypatch):
+    # the in-place kernel is scipy's private one; without it, sosfilt itself: same bits
+    import sys
+
+    (sos, zi), _, _ = kinematics._filter_design(120.0, 6.0, 2)
+    x = np.random.default_rng(3).normal(size=(6, 700)).cumsum(axis=-1)
+    fast = kinematics._zero_phase(sos, zi, x, padlen=60)
+    monkeypatch.setitem(sys.modules, "scipy.signal._sosfilt", None)  # import fails
+    slow = kinematics._zero_phase(sos, zi, x, padlen=60)
+    assert fast.tobytes() == slow.tobytes()

@@ -389,9 +389,10 @@ def prune(
     ('paper', {'min_overlap': 0.5})
     """
     func, name = resolve_rule(rule)
-    validate_bells(bells)
+    # its columns read without copying the attrs each time
+    table = validate_bells(_bare(bells) if isinstance(bells, pd.DataFrame) else bells)
     validate_speed(speed)
-    joints = sorted({str(j) for j in bells["joint"]})
+    joints = sorted({str(j) for j in table["joint"]})
     absent = sorted(set(joints) - {str(m) for m in speed["marker"].values})
     if absent:
         raise KinelabError(f"speed has no data for joint(s) named in bells: {', '.join(absent)}")
@@ -406,7 +407,7 @@ def prune(
     result = func(bells.copy(), speed, **call_kw)
     kept, dependent_on = _check_result(result, bells, name)
 
-    out = bells.copy()
+    out = table.copy()
     out["kept"] = kept
     out["dependent_on"] = dependent_on
     out.attrs = dict(bells.attrs)
@@ -418,6 +419,18 @@ def prune(
     )
 
 
+def _bare(table: pd.DataFrame) -> pd.DataFrame:
+    """``table``'s columns (shared, not copied) in a frame without its ``attrs``.
+
+    pandas deep-copies a table's attrs into every column read from it and every copy of it;
+    a bells table carries the extrema's per-joint settings, so reading a few columns cost
+    more than the rule itself (1-min recording).
+    """
+    out = pd.DataFrame(table, copy=False)
+    out.attrs = {}
+    return out
+
+
 def _check_result(result: Any, bells: pd.DataFrame, name: str) -> tuple[np.ndarray, np.ndarray]:
     where = f"pruning rule {name!r}"
     if not isinstance(result, pd.DataFrame):
@@ -425,6 +438,7 @@ def _check_result(result: Any, bells: pd.DataFrame, name: str) -> tuple[np.ndarr
             f"{where} returned {type(result).__name__}; expected a DataFrame with columns "
             "kept (bool) and dependent_on (str), indexed like bells"
         )
+    result = _bare(result)
     missing = [c for c in ("kept", "dependent_on") if c not in result.columns]
     if missing:
         raise KinelabError(
@@ -577,6 +591,7 @@ def _mutual_overlap(
     if len(bells) == 0 or not pairs:
         return _verdicts(bells.index, [], [], [])
 
+    bells = _bare(bells)
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
     ends = bells["end"].to_numpy(dtype=float)
@@ -629,7 +644,7 @@ def _mutual_overlap(
 
 
 def _joints(bells: pd.DataFrame) -> list[str]:
-    return sorted({str(j) for j in bells["joint"]})
+    return sorted({str(j) for j in _bare(bells)["joint"]})
 
 
 # ------------------------------------------------------------------------------- rules
@@ -913,6 +928,7 @@ def lineage_rule(
     pairs = _lineage_pairs(_joints(bells), skeleton)
     if len(bells) == 0 or not pairs:
         return _verdicts(bells.index, [], [], [])
+    bells = _bare(bells)
     joint_col = bells["joint"].astype(str).to_numpy()
     starts = bells["start"].to_numpy(dtype=float)
     ends = bells["end"].to_numpy(dtype=float)
