@@ -24,6 +24,12 @@ median distance to the nearest inferred joint or end point (mm): the share of th
 25 mm and the median and worst of those distances. A file no rule fits has no comparison;
 a file whose markers slide too far for rigid segments gives no body (``--rigid-tolerance``,
 m, loosens the rigidity test).
+
+``--auto`` measures what ``--joints auto`` makes of unlabelled files
+(:func:`kinelab.joint_centres.functional.auto_body`): the 24 dancers above under random
+labels (its verdict and the largest change of a segment's length, the bending check's
+measure), then every shared recording, with what ``auto`` chooses (the rule, or for a file
+no rule fits the inferred body or the markers) and the verdict on the inferred body.
 """
 
 from __future__ import annotations
@@ -100,6 +106,7 @@ SHARED = [
     ("kineticstoolkit/c3d_test_suite/Sample01/Eb015pr.c3d", None),
     ("kineticstoolkit/c3d_test_suite/Sample02/pc_real.c3d", None),
     ("ezc3d-testFiles/Optotrak.c3d", None),
+    ("kineticstoolkit/c3d_test_suite/Sample08/TESTAPI.c3d", None),
 ]
 
 SHARED_HEADER = [
@@ -235,6 +242,52 @@ def shared_row(data: Path, relative: str, name: str | None, rigid_tolerance: flo
     ]
 
 
+def _random_labels(ds, seed: int):
+    rng = np.random.default_rng(seed)
+    names = ["".join(rng.choice(list("bcdfghjkmnpqrstvwxz"), 5)) for _ in ds["marker"].values]
+    return ds.assign_coords(marker=names)
+
+
+def auto_rows(data: Path) -> tuple[list[list[str]], list[list[str]]]:
+    """``--auto``: the verdict on the dancers under random labels, then on the shared files."""
+    import kinelab
+
+    functional = importlib.import_module("kinelab.joint_centres.functional")
+    props = importlib.import_module("kinelab.joint_centres.props")
+    dancers = []
+    for name, cases in (
+        ("default", CASES),
+        ("held-out", HELD_OUT),
+        ("fresh", FRESH),
+        ("unseen", UNSEEN),
+    ):
+        for seed, duration, rate, noise, gaps in cases:
+            rec = kinelab.synthetic_dancer(
+                duration=duration,
+                rate=rate,
+                noise=noise,
+                gaps=gaps,
+                distractors=("head_nod", "left_reach"),
+                seed=seed,
+            )
+            ds = _random_labels(rec.positions, seed)
+            verdict = functional.auto_body(ds)
+            bones = functional._bones(verdict.body, props.without_markers(ds, verdict.props))
+            worst = max(size for _, _, size in bones)
+            chosen = kinelab.joint_centres(ds).attrs["joint_model"]
+            dancers.append([name, str(seed), chosen, f"{1000 * worst:.1f}", verdict.summary()[:90]])
+    files = []
+    for relative, struct in SHARED:
+        if not (data / relative).exists():
+            continue
+        ds = kinelab.load(data / relative, **({"name": struct} if struct else {}))
+        chosen = str(kinelab.joint_centres(ds).attrs["joint_model"])
+        verdict = functional.auto_body(ds)
+        label = relative + (f":{struct}" if struct else "")
+        files.append([label, chosen, verdict.summary()])
+    return dancers, files
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     which = parser.add_mutually_exclusive_group()
@@ -242,6 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     which.add_argument("--fresh", action="store_true", help="dancers that tested the refit")
     which.add_argument("--unseen", action="store_true", help="dancers run once, at the end")
     which.add_argument("--shared", action="store_true", help="the shared real recordings")
+    which.add_argument("--auto", action="store_true", help="what --joints auto chooses")
     parser.add_argument(
         "--data",
         type=Path,
@@ -256,6 +310,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.auto:
+        dancers, files = auto_rows(args.data)
+        print(table(dancers, ["dancers", "seed", "auto", "bends mm", "verdict"]))
+        print()
+        print(table(files, ["recording", "auto", "verdict on the inferred body"]))
+        return 0
     if args.shared:
         if not args.data.is_dir():
             print(f"{args.data} not found; pass --data to point at the shared data folder.")

@@ -17,11 +17,14 @@ import xarray as xr
 from kinelab.errors import KinelabWarning
 from kinelab.joint_centres import (
     MARKERS_NAME,
+    NoModelWarning,
     choose_model,
     joint_centres,
     label_resolver,
     skipped_joints_unreported,
 )
+from kinelab.joint_centres.functional import InferredBody, auto_body
+from kinelab.joint_centres.props import report_props, verdict_warning, without_markers
 from kinelab.model.contracts import is_dask, raise_if_inf
 from kinelab.settings import DEFAULTS
 from kinelab.speed import RestNoise, rest_noise_frames, speed_unchecked
@@ -58,6 +61,8 @@ def _joint_inputs(probe: xr.Dataset, labels: list[str], resolved: Any) -> list[l
     names = [str(m) for m in probe["marker"].values]
     if isinstance(resolved, str) and resolved == MARKERS_NAME:
         return [[n] for n in names]
+    if isinstance(resolved, InferredBody):  # every joint needs every segment's poses
+        return [list(labels) for _ in names]
     known = set(labels)
     sources = [str(s) for s in np.atleast_1d(probe.attrs.get("joint_markers", []))]
     out = []
@@ -172,14 +177,30 @@ def joints_speed_and_noise(
     import dask
     import dask.array as da
 
+    first = ds.isel(time=slice(0, 1)).compute()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        probe = joint_centres(first, model=model)
+    inferred = None
+    if any(issubclass(w.category, NoModelWarning) for w in caught):
+        # no rule fits the labels: decide on the motion, as in memory (the same frames)
+        inferred = auto_body(ds)
+        ds = without_markers(ds, inferred.props)
+        model = inferred.body if inferred.accepted else MARKERS_NAME
+        first = without_markers(first, inferred.props)
+        caught = [verdict_warning(ds, inferred)]
+        probe = joint_centres(first, model=model)
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if inferred is not None:
+        report_props(ds, probe, inferred.props)
     labels = [str(m) for m in ds["marker"].values]
-    probe = joint_centres(ds.isel(time=slice(0, 1)).compute(), model=model)
     if probe.attrs.get("joint_subjects") is not None:  # several people: .subjects, in memory
         whole = joint_centres(ds.compute(), model=model)
         v = speed_unchecked(whole, cutoff=cutoff, max_gap=max_gap)
         return whole, v, RestNoise(whole, cutoff=cutoff)
     resolved = model
-    if isinstance(model, str) and model == "auto":
+    if isinstance(model, str) and model == "auto":  # (a rule fits: the labels decide)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", KinelabWarning)  # the probe has warned already
             resolved = choose_model(ds, label_resolver(labels))

@@ -527,9 +527,12 @@ class OnlineSegmenter:
         Frame rate, Hz.
     units : {"mm", "m"}, default "mm"
         Length unit of the frames.
-    model : str, path or dict, default "auto"
+    model : str, path, dict or InferredBody, default "auto"
         Joint model, as for :func:`kinelab.joint_centres` (``"markers"``: the channels are
-        the joints). Resolved once, from the labels.
+        the joints). Resolved once, from the labels: where no rule fits them, ``"auto"``
+        gives the markers with a warning, since a stream's motion is not seen whole as a
+        recording's is; pass a body fitted on a recording of the same markers
+        (``kinelab.joint_centres.functional.auto_body(recording).body``) to get its joints.
     cutoff, max_gap, rest_speed, min_distance : float, optional
         As for :func:`kinelab.segment` (Hz, s, m/s, m); default: the offline defaults
         (:func:`online_defaults`).

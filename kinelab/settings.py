@@ -151,6 +151,14 @@ class Settings:
         Step 1 (``"inferred"``): largest distance between a joint's centres fitted on the
         trial's first and second halves, in standard errors of that difference, for the
         centre to count as determined by the data.
+    body_min_joints : int
+        Step 1 (``model="auto"`` when no rule fits the labels): fewest joints (root,
+        joint centres and end points) an inferred body needs to be used
+        (:func:`kinelab.joint_centres.functional.auto_body`).
+    body_max_bone : float
+        Step 1 (``model="auto"`` when no rule fits): largest change (5th-95th percentile)
+        of the distance from a joint's centre to a point of the segment hanging from it
+        (its markers, the joints below it) for the body to be used, m.
     eval_joint : str
         :mod:`kinelab.evaluation`: the joint whose true movements are scored (the
         synthetic dancer's reaching hand).
@@ -281,6 +289,8 @@ class Settings:
     body_axis_prior: float = 0.02
     body_min_rotation: float = 20.0
     body_max_split: float = 6.0
+    body_min_joints: int = 3
+    body_max_bone: float = 0.02
     eval_joint: str = "RHand"
     eval_hand: tuple[str, ...] = ("RHand", "RWrist")
     eval_tolerances: tuple[float, float] = (0.05, 0.1)
@@ -317,7 +327,7 @@ class Settings:
         Examples
         --------
         >>> sorted(DEFAULTS.as_dict())[:3]
-        ['animation_fps', 'body_axis_prior', 'body_max_reach']
+        ['animation_fps', 'body_axis_prior', 'body_max_bone']
         """
         return asdict(self)
 

@@ -42,12 +42,19 @@ def _cmd_info(args: argparse.Namespace) -> int:
             print(describe_recognition(select_subject(ds, name)))
         return 0
     print()
-    print(describe_recognition(ds))  # which joint model matched, with which markers, why
-    if recognise(ds).model == MARKERS_NAME:  # no rule fits: what the motion says
-        from kinelab.joint_centres.functional import describe_inferred
+    text = describe_recognition(ds)  # which joint model matched, with which markers, why
+    if recognise(ds).model != MARKERS_NAME or ds.attrs.get("kind") == "joints":
+        print(text)
+        return 0
+    from kinelab.joint_centres.functional import auto_body, describe_inferred
 
-        print()
-        print(describe_inferred(ds))
+    verdict = auto_body(ds)  # no rule fits: what the motion says, and auto's choice
+    if verdict.accepted:
+        head = "joint model: inferred from the motion (no rule fits the labels; see below)"
+        text = text.replace("joint model: markers", head, 1)
+    print(text)
+    print()
+    print(describe_inferred(ds, verdict))
     return 0
 
 

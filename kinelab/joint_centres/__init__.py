@@ -71,7 +71,17 @@ __all__ = [
     "MARKERS_NAME",
     "PIG_NAME",
     "skipped_joints_unreported",
+    "NoModelWarning",
 ]
+
+
+class NoModelWarning(KinelabWarning):
+    """No joint model matches a recording's labels: ``model="auto"`` uses the markers.
+
+    Issued by :func:`choose_model` (the labels alone); :func:`joint_centres` then tries
+    the body inferred from the motion and replaces it by a warning saying which it uses.
+    """
+
 
 #: True inside :func:`skipped_joints_unreported`; a context variable, so it holds for the
 #: thread (or dask task) that set it only, unlike a warnings filter, which is process-wide.
@@ -192,14 +202,18 @@ def joint_centres(
     model : str, path or dict, default "auto"
         ``"auto"``: ``"markers"`` when ``ds`` already holds joints (``attrs["kind"] ==
         "joints"`` or a BVH file), else Plug-in Gait when all its markers are present, else
-        a shipped mapping whose markers are all present, else Plug-in Gait when it yields at
-        least 3 joints, else ``"markers"`` with a :class:`kinelab.KinelabWarning`.
-        ``"plug-in-gait"``, ``"markers"``, ``"inferred"`` (segments, joint centres and
+        a shipped mapping whose markers are all present, else a marker set recognised from
+        its labels, else Plug-in Gait when it yields at least 3 joints; when no rule fits
+        the labels, the body inferred from the motion if it passes the checks of
+        :func:`kinelab.joint_centres.functional.auto_body` (``"inferred"``), else
+        ``"markers"``; either way with a :class:`kinelab.KinelabWarning` saying which and
+        why. ``"plug-in-gait"``, ``"markers"``, ``"inferred"`` (segments, joint centres and
         skeleton inferred from the motion: :mod:`kinelab.joint_centres.functional`;
-        experimental, never chosen by ``"auto"``; props by label and static markers are
+        experimental, used whatever its checks say; props by label and static markers are
         left out first and reported as with ``"auto"``), the name of a shipped mapping
-        (:func:`joint_models`), a path to a JSON mapping, or a dict
-        ``{"joint": ["marker", ...]}`` (or a dict with the JSON schema's keys).
+        (:func:`joint_models`), a path to a JSON mapping, a dict
+        ``{"joint": ["marker", ...]}`` (or a dict with the JSON schema's keys), or an
+        :class:`~kinelab.joint_centres.functional.InferredBody` (a body inferred already).
     measurements : dict, optional
         Plug-in Gait subject measurements in **mm**, overriding :data:`PIG_MEASUREMENTS`
         (keys ``marker_diameter``, ``shoulder_offset``, ``elbow_width``,
@@ -231,8 +245,9 @@ def joint_centres(
     -----
     kinelab.KinelabWarning
         When some joints are skipped because markers they need are absent (the message
-        names each joint and its missing markers), and when ``"auto"`` finds no model for
-        the marker set and falls back on ``"markers"``.
+        names each joint and its missing markers), and when ``"auto"`` finds no rule for
+        the labels: the body inferred from the motion is used (a ``KinelabWarning``), or
+        refused, and the markers used, with the reasons (a :class:`NoModelWarning`).
 
     Notes
     -----
@@ -378,10 +393,12 @@ def _joint_centres_of(
         raise KinelabError("measurements are only used by the 'plug-in-gait' joint model")
     if isinstance(model, str) and model == MARKERS_NAME:
         return _markers_model(ds)
-    if isinstance(model, str) and model == "inferred":
-        from kinelab.joint_centres.functional import inferred_joint_centres
+    from kinelab.joint_centres.functional import InferredBody, inferred_joint_centres
 
+    if isinstance(model, str) and model == "inferred":
         return inferred_joint_centres(ds)
+    if isinstance(model, InferredBody):  # a body inferred already (the chunked path's)
+        return inferred_joint_centres(ds, model)
     mapping = _load_mapping(model)
     return _apply_mapping(ds, resolve, mapping)
 
@@ -535,7 +552,8 @@ def choose_model(ds: xr.Dataset, resolve: _Resolver, /) -> Any:
     possible: ``"plug-in-gait"``; else the shipped mapping using the most markers, all
     present; else a marker set recognised from the alias table
     (:func:`kinelab.joint_centres.markersets.recognise`); else Plug-in Gait when three of
-    its joints are possible; else ``"markers"``, with a :class:`kinelab.KinelabWarning`.
+    its joints are possible; else ``"markers"``, with a :class:`NoModelWarning` (from the
+    labels alone: :func:`joint_centres` then tries the body inferred from the motion).
     BVH joint names are recognised first.
 
     Parameters
@@ -585,7 +603,7 @@ def choose_model(ds: xr.Dataset, resolve: _Resolver, /) -> Any:
         f"{_where(ds)}no joint model matches these markers ({shown}); "
         "using the markers as joints (pass model= to choose; `kinelab info FILE` "
         "says why each model does not fit)",
-        KinelabWarning,
+        NoModelWarning,
         stacklevel=4,
     )
     return MARKERS_NAME

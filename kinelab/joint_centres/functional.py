@@ -107,7 +107,11 @@ from kinelab.model.skeleton import Skeleton
 from kinelab.settings import DEFAULTS
 
 __all__ = [
+    "BodyVerdict",
     "InferredBody",
+    "auto_body",
+    "body_joint_names",
+    "body_joint_positions",
     "INFERRED_NAME",
     "describe_inferred",
     "describe_joint",
@@ -1215,20 +1219,24 @@ def describe_joint(joint: dict[str, Any]) -> str:
     return text
 
 
-def describe_inferred(ds: xr.Dataset, /) -> str:
+def describe_inferred(ds: xr.Dataset, /, verdict: BodyVerdict | None = None) -> str:
     """What ``kinelab info`` prints about the body inferred from a recording's motion.
 
     Parameters
     ----------
     ds : xarray.Dataset
         Marker positions.
+    verdict : BodyVerdict, optional
+        :func:`auto_body` of ``ds``, if computed already.
 
     Returns
     -------
     str
-        A heading, then one line per joint (:func:`describe_joint`) and the markers left
+        A heading, then one line per joint (:func:`describe_joint`), the markers left
         out (props by label or static, as ``--joints inferred`` leaves them out, and
-        segments no joint reaches); or one line saying why no body can be inferred.
+        segments no joint reaches) and what ``--joints auto`` makes of it when no rule
+        fits the labels (:func:`auto_body`); or one line saying why no body can be
+        inferred.
 
     Examples
     --------
@@ -1237,14 +1245,16 @@ def describe_inferred(ds: xr.Dataset, /) -> str:
     ... # doctest: +ELLIPSIS
     inferred body (experimental, --joints inferred): 5 segments, 3 joints
       RBAK_jc: fitted, carried by RSHO; rotation 62 deg, ...
+    --joints auto, when no rule fits the labels: uses this body: 6 joints ...
     """
-    from kinelab.joint_centres.props import drop_props  # as joint_centres leaves them out
-
-    ds, props = drop_props(ds)
-    try:
-        body = infer_body(ds)
-    except KinelabError as error:
-        return f"inferred body (experimental, --joints inferred): none: {error}"
+    if verdict is None:
+        verdict = auto_body(ds)
+    body, props = verdict.body, verdict.props
+    if body is None:
+        return (
+            f"inferred body (experimental, --joints inferred): none: {verdict.reasons[0]}\n"
+            "--joints auto, when no rule fits the labels: the markers as joints (no body)"
+        )
     lines = [
         f"inferred body (experimental, --joints inferred): {len(body.segments)} segments, "
         f"{len(body.joints)} joints"
@@ -1255,7 +1265,242 @@ def describe_inferred(ds: xr.Dataset, /) -> str:
         lines.append(f"  left out (not the body): {shown}")
     if body.unattached:
         lines.append(f"  left out (no joint reaches them): {', '.join(body.unattached)}")
+    if verdict.accepted:
+        choice = "uses this body: " + verdict.summary()[len("used: ") :]
+    else:
+        choice = "the markers as joints; this body is " + verdict.summary()
+    lines.append(f"--joints auto, when no rule fits the labels: {choice}")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class BodyVerdict:
+    """What ``model="auto"`` makes of the body inferred from a recording (:func:`auto_body`).
+
+    Attributes
+    ----------
+    body : InferredBody or None
+        The body inferred from the markers left after the props (None: none can be).
+    props : dict
+        The markers left out first (label → reason, as
+        :func:`kinelab.joint_centres.props.drop_props`).
+    reasons : tuple of str
+        Why ``auto`` refuses the body, one per failed check; empty when it is used.
+    frames : int
+        Frames of the trial read to decide.
+    """
+
+    body: InferredBody | None
+    props: dict[str, str]
+    reasons: tuple[str, ...]
+    frames: int
+
+    @property
+    def accepted(self) -> bool:
+        """Whether ``model="auto"`` uses the body (one was inferred and passed every check)."""
+        return self.body is not None and not self.reasons
+
+    def summary(self) -> str:
+        """One line: ``used: N joints ...`` or ``refused: REASON; REASON``.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> BodyVerdict(None, {}, ("no body: too few markers",), 10).summary()
+        'refused: no body: too few markers'
+        """
+        if not self.accepted:
+            return "refused: " + "; ".join(self.reasons)
+        assert self.body is not None
+        body = self.body
+        count = len(body.roots) + len(body.joints) + len(body.ends)
+        return (
+            f"used: {count} joints ({len(body.joints)} fitted centres, "
+            f"{len(body.ends)} end points), one skeleton, every joint determined, every "
+            "moving marker on a segment of it"
+        )
+
+
+def auto_body(
+    ds: xr.Dataset,
+    /,
+    *,
+    min_joints: int = DEFAULTS.body_min_joints,
+    max_bone: float = DEFAULTS.body_max_bone,
+    **kwargs: Any,
+) -> BodyVerdict:
+    """The body ``model="auto"`` infers from the motion when no rule fits, and its verdict.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Marker positions, in memory or dask-backed.
+    min_joints : int, default 3
+        Fewest joints (roots, fitted centres and end points) for the body to be used.
+    **kwargs
+        Keywords of :func:`infer_body`.
+
+    Returns
+    -------
+    BodyVerdict
+        The props left out, the body (or None) and the reasons to refuse it (none: used).
+
+    Notes
+    -----
+    **Frames read.** Only the frames the props' motion tests read
+    (:func:`kinelab.joint_centres.props.motion_frames`, at most 2000) and those
+    :func:`infer_body` fits (at most 3000, runs of three): a subsample of at most 5000
+    frames, loaded once, so a dask-backed trial (the chunked path) is never loaded whole
+    and gets exactly the props and the body of the same trial in memory.
+
+    **The checks**, in this order, each adding a reason when it fails:
+
+    1. a body is inferred at all (three rigid markers and two segments sharing a joint);
+    2. it has at least ``min_joints`` joints;
+    3. its skeleton is one tree (a body in pieces has no chain between them);
+    4. no joint is poorly determined (``joint["determined"]``: rotation, residual, the
+       centres fitted on the trial's halves; a joint placed at a marker is not
+       determined);
+    5. coverage: every moving marker left after the props belongs to a segment of the
+       skeleton or carries one of its joints (a moving cluster no segment explains is a
+       limb the body lacks);
+    6. no joint hangs from a segment of one marker. Such a segment has no orientation of
+       its own, so the limb beyond its marker has no segment either: on vMCI
+       ``subject2_run1`` the arm between the shoulder and the hand carries a single
+       ``Elbow`` marker, the body goes shoulder → that marker's segment → the hand, and
+       the elbow, where the arm bends, is no joint of it (195 mm from every inferred
+       joint).
+
+    What the checks cannot see: a joint found in the right pair of segments but at the
+    wrong place within what its fit's standard errors and the halves allow, and a limb
+    whose segments never move relative to each other (one segment, no joint: the
+    synthetic dancer's still legs belong to the trunk).
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+    >>> verdict = auto_body(rec.positions)
+    >>> verdict.accepted, len(verdict.body.joints)
+    (True, 3)
+    >>> auto_body(rec.positions.isel(time=slice(0, 5))).summary()[:27]
+    'refused: no body inferred: '
+    """
+    from kinelab.joint_centres.props import drop_props, motion_frames
+
+    validate_positions(ds)
+    n = ds.sizes["time"]
+    looked, fitted = motion_frames(n), _fit_frames(n)
+    frames = np.union1d(looked, fitted).astype(int)
+    sub = ds.isel(time=frames)
+    if not isinstance(sub["position"].data, np.ndarray):
+        sub = sub.compute()
+    _, props = drop_props(_regular(sub.isel(time=np.searchsorted(frames, looked))))
+    labels = [str(m) for m in ds["marker"].values]
+    keep = [i for i, m in enumerate(labels) if m not in props]
+    fit = _regular(sub.isel(time=np.searchsorted(frames, fitted), marker=keep))
+    if fit.sizes["time"] < 3:
+        why = f"no body inferred: {n} frame(s), too few to see the motion"
+        return BodyVerdict(None, props, (why,), len(frames))
+    try:
+        with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)  # empty markers' NaN means
+            body = infer_body(fit, **kwargs)
+            bones = _bones(body, fit)
+    except KinelabError as error:
+        why = str(error).split(": ", 1)[-1]
+        return BodyVerdict(None, props, (f"no body inferred: {why}",), len(frames))
+    seen = np.isfinite(np.asarray(fit["position"].values)).any(axis=(0, 2))
+    empty = {str(m) for m, any_seen in zip(fit["marker"].values, seen, strict=True) if not any_seen}
+    reasons = _refusals(body, min_joints, bones, max_bone, empty)
+    return BodyVerdict(body, props, tuple(reasons), len(frames))
+
+
+def _bones(body: InferredBody, ds: xr.Dataset) -> list[tuple[str, str, float]]:
+    """How much each segment's length changes: ``(joint, point, spread m)`` per pair.
+
+    For each joint, the segment hanging from it (its child) and the points of that
+    segment: its markers and the centres of the joints hanging from it. Each point's
+    distance to the joint's centre should stay constant (a bone's length); its spread is
+    the 95th minus the 5th percentile over the frames of ``ds``, m.
+    """
+    scale = _metres(ds)
+    labels = [str(m) for m in ds["marker"].values]
+    index = {m: i for i, m in enumerate(labels)}
+    p = np.asarray(ds["position"].values, dtype=float) * scale
+    p = np.where(np.isfinite(p), p, np.nan)
+    frames = {j["frame"] for j in body.joints}
+    poses = {
+        k: _poses(p[:, [index[m] for m in body.segments[k]]], body.references[k]) for k in frames
+    }
+    world = {j["name"]: _world(j, p, poses, index) for j in body.joints}
+    out = []
+    for joint in body.joints:
+        points = {m: p[:, index[m]] for m in body.segments[joint["child"]]}
+        below = [j["name"] for j in body.joints if j["parent"] == joint["child"]]
+        points.update({name: world[name] for name in below})
+        for name, x in points.items():
+            d = np.linalg.norm(x - world[joint["name"]], axis=-1)
+            d = d[np.isfinite(d)]
+            if d.size >= 10:
+                lo, hi = np.percentile(d, [5, 95])
+                out.append((joint["name"], name, float(hi - lo)))
+    return out
+
+
+def _regular(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` (a subsample of frames) with times 1 / rate apart, as a recording's are."""
+    rate = float(ds.attrs["rate"])
+    return ds.assign_coords(time=np.arange(ds.sizes["time"]) / rate)
+
+
+def _refusals(
+    body: InferredBody,
+    min_joints: int,
+    bones: list[tuple[str, str, float]],
+    max_bone: float,
+    empty: set[str],
+) -> list[str]:
+    """The checks of :func:`auto_body` (2-6) that ``body`` fails, one sentence each.
+
+    ``bones``: :func:`_bones`; ``empty``: labels without a sample in the frames fitted.
+    """
+    reasons = []
+    count = len(body.roots) + len(body.joints) + len(body.ends)
+    if count < min_joints:
+        reasons.append(f"{count} joint(s), fewer than {min_joints}")
+    if len(body.roots) > 1:
+        reasons.append(f"its skeleton is in {len(body.roots)} pieces")
+    poor = [j["name"] for j in body.joints if not j["determined"]]
+    if poor:
+        reasons.append(
+            f"{len(poor)} of {len(body.joints)} joints poorly determined ({_listed(poor)})"
+        )
+    loose = [m for m in body.unattached if m not in empty]  # (an empty marker is no limb)
+    if loose:
+        reasons.append(
+            f"{len(loose)} moving marker(s) on no segment of its skeleton "
+            f"({_listed(loose)}): a limb it lacks"
+        )
+    worst: dict[str, tuple[str, float]] = {}
+    for joint, other, size in bones:
+        if size > max_bone and size > worst.get(joint, ("", 0.0))[1]:
+            worst[joint] = (other, size)
+    if worst:
+        bent = [f"{j} to {o} by {size * 1000:.0f} mm" for j, (o, size) in worst.items()]
+        reasons.append(
+            f"a segment's length changes (the distance from {_listed(bent, 3)}, more than "
+            f"{max_bone * 1000:g} mm): it bends, a joint is missing in it"
+        )
+    return reasons
+
+
+def _listed(names: list[str], most: int = 6) -> str:
+    shown = ", ".join(names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
 
 
 def _use_fit(joint: dict[str, Any], fit: dict[str, Any], frame: int, carrier: str | None) -> None:
@@ -1324,6 +1569,98 @@ def _world(joint: dict[str, Any], p: np.ndarray, poses: dict, column: dict[str, 
     return np.einsum("tij,tj->ti", r, local) + o
 
 
+def _sources(body: InferredBody) -> list[str]:
+    """``attrs["joint_markers"]`` of an inferred body's joints: what each comes from."""
+    sources = [f"{body.root_name(k)}={'+'.join(body.segments[k])}" for k in body.roots]
+    for j in body.joints:
+        carrier = "" if j.get("carrier") is None else f"; moved by {j['carrier']}"
+        sources.append(f"{j['name']}=centre({'+'.join(body.segments[j['frame']])}{carrier})")
+    sources += [f"{name}={marker}" for name, _, marker in body.ends]
+    return sources
+
+
+def body_joint_names(body: InferredBody, /) -> list[str]:
+    """The joints of an inferred body, in output order: roots, fitted centres, end points.
+
+    Parameters
+    ----------
+    body : InferredBody
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> body = infer_body(kinelab.synthetic_dancer(duration=20.0).positions)
+    >>> body_joint_names(body)
+    ['root', 'RBAK_jc', 'C7_jc', 'RFRM_jc', 'RFHD', 'RFIN']
+    """
+    names = [body.root_name(k) for k in body.roots]
+    return names + [j["name"] for j in body.joints] + [name for name, _, _ in body.ends]
+
+
+def body_joint_positions(
+    body: InferredBody, positions: np.ndarray, labels: list[str], /, *, scale: float
+) -> tuple[list[str], np.ndarray]:
+    """An inferred body's joint centres from marker positions, frame by frame (numpy).
+
+    What :func:`inferred_joint_centres` computes, on plain arrays: the frames need not be
+    those the body was inferred from (a body fitted on a recording, applied to a live
+    stream of the same markers: :func:`kinelab.joint_centres.plan.joint_plan`).
+
+    Parameters
+    ----------
+    body : InferredBody
+        From :func:`infer_body` or :func:`auto_body`.
+    positions : numpy.ndarray, shape (n_frames, n_markers, 3)
+        Marker positions in the data's units (NaN for a missing sample).
+    labels : list of str
+        The markers' labels, in the order of the second axis.
+    scale : float
+        Metres per data unit (0.001 for mm).
+
+    Returns
+    -------
+    tuple of (list of str, numpy.ndarray)
+        The joint names (:func:`body_joint_names`) and their positions (n_frames,
+        n_joints, 3), in the data's units.
+
+    Raises
+    ------
+    kinelab.KinelabError
+        If a marker the body needs is not among ``labels``.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> ds = kinelab.synthetic_dancer(duration=20.0).positions
+    >>> body = infer_body(ds)
+    >>> labels = [str(m) for m in ds["marker"].values]
+    >>> names, x = body_joint_positions(body, ds["position"].values[:5], labels, scale=1e-3)
+    >>> x.shape
+    (5, 6, 3)
+    """
+    index = {m: i for i, m in enumerate(labels)}
+    needed = [m for g in body.segments for m in g] + [
+        j["carrier"] for j in body.joints if j.get("carrier") is not None
+    ]
+    missing = [m for m in needed if m not in index]
+    if missing:
+        raise KinelabError(f"the inferred body needs markers {missing[:5]}")
+    p = np.asarray(positions, dtype=float) * scale
+    p = np.where(np.isfinite(p), p, np.nan)
+    frames = {j["frame"] for j in body.joints} | set(body.roots)
+    poses = {
+        k: _poses(p[:, [index[m] for m in body.segments[k]]], body.references[k]) for k in frames
+    }
+    data = [poses[k][1] for k in body.roots]  # each tree's root: its segment's centroid
+    data += [_world(j, p, poses, index) for j in body.joints]
+    data += [p[:, index[marker]] for _, _, marker in body.ends]
+    return body_joint_names(body), np.stack(data, axis=1) / scale
+
+
 def inferred_joint_centres(
     ds: xr.Dataset, /, body: InferredBody | None = None, **kwargs: Any
 ) -> xr.Dataset:
@@ -1360,34 +1697,11 @@ def inferred_joint_centres(
         body = infer_body(ds, **kwargs)
     scale = _metres(ds)
     labels = [str(m) for m in ds["marker"].values]
-    index = {m: i for i, m in enumerate(labels)}
-    needed = [m for g in body.segments for m in g] + [
-        j["carrier"] for j in body.joints if j.get("carrier") is not None
-    ]
-    missing = [m for m in needed if m not in index]
-    if missing:
-        raise KinelabError(f"{_where(ds)}: the inferred body needs markers {missing[:5]}")
-    p = np.asarray(ds["position"].values, dtype=float) * scale
-    p = np.where(np.isfinite(p), p, np.nan)
-    frames = {j["frame"] for j in body.joints} | set(body.roots)
-    poses = {
-        k: _poses(p[:, [index[m] for m in body.segments[k]]], body.references[k]) for k in frames
-    }
-    names, data, sources = [], [], []
-    for k in body.roots:  # each tree's root: its segment's centroid
-        names.append(body.root_name(k))
-        data.append(poses[k][1])
-        sources.append(f"{names[-1]}={'+'.join(body.segments[k])}")
-    for j in body.joints:
-        names.append(j["name"])
-        data.append(_world(j, p, poses, index))
-        carrier = "" if j.get("carrier") is None else f"; moved by {j['carrier']}"
-        sources.append(f"{j['name']}=centre({'+'.join(body.segments[j['frame']])}{carrier})")
-    for name, _, marker in body.ends:
-        names.append(name)
-        data.append(p[:, index[marker]])
-        sources.append(f"{name}={marker}")
-    out = np.stack(data, axis=1) / scale
+    try:
+        names, out = body_joint_positions(body, ds["position"].values, labels, scale=scale)
+    except KinelabError as error:
+        raise KinelabError(f"{_where(ds)}: {error}") from None
+    sources = _sources(body)
     attrs = {k: v for k, v in ds.attrs.items() if k not in ("joint_markers", "joint_measurements")}
     attrs.update(
         kind="joints",

@@ -31,6 +31,7 @@ differently: elbow centres up to 25 mm apart on the real tennis serve (p99 of al
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -41,6 +42,7 @@ from kinelab.joint_centres import (
     _PIG_REQUIRES,
     MARKERS_NAME,
     PIG_NAME,
+    NoModelWarning,
     _dot,
     _elbow_frame,
     _getter,
@@ -155,6 +157,31 @@ class _Means:
         for joints, index in self.parts:  # index (joints, markers): one gather per size
             out[:, joints, :] = block[:, index, :].mean(axis=2)
         return out
+
+    def constants(self) -> dict[str, Any]:
+        return {}
+
+
+class _Inferred:
+    """A body inferred from a recording's motion, applied to frames of the same markers."""
+
+    calibrating = False
+
+    def __init__(self, labels: Sequence[str], body: Any, *, units: str) -> None:
+        from kinelab.joint_centres.functional import body_joint_names, body_joint_positions
+
+        self.body, self.labels = body, list(labels)
+        self.scale = float(UNITS_TO_METRES[units])
+        self._positions = body_joint_positions
+        self.names = body_joint_names(body)
+        body_joint_positions(body, np.zeros((1, len(labels), 3)), self.labels, scale=1.0)
+
+    def calibrate(self, block: np.ndarray) -> None:
+        return
+
+    def __call__(self, block: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self._positions(self.body, block, self.labels, scale=self.scale)[1]
 
     def constants(self) -> dict[str, Any]:
         return {}
@@ -417,9 +444,15 @@ def joint_plan(
     ----------
     markers : sequence of str
         The marker labels, in the order of the frames' second axis.
-    model : str, path or dict, default "auto"
-        As for :func:`kinelab.joint_centres`; ``"auto"`` chooses from the labels alone
-        (several ``SUBJECT:`` prefixes: one plan per subject; props, which need the whole
+    model : str, path, dict or InferredBody, default "auto"
+        As for :func:`kinelab.joint_centres`, or a body inferred from a recording of the
+        same markers (:func:`kinelab.joint_centres.functional.infer_body` or the ``body``
+        of :func:`~kinelab.joint_centres.functional.auto_body`): its joints, frame by frame,
+        as :func:`kinelab.joint_centres` gives them for that body; ``"auto"`` chooses from
+        the labels alone
+        (no rule fits: the markers, with a warning saying that the body a recording's
+        motion could give, :func:`kinelab.joint_centres.functional.auto_body`, is not
+        looked for; several ``SUBJECT:`` prefixes: one plan per subject; props, which need the whole
         trial's motion, are not looked for).
     units : {"mm", "m"}, default "mm"
         Length unit of the frames (Plug-in Gait's measurements are in mm).
@@ -508,9 +541,28 @@ def _compile(
             subjects = _subject_plans(labels, units, limit)
             if subjects is not None:
                 return subjects
-        model = choose_model(_probe(labels, units, attrs), resolve)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            model = choose_model(_probe(labels, units, attrs), resolve)
+        for w in caught:
+            text = str(w.message)
+            if issubclass(w.category, NoModelWarning):  # offline, auto would look further
+                text += (
+                    "; a plan (the live segmenter) chooses from the labels alone, so it "
+                    "cannot infer a body from the motion as kinelab.segment does on a "
+                    "recording no rule fits: its joints differ from a recording's (pass "
+                    "model=auto_body(recording).body, kinelab.joint_centres.functional, to "
+                    "use a body fitted on a recording of these markers)"
+                )
+            warnings.warn(text, w.category, stacklevel=4)
     if hasattr(model, "virtual_markers"):  # a recognised marker set
         return str(model.model), _Recognised(labels, model, units=units, limit=limit)
+    from kinelab.joint_centres.functional import INFERRED_NAME, InferredBody
+
+    if isinstance(model, InferredBody):  # fitted on a recording of the same markers
+        if measurements is not None:
+            raise KinelabError("measurements are only used by the 'plug-in-gait' joint model")
+        return INFERRED_NAME, _Inferred(labels, model, units=units)
     if isinstance(model, str) and model == PIG_NAME:
         return PIG_NAME, _PlugInGait(labels, units=units, measurements=measurements, limit=limit)
     if measurements is not None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import fnmatch
 import re
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import xarray as xr
@@ -42,6 +42,10 @@ __all__ = [
     "matches_any",
     "STATIC_RANGE_MM",
     "RIGID_STD_MM",
+    "motion_frames",
+    "report_props",
+    "verdict_warning",
+    "without_markers",
 ]
 
 
@@ -56,6 +60,32 @@ STATIC_RANGE_MM = DEFAULTS.prop_static_range
 RIGID_STD_MM = DEFAULTS.prop_rigid_std
 #: Frames looked at for the motion tests (evenly spaced), at most.
 _MAX_FRAMES = 2000
+
+
+def motion_frames(n: int, /) -> np.ndarray:
+    """The frames :func:`find_props` reads for its motion tests, of a trial of ``n`` frames.
+
+    Evenly spaced, at most 2000; all of them for shorter trials. A subsample of a trial at
+    these frames gives the same props as the trial (its own frames are all read), which is
+    how the chunked path finds them without loading the trial
+    (:func:`kinelab.joint_centres.functional.auto_body`).
+
+    Parameters
+    ----------
+    n : int
+        Frames of the trial.
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing frame indices.
+
+    Examples
+    --------
+    >>> motion_frames(5).tolist(), len(motion_frames(100_000))
+    ([0, 1, 2, 3, 4], 2000)
+    """
+    return np.unique(np.linspace(0, n - 1, min(n, _MAX_FRAMES)).astype(int))
 
 
 def _words(label: str) -> list[str]:
@@ -232,7 +262,7 @@ def _find_props(
     if not rest or not isinstance(ds["position"].data, np.ndarray) or ds.sizes["time"] < 2:
         return {label: out[label] for label in labels if label in out}
     n = ds.sizes["time"]
-    frames = np.unique(np.linspace(0, n - 1, min(n, _MAX_FRAMES)).astype(int))
+    frames = motion_frames(n)
     mm = UNITS_TO_METRES[str(ds.attrs["units"])] * 1e3  # one data unit in mm
     index = {label: i for i, label in enumerate(labels)}
     values = np.asarray(ds["position"].values)[frames] * mm
@@ -277,9 +307,27 @@ def auto_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
     if joints.attrs.get("joint_subjects") is not None or ds.attrs.get("kind") == "joints":
         pass  # several subjects: the markers of no body were reported already; joints in
     elif joints.attrs.get("joint_model") == "markers":
-        ds, props = drop_props(ds)
-        if props:
-            joints = compute(ds, "markers")
+        from kinelab.joint_centres import NoModelWarning
+
+        fallback = [w for w in caught if issubclass(w.category, NoModelWarning)]
+        if fallback:  # no rule fits the labels: the body inferred from the motion, if good
+            from kinelab.joint_centres.functional import auto_body, inferred_joint_centres
+
+            verdict = auto_body(ds)
+            caught = [w for w in caught if w not in fallback]
+            ds, props = without_markers(ds, verdict.props), verdict.props
+            if verdict.accepted:
+                assert verdict.body is not None
+                joints = inferred_joint_centres(ds, verdict.body)
+            elif props:
+                joints = compute(ds, "markers")
+            message = verdict_warning(ds, verdict)
+            message.filename, message.lineno = fallback[0].filename, fallback[0].lineno
+            caught.append(message)
+        else:
+            ds, props = drop_props(ds)
+            if props:
+                joints = compute(ds, "markers")
     else:
         used = set()
         for item in np.atleast_1d(joints.attrs.get("joint_markers", [])).tolist():
@@ -306,6 +354,116 @@ def inferred_without_props(ds: xr.Dataset, compute, /) -> xr.Dataset:
     joints = compute(ds)
     _report(ds, joints, props, stacklevel=5)
     return joints
+
+
+def without_markers(ds: xr.Dataset, labels: Iterable[str], /) -> xr.Dataset:
+    """``ds`` without the markers ``labels`` (props found already); ``ds`` when none.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A position dataset.
+    labels : sequence of str
+        Labels to leave out.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> ds = make_positions(np.zeros((2, 2, 3)), ["RFIN", "Sync"], 100.0)
+    >>> list(without_markers(ds, ["Sync"])["marker"].values)
+    ['RFIN']
+    """
+    gone = set(labels)
+    if not gone:
+        return ds
+    return ds.isel(marker=[i for i, m in enumerate(ds["marker"].values) if str(m) not in gone])
+
+
+def verdict_warning(ds: xr.Dataset, verdict, /) -> warnings.WarningMessage:
+    """The warning ``model="auto"`` gives when no rule fits: the inferred body or markers.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The recording (its labels and ``attrs["source"]`` are named).
+    verdict : kinelab.joint_centres.functional.BodyVerdict
+        From :func:`kinelab.joint_centres.functional.auto_body`.
+
+    Returns
+    -------
+    warnings.WarningMessage
+        Not issued yet (``warnings.warn_explicit`` issues it): a
+        :class:`kinelab.KinelabWarning` when the body is used, a
+        :class:`kinelab.joint_centres.NoModelWarning` saying why it is refused otherwise.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> from kinelab.joint_centres.functional import BodyVerdict
+    >>> ds = make_positions(np.zeros((2, 2, 3)), ["q1", "q2"], 100.0)
+    >>> message = verdict_warning(ds, BodyVerdict(None, {}, ("no body inferred",), 2))
+    >>> message.category.__name__, str(message.message)[:60]
+    ('NoModelWarning', 'no joint model matches these markers (q1, q2) and the body i')
+    """
+    from kinelab.joint_centres import NoModelWarning
+
+    labels = [str(m) for m in ds["marker"].values]
+    shown = ", ".join(labels[:6]) + (", ..." if len(labels) > 6 else "")
+    source = ds.attrs.get("source") or ""
+    where = f"{source!r}: " if source else ""
+    if verdict.accepted:
+        text = (
+            f"{where}no joint model matches these markers ({shown}); using the body "
+            f"inferred from the motion (experimental), {verdict.summary()[len('used: ') :]} "
+            "(`kinelab info FILE` gives each joint's quality; pass model= to choose)"
+        )
+        category: type[Warning] = KinelabWarning
+    else:
+        text = (
+            f"{where}no joint model matches these markers ({shown}) and the body inferred "
+            f"from the motion is refused ({'; '.join(verdict.reasons)}); using the markers "
+            "as joints (pass model= to choose; `kinelab info FILE` says why each model "
+            "does not fit)"
+        )
+        category = NoModelWarning
+    return warnings.WarningMessage(text, category, __file__, 0)
+
+
+def report_props(ds: xr.Dataset, joints: xr.Dataset, props: dict[str, str], /) -> None:
+    """Name the props left out in one :class:`NonBodyWarning` and in ``joints.attrs``.
+
+    As ``model="auto"`` does (``attrs["excluded_markers"]``, ``["label=reason", ...]``);
+    for the chunked path, which finds them apart (:mod:`kinelab.chunked`).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The recording (its ``attrs["source"]`` is named).
+    joints : xarray.Dataset
+        The joint centres, whose attrs are completed in place.
+    props : dict
+        Label → reason (:func:`find_props`); nothing happens when empty.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import numpy as np
+    >>> from kinelab import make_positions
+    >>> ds = make_positions(np.zeros((2, 2, 3)), ["RFIN", "Sync"], 100.0)
+    >>> joints = ds.sel(marker=["RFIN"])
+    >>> with warnings.catch_warnings(record=True):
+    ...     warnings.simplefilter("always")
+    ...     report_props(ds, joints, {"Sync": "label 'sync'"})
+    >>> joints.attrs["excluded_markers"]
+    ["Sync=label 'sync'"]
+    """
+    _report(ds, joints, props, stacklevel=4)
 
 
 def _include(ds: xr.Dataset) -> list[str]:
