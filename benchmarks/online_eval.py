@@ -41,6 +41,43 @@ def separate_reaches(
     return ds, reaches
 
 
+def target_reaches(
+    seed: int,
+    *,
+    n: int = 16,
+    targets: int = 4,
+    scatter: float = 0.01,
+    rate: float = 100.0,
+    noise: float = 0.0005,
+) -> tuple[Any, list[Reach]]:
+    """Separate minimum-jerk RHand reaches among a task's few fixed targets (random, seeded).
+
+    ``targets`` points in a 0.6 m cube, at least 0.1 m apart; each reach goes from where
+    the hand is to another target, plus ``scatter`` m of Gaussian scatter per axis.
+    Durations 0.4-1.2 s, pauses 0.4-1.0 s. Returns (dataset in m, reaches), the hand
+    starting at ``(0, 0, 1)`` (as :func:`score_reaches` assumes), on the first target.
+    """
+    rng = np.random.default_rng(seed)
+    origin = np.array([0.0, 0.0, 1.0])
+    sites = [origin]
+    while len(sites) < targets:
+        p = origin + rng.uniform(-0.3, 0.3, size=3)
+        if min(np.linalg.norm(p - q) for q in sites) >= 0.1:
+            sites.append(p)
+    here, at, t = origin.copy(), 0, 0.6 + rng.uniform(0, 0.3)
+    reaches = []
+    for _ in range(n):
+        at = int(rng.choice([k for k in range(targets) if k != at]))
+        goal = sites[at] + rng.normal(scale=scatter, size=3)
+        dur = float(rng.uniform(0.4, 1.2))
+        d = goal - here
+        reaches.append(Reach(round(t, 4), dur, tuple(float(x) for x in d), ("RHand",)))
+        here = here + d
+        t += dur + float(rng.uniform(0.4, 1.0))
+    ds = reach_positions(reaches, rate=rate, joints=["RHand", "Head"], noise=noise, seed=seed)
+    return ds, reaches
+
+
 def arc_reaches(seed: int, n: int = 8, rate: float = 100.0, noise: float = 0.0005):
     """Separate reaches of RHand along circular arcs (radius 0.1-0.3 m, 30-120 degrees),
     minimum-jerk along the arc; (dataset in m, [(start s, end s, start point, end point)])."""

@@ -22,7 +22,7 @@ viewer, a widget or a network bridge (:mod:`kinelab.lsl`) can use them as they c
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -64,6 +64,16 @@ _TIME_RATIOS, _DISTANCE_RATIOS = (0.25, 4.0), (1.0, 8.0)
 _MJ_TIME, _MJ_DISTANCE = 1.0, 2.0
 _PREDICTIONS = ("adaptive", "minimum-jerk")
 _DIRECTIONS = ("onset", "heading")
+_LANDINGS = ("kinematic", "sites", "auto")
+#: ``landing="auto"``: a site is trusted when it was nearer the end than the kinematic
+#: landing point in most of the joint's last this many bells that had both.
+_TRUST_MEMORY = 10
+#: ``landing="sites"``: the ends whose positions become landing sites (at rest; a speed
+#: minimum between two movements of a path is not where a movement aims).
+_SITE_ENDS = ("rest",)
+#: The kinematic distance still to go is at least this, m (the site's scale test divides
+#: by it).
+_MIN_REMAINING = 0.005
 #: ``direction="heading"``: the joint's heading is the least-squares direction of its
 #: positions over this long before the peak event, s (chosen on synthetic reaches and
 #: subject 1 of the labelled vMCI reaches, scored on subject 2, and the reverse: README).
@@ -573,6 +583,21 @@ class OnlineSegmenter:
         Weight of the minimum-jerk shape in the learnt one, bells.
     shape_memory : int, default :attr:`kinelab.settings.Settings.online_shape_memory`
         The shape is learnt from this many last completed bells per joint.
+    landing : {"auto", "sites", "kinematic"}, default "auto"
+        Where the predicted landing point comes from (see Notes): a *site* (the joint's
+        position at one of its earlier ends at rest) that lies near the kinematic
+        prediction, once sites have predicted the joint's ends better than the
+        kinematics (``"auto"``), whenever one does (``"sites"``), or never.
+    landing_angle : float, default :attr:`kinelab.settings.Settings.online_landing_angle`
+        A site lies at most this far from the kinematic direction of travel, degrees.
+    landing_ratio : float, default :attr:`kinelab.settings.Settings.online_landing_ratio`
+        A site's distance is within this factor (either way) of the kinematic distance
+        still to go.
+    landing_memory : int, default :attr:`kinelab.settings.Settings.online_landing_memory`
+        The sites are the joint's last this many ends at rest.
+    sites : dict, optional
+        Sites to start from, ``{joint: (n, 3) positions in m}`` (e.g. :attr:`sites` of a
+        segmenter that streamed an earlier trial of the task).
 
     Attributes
     ----------
@@ -681,6 +706,26 @@ class OnlineSegmenter:
     streamed one after another (see the README), hence not the default; on synthetic
     reaches that decelerate 1.6 times longer than they accelerate it does.
 
+    **Landing sites** (``landing``). A task repeats its targets (the object, the shelf,
+    the rest position of a pick-and-place trial): on the labelled vMCI reaches 79-83 % of
+    the movements end within 10 % of their amplitude of where an earlier one ended. So each
+    joint keeps its positions at its last ``landing_memory`` ends at rest (the last frame at
+    or before the end), and at a peak event the site ``s`` nearest the kinematic prediction
+    is found: with ``d = s - p(t)``, ``a`` the angle between ``d`` and the direction the
+    kinematic landing point lies in (the heading), and ``R`` the kinematic distance still
+    to go, the site of least ``(a / landing_angle)^2 + (ln(|d| / R) / ln(landing_ratio))^2``,
+    if that is at most 1. ``landing="sites"`` then lands there. But a site is only as good
+    as the task is repetitive: on minimum-jerk reaches the kinematics are exact and a site
+    (scattered, or where another movement ended) is worse. ``landing="auto"`` (the default)
+    therefore scores both at every end that had a site on offer at its peak (which of the
+    two lay nearer the joint's position at the end) and lands on the site only while the
+    site won most of the joint's last 10 such ends: on synthetic reaches it keeps the
+    kinematic points, on the labelled reaches streamed as a session it lowers the median
+    end-point error from 34 % of the amplitude to 20 % (subject 1) and 8 % (subject 2), the
+    limits chosen on the other subject (``benchmarks/online_landing.py``, README). The
+    event says which was used (``landing``: ``"site"`` or ``"kinematic"``); :attr:`sites`
+    holds what was learnt, ``sites=`` starts from it.
+
     **Online pruning** (``rule="paper"``). Among the open bells whose start was emitted,
     a bell is dependent when another joint's bell overlaps it by at least
     ``min_overlap`` of the shorter one's (predicted, else elapsed) duration and has
@@ -696,7 +741,8 @@ class OnlineSegmenter:
     (``start``/``end``: ``"rest"``, ``"min"`` or ``"edge"``); ``peak`` also has
     ``peak_speed`` (m/s), ``predicted_end`` (s), ``predicted_position`` ([x, y, z] in m),
     ``predicted_distance`` (m), ``predicted_duration`` (s), ``deceleration_ratio`` and
-    ``distance_ratio`` (the shape used, see above); ``end`` has ``start``
+    ``distance_ratio`` (the shape used, see above) and ``landing`` (``"site"`` or
+    ``"kinematic"``); ``end`` has ``start``
     (s, the bell's start time). ``attention``: ``time``, ``emitted_at``, ``joints`` (list
     of str, sorted) and ``dependent`` ({joint: joint it depends on}).
 
@@ -740,6 +786,11 @@ class OnlineSegmenter:
         direction: str = DEFAULTS.online_prediction_direction,
         shape_prior: float = DEFAULTS.online_shape_prior,
         shape_memory: float = DEFAULTS.online_shape_memory,
+        landing: str = DEFAULTS.online_landing,
+        landing_angle: float = DEFAULTS.online_landing_angle,
+        landing_ratio: float = DEFAULTS.online_landing_ratio,
+        landing_memory: int = DEFAULTS.online_landing_memory,
+        sites: Mapping[str, Any] | None = None,
         attrs: dict[str, Any] | None = None,
         absent: Sequence[str] = (),
     ) -> None:
@@ -796,6 +847,24 @@ class OnlineSegmenter:
         ):
             raise KinelabError(f"shape_memory must be an integer >= 1 bell, got {shape_memory!r}")
         self.shape_memory = int(shape_memory)
+        if landing not in _LANDINGS:
+            raise KinelabError(f"landing must be one of {', '.join(_LANDINGS)}, got {landing!r}")
+        self.landing = landing
+        self.landing_angle = positive(landing_angle, "landing_angle", "degrees")
+        if not self.landing_angle < 180.0:
+            raise KinelabError(f"landing_angle must be below 180 degrees, got {landing_angle!r}")
+        self.landing_ratio = positive(landing_ratio, "landing_ratio", "")
+        if not self.landing_ratio > 1.0:
+            raise KinelabError(f"landing_ratio must be above 1, got {landing_ratio!r}")
+        if (
+            isinstance(landing_memory, bool)
+            or not isinstance(landing_memory, int | np.integer)
+            or landing_memory < 1
+        ):
+            raise KinelabError(
+                f"landing_memory must be an integer >= 1 end, got {landing_memory!r}"
+            )
+        self.landing_memory = int(landing_memory)
         attrs = {k: v for k, v in (attrs or {}).items() if k in ("kind", "format", "joint_model")}
         if kind is not None:
             attrs["kind"] = kind
@@ -846,6 +915,15 @@ class OnlineSegmenter:
         # (s, the time ratio's weight); NaN: no bell yet in that slot
         self._shape = np.full((J, self.shape_memory, 3), np.nan)
         self._shape_n = np.zeros(J, dtype=np.int64)
+        # the landing sites per joint: its positions at the last ``landing_memory`` ends
+        # (m; NaN: no end yet in that slot), learnt from the stream or given as ``sites``
+        self._sites = np.full((J, self.landing_memory, 3), np.nan)
+        self._sites_n = np.zeros(J, dtype=np.int64)
+        # landing="auto": whether the site beat the kinematic point, last bells that had both
+        self._trust = np.zeros((J, _TRUST_MEMORY), dtype=bool)
+        self._trust_n = np.zeros(J, dtype=np.int64)
+        if sites is not None:
+            self._seed_sites(sites)
         self._attention: tuple[str, ...] = ()
         self._attention_state: tuple[Any, ...] = ((), ())
         self._now = self._t_first - self._dt
@@ -866,6 +944,10 @@ class OnlineSegmenter:
             "heading_window": _HEADING,
             "shape_prior": self.shape_prior,
             "shape_memory": self.shape_memory,
+            "landing": self.landing,
+            "landing_angle": self.landing_angle,
+            "landing_ratio": self.landing_ratio,
+            "landing_memory": self.landing_memory,
             "delay": self.delay,
             "filter": "causal Butterworth order 2 (sosfilt), backward difference",
         }
@@ -1589,11 +1671,21 @@ class OnlineSegmenter:
             chord = p_now - p0
             norm = float(np.linalg.norm(chord))
             where = p0 + distance * chord / norm if norm > 0 else p_now
-            if self.direction == "heading":
-                where = self._along_heading(j, n_now, p_now, max(distance - norm, 0.0), where)
+            heading = self._heading(j, n_now) if self.direction == "heading" else None
+            if heading is not None:
+                where = p_now + max(distance - norm, 0.0) * heading
+            landing = "kinematic"
+            if self.landing != "kinematic" and self._sites_n[j]:
+                ahead = heading if heading is not None else (where - p_now)
+                site = self._site(j, p_now, ahead, max(distance - norm, _MIN_REMAINING))
+                if site is not None:
+                    bell.extra["landing"] = (where.copy(), site)  # compared at the end
+                    if self.landing == "sites" or self._trust_sites(j):
+                        where, landing = site, "site"
         else:  # pragma: no cover - too few samples for a fit
             end, dur, duration, distance, where = now, math.nan, math.nan, math.nan, p_now
             bell.fit_end = end
+            landing = "kinematic"
         bell.fit_duration = dur
         bell.predicted_end = end
         ev = {
@@ -1608,6 +1700,7 @@ class OnlineSegmenter:
             "predicted_duration": float(duration),
             "deceleration_ratio": float(r_time),
             "distance_ratio": float(r_dist),
+            "landing": landing,
         }
         if bell.started:
             events.append(ev)
@@ -1617,25 +1710,120 @@ class OnlineSegmenter:
                 self._start(j, bell, n_now, now, events)
         return True
 
-    def _along_heading(
-        self, j: int, n_now: int, p_now: np.ndarray, remaining: float, fallback: np.ndarray
-    ) -> np.ndarray:
-        """The landing point ``remaining`` m from ``p_now`` along joint ``j``'s heading.
+    def _heading(self, j: int, n_now: int) -> np.ndarray | None:
+        """Joint ``j``'s heading now: a unit vector, or None when undefined.
 
-        The heading is the least-squares slope of the joint's (raw) positions over the last
-        ``_HEADING`` s (at least three samples, within the current run), i.e. the direction
-        of its mean velocity there; ``fallback`` when it is undefined.
+        The least-squares slope of the joint's (raw) positions over the last ``_HEADING``
+        s (at least three samples, within the current run), i.e. the direction of its mean
+        velocity there.
         """
         back = max(2, int(round(_HEADING * self.rate)))
         (pw,) = self._window(j, n_now - back, n_now, "p")
         if len(pw) < 3 or not np.isfinite(pw).all():
-            return fallback
+            return None
         w = np.arange(len(pw)) - 0.5 * (len(pw) - 1)
         heading = w @ (pw - pw.mean(axis=0))
         norm = float(np.linalg.norm(heading))
         if not norm > 0:
-            return fallback
-        return np.asarray(p_now + remaining * heading / norm)
+            return None
+        return np.asarray(heading / norm)
+
+    def _site(
+        self, j: int, p_now: np.ndarray, ahead: np.ndarray, remaining: float
+    ) -> np.ndarray | None:
+        """The learnt landing site of joint ``j`` the movement now heads for, if any.
+
+        Among the joint's sites (its positions at its last ``landing_memory`` ends), the
+        one ``d = site - p_now`` that lies closest to the kinematic prediction in angle
+        and in log distance: ``(a / landing_angle)^2 + (ln(|d| / remaining) /
+        ln(landing_ratio))^2`` smallest, ``a`` the angle between ``d`` and ``ahead`` (the
+        direction the kinematic landing point lies in), and at most 1 (inside both
+        limits); None when no site is.
+        """
+        norm = float(np.linalg.norm(ahead))
+        if not norm > 0 or not remaining > 0:
+            return None
+        count = min(int(self._sites_n[j]), self.landing_memory)
+        d = self._sites[j, :count] - p_now
+        r = np.linalg.norm(d, axis=1)
+        ok = r > 0
+        if not ok.any():
+            return None
+        d, r = d[ok], r[ok]
+        cos = np.clip((d @ ahead) / (r * norm), -1.0, 1.0)
+        angle = np.degrees(np.arccos(cos)) / self.landing_angle
+        scale = np.log(r / remaining) / math.log(self.landing_ratio)
+        cost = angle**2 + scale**2
+        k = int(np.argmin(cost))
+        if not cost[k] <= 1.0:
+            return None
+        return np.asarray(self._sites[j, :count][ok][k])
+
+    def _position_at(self, j: int, time: float, now: float) -> np.ndarray | None:
+        """Joint ``j``'s raw position at the last frame at or before ``min(time, now)``."""
+        last = int(self._n[j]) - 1  # the ring may hold samples past ``now`` (the block)
+        tw, pw = self._window(j, last - self._H + 1, last, "tp")
+        k = int(np.searchsorted(tw, min(time, now) + 1e-9)) - 1
+        if k < 0 or not np.isfinite(pw[k]).all():
+            return None
+        return np.asarray(pw[k])
+
+    def _learn_site(self, j: int, bell: _Bell, kind: str, time: float, now: float) -> None:
+        """Score a bell's two landing points at its (non-edge) end; keep the end as a site.
+
+        Which of the kinematic point and the site on offer at the peak lay nearer joint
+        ``j``'s position at the end (``landing="auto"``'s trust); the position becomes a
+        site when the end is at rest.
+        """
+        here = self._position_at(j, time, now)
+        if here is None:
+            return
+        pair = bell.extra.get("landing")
+        if pair is not None:  # a site was on offer at the peak: which was nearer?
+            kin, site = pair
+            won = float(np.linalg.norm(site - here)) < float(np.linalg.norm(kin - here))
+            self._trust[j, self._trust_n[j] % _TRUST_MEMORY] = won
+            self._trust_n[j] += 1
+        if kind in _SITE_ENDS:
+            self._sites[j, self._sites_n[j] % self.landing_memory] = here
+            self._sites_n[j] += 1
+
+    def _trust_sites(self, j: int) -> bool:
+        """Whether ``landing="auto"`` lands joint ``j`` on a site now.
+
+        True when the site was nearer the end in most of the joint's last
+        ``_TRUST_MEMORY`` bells that had both (none yet: not trusted).
+        """
+        n = min(int(self._trust_n[j]), _TRUST_MEMORY)
+        return bool(n) and 2 * int(self._trust[j, :n].sum()) > n
+
+    def _seed_sites(self, sites: Mapping[str, Any]) -> None:
+        """Start the landing sites from ``sites`` ({joint: (n, 3) positions, m})."""
+        for name, points in sites.items():
+            if name not in self.joints:
+                raise KinelabError(
+                    f"sites: {name!r} is not a joint of the stream ({', '.join(self.joints)})"
+                )
+            x = np.asarray(points, dtype=float).reshape(-1, 3)
+            x = x[np.isfinite(x).all(axis=1)][-self.landing_memory :]
+            j = self.joints.index(name)
+            self._sites[j, : len(x)] = x
+            self._sites_n[j] = len(x)
+
+    @property
+    def sites(self) -> dict[str, np.ndarray]:
+        """The landing sites learnt so far: ``{joint: (n, 3) positions, m}``, oldest first.
+
+        Pass them as ``sites=`` to a new segmenter to start it from what this one learnt
+        (a later trial of the same task).
+        """
+        out = {}
+        for j, name in enumerate(self.joints):
+            n = int(self._sites_n[j])
+            if n:
+                order = np.arange(max(n - self.landing_memory, 0), n) % self.landing_memory
+                out[name] = self._sites[j, order].copy()
+        return out
 
     def _emit_end(
         self,
@@ -1652,6 +1840,8 @@ class OnlineSegmenter:
         if kind != "edge":  # an edge is not the movement's end: nothing learnt
             seen = time if observed is None or not np.isfinite(observed) else observed
             self._learn(j, bell, max(seen, bell.start_time), now)
+            if self.landing != "kinematic":
+                self._learn_site(j, bell, kind, max(seen, bell.start_time), now)
         ev = {
             "type": "end",
             "joint": self.joints[j],
@@ -1694,12 +1884,10 @@ class OnlineSegmenter:
         half = 0.5 * bell.fit_duration
         t_peak = bell.fit_t0 + half
         r_time = (time - t_peak) / half
-        last = int(self._n[j]) - 1  # the ring may hold samples past ``now`` (the block)
-        tw, pw = self._window(j, last - self._H + 1, last, "tp")
-        k = int(np.searchsorted(tw, min(time, now) + 1e-9)) - 1
-        if k < 0:
+        here = self._position_at(j, time, now)
+        if here is None:
             return
-        r_dist = float(np.linalg.norm(pw[k] - bell.p0)) / (0.5 * bell.fit_amp)
+        r_dist = float(np.linalg.norm(here - bell.p0)) / (0.5 * bell.fit_amp)
         if not (np.isfinite(r_time) and np.isfinite(r_dist)):
             return
         r_time = min(max(r_time, _TIME_RATIOS[0]), _TIME_RATIOS[1])

@@ -223,6 +223,20 @@ class Settings:
     online_shape_memory : int
         ``online_prediction="adaptive"``: the shape is learnt from this many last
         completed bells of each joint, bells.
+    online_landing : str
+        Where the online segmenter's predicted landing point comes from:
+        ``"kinematic"`` (the rising half extended, see ``online_prediction`` and
+        ``online_prediction_direction``) or ``"sites"`` (the joint's position at one of its
+        earlier ends at rest, when one lies within ``online_landing_angle`` and
+        ``online_landing_ratio`` of the kinematic landing point; else the kinematic one).
+    online_landing_angle : float
+        ``online_landing="sites"``: largest angle between a site and the kinematic
+        direction of travel, degrees.
+    online_landing_ratio : float
+        ``online_landing="sites"``: largest ratio (either way) between a site's distance
+        and the kinematic distance still to go.
+    online_landing_memory : int
+        ``online_landing="sites"``: the sites are the joint's last this many ends, ends.
     replay_chunk : float
         ``kinelab stream --replay`` pushes this many seconds of frames at a time, s
         (event times do not depend on it; only ``emitted_at`` does).
@@ -313,6 +327,10 @@ class Settings:
     online_prediction_direction: str = "heading"
     online_shape_prior: float = 2.0
     online_shape_memory: int = 20
+    online_landing: str = "auto"
+    online_landing_angle: float = 90.0
+    online_landing_ratio: float = 12.0
+    online_landing_memory: int = 32
     replay_chunk: float = 1.0
     viewer_predictions: bool = False
 

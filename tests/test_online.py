@@ -544,3 +544,129 @@ def test_the_direction_setting_is_checked_recorded_and_reaches_the_cli():
     add_online_options(parser)
     assert online_options(parser.parse_args([]))["direction"] == "heading"
     assert online_options(parser.parse_args(["--direction", "onset"]))["direction"] == "onset"
+
+
+def _one_reach(**settings):
+    """One 0.3 m reach along x from (0, 0, 1) m, and its peak event."""
+    ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], rate=100.0, noise=0.0005)
+    (peak,) = of(stream_dataset(ds, chunk=10, **settings)[1], "peak", "RHand")
+    return peak
+
+
+def test_a_site_the_movement_heads_for_is_where_it_lands():
+    """``landing="sites"``: a site near the kinematic landing point (in angle and distance)
+    is the prediction; one behind, off to the side or ten times too far is not."""
+    kinematic = _one_reach(landing="kinematic")
+    assert kinematic["landing"] == "kinematic"
+    assert kinematic["predicted_position"] == pytest.approx([0.3, 0.0, 1.0], abs=0.02)
+    for site, used in (
+        ((0.33, 0.02, 1.0), True),  # 3 cm from the kinematic point: taken
+        ((0.5, 0.1, 1.0), True),  # farther on, 16 deg off: still within the limits
+        ((-0.3, 0.0, 1.0), False),  # behind
+        ((0.15, 0.3, 1.0), False),  # 90 deg off the heading
+        ((3.0, 0.0, 1.0), False),  # 2.85 m to go where the kinematics say ~0.15 m
+    ):
+        peak = _one_reach(landing="sites", sites={"RHand": [site]})
+        assert (peak["landing"] == "site") is used, (site, peak)
+        expected = site if used else kinematic["predicted_position"]
+        assert peak["predicted_position"] == pytest.approx(expected, abs=1e-9)
+        # the time and everything else stay the kinematic prediction's
+        rest = {k: v for k, v in peak.items() if k not in ("predicted_position", "landing")}
+        assert rest == {
+            k: v for k, v in kinematic.items() if k not in ("predicted_position", "landing")
+        }
+
+
+def test_sites_are_learnt_where_the_task_repeats_and_used_only_from_ends_already_seen():
+    from benchmarks.online_eval import target_reaches
+
+    ds, reaches = target_reaches(3)
+    seg, events = stream_dataset(ds, chunk=10, landing="sites")
+    # every end at rest left a site at the hand's position there: the task's four targets
+    # (1 cm of scatter; the end is placed within a frame or two of the true stop)
+    here = np.array([0.0, 0.0, 1.0])
+    goals = []
+    for r in reaches:
+        here = here + np.asarray(r.displacement)
+        goals.append(here)
+    goals = np.array(goals)
+    learnt = seg.sites["RHand"]
+    ends = [e for e in of(events, "end", "RHand") if e["kind"] == "rest"]
+    assert len(learnt) == len(ends) == len(reaches)
+    gap = np.linalg.norm(learnt[:, None, :] - goals[None, :, :], axis=2).min(axis=1)
+    assert np.median(gap) <= 0.005 and gap.max() <= 0.02, gap
+    peaks = of(events, "peak", "RHand")
+    on_site = [p for p in peaks if p["landing"] == "site"]
+    assert len(on_site) >= len(peaks) // 2, [p["landing"] for p in peaks]
+    # each prediction on a site uses only the ends emitted before it: the stream cut at
+    # the peak's emission gives the same landing point
+    x = ds["position"].values
+    for p in on_site[:3]:
+        n = int(round(p["emitted_at"] * 100.0)) + 1
+        cut = OnlineSegmenter.for_dataset(ds, landing="sites")
+        got = [e for e in cut.push(x[:n]) if e["type"] == "peak" and e["joint"] == "RHand"]
+        assert got[-1]["time"] == pytest.approx(p["time"])
+        assert got[-1]["predicted_position"] == pytest.approx(p["predicted_position"])
+        prior = [e for e in ends if e["emitted_at"] <= p["emitted_at"]]
+        assert prior
+
+
+def test_auto_landing_keeps_the_kinematics_where_they_predict_better(synthetic):
+    """On minimum-jerk reaches the kinematic landing point is exact and a site (scattered,
+    or where another reach ended) is not: ``landing="auto"`` (the default) sees that from
+    the ends and keeps the kinematic points, where ``"sites"`` would use a site."""
+    from benchmarks.online_eval import target_reaches
+
+    for ds in [target_reaches(5)[0], *(d for d, _, _ in synthetic)]:
+        auto = of(run_online(ds, chunk=10), "peak", "RHand")
+        kinematic = of(run_online(ds, chunk=10, landing="kinematic"), "peak", "RHand")
+        assert [p["predicted_position"] for p in auto] == [
+            p["predicted_position"] for p in kinematic
+        ]
+        assert {p["landing"] for p in auto} == {"kinematic"}
+    sites = of(run_online(target_reaches(5)[0], chunk=10, landing="sites"), "peak", "RHand")
+    assert sum(p["landing"] == "site" for p in sites) >= 5
+
+
+@pytest.mark.skipif(not SHARED_DATA.is_dir(), reason="../shared/data is absent")
+def test_landing_sites_on_the_labelled_reaches_streamed_as_a_session():
+    """Each subject's vMCI runs streamed one after another: the default (``auto``) lands
+    on learnt sites and its median end-point error falls far below the kinematic one's
+    (measured 33.9 % -> 19.5 % on subject 1, 33.9 % -> 5.8 % on subject 2 with the
+    default limits, 90 deg / 12x, chosen on both subjects; each chosen on the other
+    subject: 20.4 % and 7.6 %; README, ``benchmarks/online_landing.py``)."""
+    from benchmarks.online_landing import session_errors
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", KinelabWarning)
+        runs = vmci_runs(SHARED_DATA / "vMCI_segmentation")
+    subjects = {}
+    for run in runs:
+        subjects.setdefault(run[0].split("_")[0], []).append(run)
+    if set(subjects) != {"subject1", "subject2"}:
+        pytest.skip("vMCI_segmentation recordings absent")
+    for name, limit in (("subject1", 0.25), ("subject2", 0.10)):
+        auto = session_errors(subjects[name])
+        kinematic = session_errors(subjects[name], landing="kinematic")
+        assert np.median(kinematic["errors"]) >= 0.30, name
+        assert np.median(auto["errors"]) <= limit, (name, np.median(auto["errors"]))
+        assert auto["sites_used"] >= 0.4 and kinematic["sites_used"] == 0.0
+
+
+def test_the_landing_settings_are_checked_recorded_and_reach_the_cli():
+    import argparse
+
+    from kinelab.cli.stream import add_online_options, online_options
+
+    seg, _ = stream_dataset(separate_reaches(1, n=2)[0], chunk=50)
+    assert seg.params["landing"] == "auto"
+    assert (seg.params["landing_angle"], seg.params["landing_ratio"]) == (90.0, 12.0)
+    for bad in ({"landing": "targets"}, {"landing_angle": 0.0}, {"landing_angle": 180.0},
+                {"landing_ratio": 1.0}, {"landing_memory": 0},
+                {"sites": {"Head": [[0.0, 0.0, 0.0]]}}):  # fmt: skip
+        with pytest.raises(KinelabError):
+            OnlineSegmenter(["A"], rate=100.0, model="markers", **bad)
+    parser = argparse.ArgumentParser(prog="demo")
+    add_online_options(parser)
+    assert online_options(parser.parse_args([]))["landing"] == "auto"
+    assert online_options(parser.parse_args(["--landing", "sites"]))["landing"] == "sites"

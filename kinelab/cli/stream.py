@@ -132,6 +132,14 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
         help="the landing point predicted at a peak: along the joint's current heading "
         "(default), or along the line from the movement's onset through the joint now",
     )
+    p.add_argument(
+        "--landing",
+        default=DEFAULTS.online_landing,
+        choices=("auto", "sites", "kinematic"),
+        help="the landing point at a peak: where an earlier movement of the joint ended, "
+        "once such sites have predicted its ends better than the kinematics (auto, the "
+        "default), whenever one fits (sites), or from the kinematics alone (kinematic)",
+    )
     p.add_argument("--format", help="force a reader (see `kinelab formats`)")
 
 
@@ -149,7 +157,7 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
     ... )
     >>> options = online_options(args)
     >>> sorted(options)
-    ['cutoff', 'direction', 'min_overlap', 'model', 'placement', 'prediction', 'rule']
+    ['cutoff', 'direction', 'landing', 'min_overlap', 'model', 'placement', 'prediction', 'rule']
     >>> options["model"], options["rule"], options["cutoff"], options["min_overlap"]
     ('markers', 'paper', 8.0, 0.5)
     >>> online_options(parser.parse_args(["--rule-param", "gap=1"]))
@@ -163,6 +171,7 @@ def online_options(args: argparse.Namespace) -> dict[str, Any]:
         "placement": args.placement,
         "prediction": args.prediction,
         "direction": args.direction,
+        "landing": args.landing,
     }
     for name in ("cutoff", "max_gap", "rest_speed", "min_distance"):
         value = getattr(args, name)
