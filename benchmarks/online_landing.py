@@ -65,14 +65,16 @@ def session_errors(items: list, **settings: Any) -> dict[str, Any]:
     """End-point errors (fraction of the amplitude) of one subject's runs streamed in turn."""
     ds, placed = session(items)
     events = _quiet(run_online, ds, chunk=10, **settings)
-    point, site = [], 0
+    point: list[float] = []
+    end: list[float] = []
     for offset, (_, run, labels) in placed:
         duration = run.sizes["time"] / float(run.attrs["rate"])
         s = _quiet(score_labelled, run, shifted(events, offset, duration), labels)
         point += s["point_errors"]
+        end += s["end_errors"]
     peaks = [e for e in events if e["type"] == "peak" and e["joint"] == "RHand"]
     site = sum(e.get("landing") == "site" for e in peaks)
-    return {"errors": point, "sites_used": site / max(len(peaks), 1)}
+    return {"errors": point, "end_errors": end, "sites_used": site / max(len(peaks), 1)}
 
 
 def run_errors(items: list, **settings: Any) -> list[float]:
@@ -134,6 +136,7 @@ def real(folder: Path, *, quick: bool) -> None:
                 " / ".join(f"{np.median(x['errors']):.1%}" for x in (k, s, a)),
                 f"{s['sites_used']:.0%} / {a['sites_used']:.0%}",
                 " / ".join(f"{np.mean(np.asarray(x['errors']) < 0.1):.0%}" for x in (k, s, a)),
+                " / ".join(f"{1e3 * np.mean(x['end_errors']):.0f}" for x in (k, s, a)),
                 " / ".join(f"{e:.1%}" for e in per_run),
             ]
         )
@@ -150,6 +153,7 @@ def real(folder: Path, *, quick: bool) -> None:
                 "session: kinematic / sites / auto",
                 "peaks on a site: sites / auto",
                 "within 10 %: kinematic / sites / auto",
+                "end time MAE ms: kinematic / sites / auto",
                 "each run alone: kinematic / sites / auto",
             ],
         )

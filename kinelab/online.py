@@ -62,6 +62,9 @@ _LEAD = 0.3  # s: how far before the rest crossing the fit looks for the onset
 _TIME_RATIOS, _DISTANCE_RATIOS = (0.25, 4.0), (1.0, 8.0)
 #: The minimum-jerk shape: the peak at half the time and half the distance.
 _MJ_TIME, _MJ_DISTANCE = 1.0, 2.0
+#: A minimum-jerk movement's peak speed is 15/8 of its mean speed: its second half (the
+#: way from the peak, ``A / 2``) lasts ``15/8 * (A / 2) / v_peak``.
+_MJ_PEAK_FACTOR = 15.0 / 8.0
 _PREDICTIONS = ("adaptive", "minimum-jerk")
 _DIRECTIONS = ("onset", "heading")
 _LANDINGS = ("kinematic", "sites", "auto")
@@ -724,7 +727,12 @@ class OnlineSegmenter:
     end-point error from 34 % of the amplitude to 20 % (subject 1) and 8 % (subject 2), the
     limits chosen on the other subject (``benchmarks/online_landing.py``, README). The
     event says which was used (``landing``: ``"site"`` or ``"kinematic"``); :attr:`sites`
-    holds what was learnt, ``sites=`` starts from it.
+    holds what was learnt, ``sites=`` starts from it. On a site the end time follows from
+    the way still to go: a minimum-jerk movement's second half lasts ``15/8`` of its
+    length over its peak speed, so ``predicted_end = t_peak + (15/8) |s - p(t_peak)| /
+    v_peak`` (no later than the event's emission); the kinematic time
+    ``t0 + (1 + r_t) D / 2`` is the same rule applied to the kinematic way, ``A / 2``.
+    ``predicted_distance`` is then ``|s - p(t0)|``.
 
     **Online pruning** (``rule="paper"``). Among the open bells whose start was emitted,
     a bell is dependent when another joint's bell overlaps it by at least
@@ -1682,6 +1690,12 @@ class OnlineSegmenter:
                     bell.extra["landing"] = (where.copy(), site)  # compared at the end
                     if self.landing == "sites" or self._trust_sites(j):
                         where, landing = site, "site"
+                        # a minimum-jerk deceleration over the way from the peak to it
+                        at_peak = self._position_at(j, t_peak, now)
+                        rest = float(np.linalg.norm(site - (p_now if at_peak is None else at_peak)))
+                        end = max(t_peak + _MJ_PEAK_FACTOR * rest / max(bell.max_s, 1e-9), now)
+                        duration = end - t0
+                        distance = float(np.linalg.norm(site - p0))
         else:  # pragma: no cover - too few samples for a fit
             end, dur, duration, distance, where = now, math.nan, math.nan, math.nan, p_now
             bell.fit_end = end

@@ -570,11 +570,23 @@ def test_a_site_the_movement_heads_for_is_where_it_lands():
         assert (peak["landing"] == "site") is used, (site, peak)
         expected = site if used else kinematic["predicted_position"]
         assert peak["predicted_position"] == pytest.approx(expected, abs=1e-9)
-        # the time and everything else stay the kinematic prediction's
-        rest = {k: v for k, v in peak.items() if k not in ("predicted_position", "landing")}
-        assert rest == {
-            k: v for k, v in kinematic.items() if k not in ("predicted_position", "landing")
+        moved = ("predicted_position", "landing", "predicted_end", "predicted_duration",
+                 "predicted_distance")  # fmt: skip
+        assert {k: v for k, v in peak.items() if k not in moved} == {
+            k: v for k, v in kinematic.items() if k not in moved
         }
+        if not used:
+            assert peak["predicted_end"] == kinematic["predicted_end"]
+            continue
+        # the end time: a minimum-jerk deceleration (15/8 of the way over the peak speed)
+        # over the way from the peak to the site; the true peak is at 0.9 s, x = 0.15 m
+        way = np.linalg.norm(np.subtract(site, (0.15, 0.0, 1.0)))
+        assert peak["predicted_end"] == pytest.approx(
+            0.9 + 1.875 * way / peak["peak_speed"], abs=0.03
+        )
+        assert peak["predicted_distance"] == pytest.approx(
+            np.linalg.norm(np.subtract(site, (0.0, 0.0, 1.0))), abs=0.01
+        )
 
 
 def test_sites_are_learnt_where_the_task_repeats_and_used_only_from_ends_already_seen():
@@ -634,7 +646,8 @@ def test_landing_sites_on_the_labelled_reaches_streamed_as_a_session():
     on learnt sites and its median end-point error falls far below the kinematic one's
     (measured 33.9 % -> 19.5 % on subject 1, 33.9 % -> 5.8 % on subject 2 with the
     default limits, 90 deg / 12x, chosen on both subjects; each chosen on the other
-    subject: 20.4 % and 7.6 %; README, ``benchmarks/online_landing.py``)."""
+    subject: 20.4 % and 7.6 %; README, ``benchmarks/online_landing.py``), and so does its
+    end time error."""
     from benchmarks.online_landing import session_errors
 
     with warnings.catch_warnings():
@@ -651,6 +664,9 @@ def test_landing_sites_on_the_labelled_reaches_streamed_as_a_session():
         assert np.median(kinematic["errors"]) >= 0.30, name
         assert np.median(auto["errors"]) <= limit, (name, np.median(auto["errors"]))
         assert auto["sites_used"] >= 0.4 and kinematic["sites_used"] == 0.0
+        # the end time from the way to the site (measured 564 -> 390 ms on subject 1,
+        # 347 -> 244 ms on subject 2, mean absolute error against the labelled ends)
+        assert np.mean(auto["end_errors"]) <= 0.8 * np.mean(kinematic["end_errors"]), name
 
 
 def test_the_landing_settings_are_checked_recorded_and_reach_the_cli():
