@@ -438,10 +438,22 @@ def _rest_speeds(values: np.ndarray) -> np.ndarray:
         blocks = v[:, : (m // width) * width].reshape(cols.size, -1, width)
     else:
         blocks = v[:, None]
-    floor = np.percentile(np.median(blocks, axis=-1), 5, axis=-1)
+    floor = np.percentile(_median_last(blocks), 5, axis=-1)
     scale = np.percentile(v, 95, axis=-1)
     out[cols] = np.maximum(np.maximum(_NOISE_FACTOR * floor, _MOVE_FRACTION * scale), _REST_FLOOR)
     return out
+
+
+def _median_last(a: np.ndarray) -> np.ndarray:
+    """``numpy.median(a, axis=-1)`` of finite values, by sorting: the same values.
+
+    The mean of the two middle values (the middle one of an odd count), as numpy.median
+    computes it; for the blocks of 8 samples of :func:`calibrate_rest` a sort of each
+    block is several times faster than numpy's partition-based median.
+    """
+    s = np.sort(a, axis=-1)
+    h = a.shape[-1] // 2
+    return s[..., h] if a.shape[-1] % 2 else (s[..., h - 1] + s[..., h]) / 2.0
 
 
 def calibrate_rest(

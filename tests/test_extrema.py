@@ -202,3 +202,16 @@ def test_memory_layout_of_the_speed_array_does_not_change_the_extrema():
     assert (table["kind"] == "max").sum() >= 4
     pd.testing.assert_frame_equal(find_extrema(c_order), table)
     pd.testing.assert_frame_equal(find_extrema(f_order), table)
+
+
+@pytest.mark.parametrize("width", [1, 2, 3, 7, 8])
+def test_the_block_median_by_sorting_is_numpys_median_bit_for_bit(width):
+    # calibrate_rest's block medians of all joints at once (_rest_speeds) sort each block
+    # rather than partition it: the same values, ties included
+    from kinelab.extrema import _median_last
+
+    rng = np.random.default_rng(width)
+    blocks = np.abs(rng.normal(0.0, 0.05, size=(4, 60, width)))
+    blocks[0, :5] = 0.02  # ties
+    blocks[1, :5, :1] = 0.0
+    assert _median_last(blocks).tobytes() == np.median(blocks, axis=-1).tobytes()

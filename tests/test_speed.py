@@ -343,3 +343,13 @@ def test_zero_phase_without_scipys_private_kernel_is_the_same(monkeypatch):
     monkeypatch.setitem(sys.modules, "scipy.signal._sosfilt", None)  # import fails
     slow = kinematics._zero_phase(sos, zi, x, padlen=60)
     assert fast.tobytes() == slow.tobytes()
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 6000, 6001])
+def test_the_noise_median_is_numpys_median_bit_for_bit(n):
+    # rest_noise's medians partition the rows themselves (no NaN check: finite values)
+    rng = np.random.default_rng(n)
+    rows = rng.normal(0.0, 1e-4, size=(3, n))
+    rows[1, : n // 2] = rows[1, 0]  # ties
+    got = kinematics._median_rows(rows)
+    assert got.tobytes() == np.median(rows, axis=-1).tobytes()
