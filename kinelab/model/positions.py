@@ -197,6 +197,10 @@ def derived_positions(
         if name in ds.xindexes:
             variables[name] = ds.variables[name].copy(deep=False)  # its attrs a copy
             indexes[name] = ds.xindexes[name]
+        elif name == "time":  # a time coordinate without an index gets the default one
+            index = PandasIndex.from_variables({name: ds.variables[name]}, options={})
+            indexes[name] = index
+            variables.update(index.create_variables({name: ds.variables[name].copy(deep=True)}))
         else:
             variables[name] = ds.variables[name].copy(deep=True)
     out = xr.Dataset(

@@ -82,3 +82,24 @@ def test_same_repr_and_dims_order():
     want = _reference(ds, data, ["J"], {"kind": "joints"})
     assert repr(got) == repr(want)
     assert list(got.sizes) == list(want.sizes)
+
+
+def test_times_without_an_index_get_the_default_one_and_attrs_are_not_shared():
+    # derived_positions gives the result ds's own time index; a time coordinate that has
+    # none (built with explicit, empty indexes) must still come out indexed, as before
+    ds = _dataset()
+    bare = xr.Dataset(
+        {"position": ds.variables["position"]},
+        coords=xr.Coordinates(
+            {k: ds.variables[k] for k in ds.coords},
+            indexes={k: ds.xindexes[k] for k in ("marker", "axis")},
+        ),
+        attrs=ds.attrs,
+    )
+    assert "time" not in bare.xindexes
+    data = np.ones((30, 1, 3))
+    got = derived_positions(bare, data, ["J"], attrs={})
+    assert "time" in got.xindexes
+    xr.testing.assert_identical(got, _reference(ds, data, ["J"], {}))
+    got["time"].attrs["long_name"] = "changed"  # the result's attrs are its own
+    assert ds["time"].attrs["long_name"] == "time"
