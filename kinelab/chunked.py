@@ -23,7 +23,7 @@ from kinelab.joint_centres import (
     label_resolver,
     skipped_joints_unreported,
 )
-from kinelab.joint_centres.functional import InferredBody, auto_body
+from kinelab.joint_centres.functional import InferredBody, auto_body, trial_body
 from kinelab.joint_centres.props import report_props, verdict_warning, without_markers
 from kinelab.model.contracts import is_dask, raise_if_inf
 from kinelab.settings import DEFAULTS
@@ -89,7 +89,10 @@ def joints_and_speed(
 
     Stages 1 and 2 of :func:`kinelab.segment` for :func:`kinelab.pipeline.segment_chunked`,
     a few joints per task (see its Notes): only the markers of one group of
-    ``joints_per_chunk`` joints are loaded at a time.
+    ``joints_per_chunk`` joints are loaded at a time. A body inferred from the motion
+    (``model="inferred"``, or ``"auto"`` when it uses one) is fitted on the frames
+    :func:`kinelab.joint_centres.functional.trial_body` reads, as in memory, and its joints,
+    which all need every segment's poses, are one task, which reads each marker once.
 
     Parameters
     ----------
@@ -178,22 +181,27 @@ def joints_speed_and_noise(
     import dask.array as da
 
     first = ds.isel(time=slice(0, 1)).compute()
+    props = None  # the props left out before a body is inferred, to report
+    if isinstance(model, str) and model == "inferred":
+        # the body of the trial's motion (not of the probe's one frame): the frames
+        # auto_body reads, the props and the body of the same trial in memory
+        model, props = trial_body(ds)
+        ds, first = without_markers(ds, props), without_markers(first, props)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         probe = joint_centres(first, model=model)
-    inferred = None
     if any(issubclass(w.category, NoModelWarning) for w in caught):
         # no rule fits the labels: decide on the motion, as in memory (the same frames)
         inferred = auto_body(ds)
-        ds = without_markers(ds, inferred.props)
+        ds, props = without_markers(ds, inferred.props), inferred.props
         model = inferred.body if inferred.accepted else MARKERS_NAME
         first = without_markers(first, inferred.props)
         caught = [verdict_warning(ds, inferred)]
         probe = joint_centres(first, model=model)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    if inferred is not None:
-        report_props(ds, probe, inferred.props)
+    if props is not None:
+        report_props(ds, probe, props)
     labels = [str(m) for m in ds["marker"].values]
     if probe.attrs.get("joint_subjects") is not None:  # several people: .subjects, in memory
         whole = joint_centres(ds.compute(), model=model)
@@ -209,6 +217,10 @@ def joints_speed_and_noise(
     index = {label: i for i, label in enumerate(labels)}
     speed_kw = {"cutoff": cutoff, "max_gap": max_gap}
 
+    if isinstance(resolved, InferredBody):
+        # every joint needs every segment's poses: one task, which reads each marker once
+        # (groups of joints would each read all of them)
+        joints_per_chunk = max(1, len(names))
     groups = [
         (names[b : b + joints_per_chunk], needs[b : b + joints_per_chunk])
         for b in range(0, len(names), joints_per_chunk)

@@ -110,6 +110,7 @@ __all__ = [
     "BodyVerdict",
     "InferredBody",
     "auto_body",
+    "trial_body",
     "body_joint_names",
     "body_joint_positions",
     "INFERRED_NAME",
@@ -1389,9 +1390,39 @@ def auto_body(
     >>> auto_body(rec.positions.isel(time=slice(0, 5))).summary()[:27]
     'refused: no body inferred: '
     """
+    validate_positions(ds)
+    n = ds.sizes["time"]
+    props, fit, read = _body_sample(ds)
+    if fit.sizes["time"] < 3:
+        why = f"no body inferred: {n} frame(s), too few to see the motion"
+        return BodyVerdict(None, props, (why,), read)
+    try:
+        with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)  # empty markers' NaN means
+            body = infer_body(fit, **kwargs)
+            bones = _bones(body, fit)
+    except KinelabError as error:
+        why = str(error).split(": ", 1)[-1]
+        return BodyVerdict(None, props, (f"no body inferred: {why}",), read)
+    seen = np.isfinite(np.asarray(fit["position"].values)).any(axis=(0, 2))
+    empty = {str(m) for m, any_seen in zip(fit["marker"].values, seen, strict=True) if not any_seen}
+    reasons = _refusals(body, min_joints, bones, max_bone, empty)
+    return BodyVerdict(body, props, tuple(reasons), read)
+
+
+def _body_sample(ds: xr.Dataset) -> tuple[dict[str, str], xr.Dataset, int]:
+    """The props of ``ds``, the frames a body is fitted on without them, and frames read.
+
+    The one subsample of :func:`auto_body` and :func:`trial_body` (see the former's Notes):
+    the frames of the props' motion tests and those :func:`infer_body` fits, loaded once
+    (a dask-backed ``ds`` is computed at these frames only). The props are
+    :func:`kinelab.joint_centres.props.drop_props` of the whole trial, and
+    ``infer_body(fit)`` is ``infer_body`` of the whole trial without them (its fit reads
+    these frames only), bit for bit. ``fit`` has times ``1 / rate`` apart; ``ds`` must
+    have been validated.
+    """
     from kinelab.joint_centres.props import drop_props, motion_frames
 
-    validate_positions(ds)
     n = ds.sizes["time"]
     looked, fitted = motion_frames(n), _fit_frames(n)
     frames = np.union1d(looked, fitted).astype(int)
@@ -1402,21 +1433,52 @@ def auto_body(
     labels = [str(m) for m in ds["marker"].values]
     keep = [i for i, m in enumerate(labels) if m not in props]
     fit = _regular(sub.isel(time=np.searchsorted(frames, fitted), marker=keep))
-    if fit.sizes["time"] < 3:
-        why = f"no body inferred: {n} frame(s), too few to see the motion"
-        return BodyVerdict(None, props, (why,), len(frames))
-    try:
-        with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
-            warnings.simplefilter("ignore", RuntimeWarning)  # empty markers' NaN means
-            body = infer_body(fit, **kwargs)
-            bones = _bones(body, fit)
-    except KinelabError as error:
-        why = str(error).split(": ", 1)[-1]
-        return BodyVerdict(None, props, (f"no body inferred: {why}",), len(frames))
-    seen = np.isfinite(np.asarray(fit["position"].values)).any(axis=(0, 2))
-    empty = {str(m) for m, any_seen in zip(fit["marker"].values, seen, strict=True) if not any_seen}
-    reasons = _refusals(body, min_joints, bones, max_bone, empty)
-    return BodyVerdict(body, props, tuple(reasons), len(frames))
+    return props, fit, len(frames)
+
+
+def trial_body(ds: xr.Dataset, /, **kwargs: Any) -> tuple[InferredBody, dict[str, str]]:
+    """The body ``model="inferred"`` uses, and the props it leaves out first.
+
+    What ``joint_centres(ds, model="inferred")`` infers (the props by label or static,
+    :func:`kinelab.joint_centres.props.drop_props`, then :func:`infer_body` of the other
+    markers), read from the subsample of frames of :func:`auto_body` only, without
+    :func:`auto_body`'s checks: ``"inferred"`` uses the body whatever they say. This is how
+    the chunked path (:mod:`kinelab.chunked`) gets, without loading a dask-backed trial,
+    the body and props of the same trial in memory.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Marker positions, in memory or dask-backed.
+    **kwargs
+        Keywords of :func:`infer_body`.
+
+    Returns
+    -------
+    tuple of (InferredBody, dict)
+        The body, and the props (label → reason, as
+        :func:`kinelab.joint_centres.props.find_props`).
+
+    Raises
+    ------
+    kinelab.KinelabError
+        As :func:`infer_body` of the trial, when no body can be inferred.
+
+    Examples
+    --------
+    >>> import kinelab
+    >>> rec = kinelab.synthetic_dancer(duration=20.0, distractors=("head_nod",))
+    >>> body, props = trial_body(rec.positions.chunk({"marker": 5}))
+    >>> body_joint_names(body), props
+    (['root', 'RBAK_jc', 'C7_jc', 'RFRM_jc', 'RFHD', 'RFIN'], {})
+    """
+    from kinelab.joint_centres.props import without_markers
+
+    validate_positions(ds)
+    props, fit, _ = _body_sample(ds)
+    if fit.sizes["time"] < 3:  # (too short to subsample: the trial itself, as in memory)
+        fit = without_markers(ds, props).compute()
+    return infer_body(fit, **kwargs), props
 
 
 def _bones(body: InferredBody, ds: xr.Dataset) -> list[tuple[str, str, float]]:

@@ -205,3 +205,49 @@ def test_a_live_plan_takes_a_body_fitted_on_a_recording():
     assert live.joints == plan.joints
     with pytest.raises(kinelab.KinelabError, match="the inferred body needs markers"):
         joint_plan(labels[:-10], model=body)
+
+
+def _with_props(ds):
+    """``ds`` with a marker labelled as a sync marker and a static one (props to leave out)."""
+    import xarray as xr
+
+    rng = np.random.default_rng(7)
+    n = ds.sizes["time"]
+    sync = ds["position"].sel(marker="RFIN").values + 40.0  # moves with the hand, by label
+    still = np.array([900.0, -400.0, 10.0]) + rng.normal(0.0, 0.3, (n, 3))  # static
+    extra = ds.isel(marker=[0, 1]).assign_coords(marker=["Sync", "q_still"])
+    extra["position"] = (("time", "marker", "axis"), np.stack([sync, still], axis=1))
+    return xr.concat([ds, extra], dim="marker", combine_attrs="override")
+
+
+def test_joints_inferred_chunked_is_the_body_in_memory(dancer):
+    # --joints inferred on dask chunks: the body of the trial's motion (the frames auto_body
+    # reads: 6000 frames here, of which 5000 read), not of one frame, as in memory
+    ds = _with_props(dancer.positions)
+    assert ds.sizes["time"] > 5000  # the subsample is not the trial
+
+    def run(data, **kw):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            seg = (segment_chunked if kw else kinelab.segment)(
+                data, model="inferred", rule="chain", **kw
+            )
+        return seg, sorted({str(w.message) for w in caught})
+
+    memory, memory_said = run(ds)
+    chunked, chunked_said = run(ds.chunk({"marker": 5}), joints_per_chunk=2)
+    assert memory.params["joint_model"] == chunked.params["joint_model"] == "inferred"
+    names = list(memory.joints["marker"].values)
+    assert names == list(chunked.joints["marker"].values)
+    assert len(names) == 9  # root, 5 fitted centres, 3 end points
+    for key in ("skeleton_edges", "excluded_markers", "joint_markers", "joint_quality"):
+        assert memory.joints.attrs.get(key) == chunked.joints.attrs.get(key), key
+    assert memory.joints.attrs["excluded_markers"] == ["Sync=label 'sync'", "q_still=static"]
+    np.testing.assert_array_equal(memory.joints.position.values, chunked.joints.position.values)
+    assert memory.bells.equals(chunked.bells) and len(memory.bells) > 0
+    assert memory.segments.equals(chunked.segments)
+    assert memory_said == chunked_said
+    assert any("not the body" in text for text in memory_said)
+    # every joint needs every segment's poses: one task reads each marker once (groups of 2
+    # joints would each have read all 53 markers)
+    assert chunked.joints["position"].chunks[1] == (len(names),)
