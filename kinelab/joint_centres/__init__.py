@@ -94,7 +94,8 @@ def skipped_joints_unreported() -> Iterator[None]:
 
     The chunked path computes joint centres group by group in dask's worker threads, each
     group from the few markers it needs, so every group "skips" the others' joints; the
-    skipped joints are reported once, by the probe. ``warnings.catch_warnings`` cannot do
+    skipped joints (and an inferred body's poorly determined joints) are reported once, by
+    the probe. ``warnings.catch_warnings`` cannot do
     this: it changes the process-wide filters, and threads leaving it restore each other's.
 
     Examples

@@ -1772,8 +1772,10 @@ def inferred_joint_centres(
         joint_markers=sources,
         joint_quality=[describe_joint(j) for j in body.joints],
     )
+    from kinelab.joint_centres import _SKIPPED_UNREPORTED  # (the chunked path's tasks)
+
     poor = [j["name"] for j in body.joints if not j["determined"]]
-    if poor:
+    if poor and not _SKIPPED_UNREPORTED.get():  # else its probe has said it, once
         warnings.warn(
             f"{_where(ds)}: inferred joint centres poorly determined by the motion (too "
             f"little rotation, a loose fit, the trial's halves disagreeing, or placed at a "

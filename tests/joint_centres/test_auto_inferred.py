@@ -220,34 +220,53 @@ def _with_props(ds):
     return xr.concat([ds, extra], dim="marker", combine_attrs="override")
 
 
-def test_joints_inferred_chunked_is_the_body_in_memory(dancer):
-    # --joints inferred on dask chunks: the body of the trial's motion (the frames auto_body
-    # reads: 6000 frames here, of which 5000 read), not of one frame, as in memory
-    ds = _with_props(dancer.positions)
-    assert ds.sizes["time"] > 5000  # the subsample is not the trial
+def _run_inferred(data, **chunked):
+    """``segment(data, model="inferred")`` (chunked: on the dask path) and its warnings."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        seg = (segment_chunked if chunked else kinelab.segment)(
+            data, model="inferred", rule="chain", **chunked
+        )
+    said = [str(w.message) for w in caught if issubclass(w.category, kinelab.KinelabWarning)]
+    return seg, sorted(said)
 
-    def run(data, **kw):
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            seg = (segment_chunked if kw else kinelab.segment)(
-                data, model="inferred", rule="chain", **kw
-            )
-        return seg, sorted({str(w.message) for w in caught})
 
-    memory, memory_said = run(ds)
-    chunked, chunked_said = run(ds.chunk({"marker": 5}), joints_per_chunk=2)
+def _same_inferred_segmentation(memory, chunked):
     assert memory.params["joint_model"] == chunked.params["joint_model"] == "inferred"
     names = list(memory.joints["marker"].values)
     assert names == list(chunked.joints["marker"].values)
-    assert len(names) == 9  # root, 5 fitted centres, 3 end points
     for key in ("skeleton_edges", "excluded_markers", "joint_markers", "joint_quality"):
         assert memory.joints.attrs.get(key) == chunked.joints.attrs.get(key), key
-    assert memory.joints.attrs["excluded_markers"] == ["Sync=label 'sync'", "q_still=static"]
     np.testing.assert_array_equal(memory.joints.position.values, chunked.joints.position.values)
     assert memory.bells.equals(chunked.bells) and len(memory.bells) > 0
     assert memory.segments.equals(chunked.segments)
-    assert memory_said == chunked_said
-    assert any("not the body" in text for text in memory_said)
     # every joint needs every segment's poses: one task reads each marker once (groups of 2
-    # joints would each have read all 53 markers)
+    # joints would each have read every marker)
     assert chunked.joints["position"].chunks[1] == (len(names),)
+    return names
+
+
+def test_joints_inferred_chunked_is_the_body_in_memory(dancer):
+    # --joints inferred on dask chunks: the body of the trial's motion (the frames auto_body
+    # reads: 5000 of 6000 here), not of one frame, as in memory
+    ds = _with_props(dancer.positions)
+    assert ds.sizes["time"] > 5000  # the subsample is not the trial
+    memory, memory_said = _run_inferred(ds)
+    chunked, chunked_said = _run_inferred(ds.chunk({"marker": 5}), joints_per_chunk=2)
+    names = _same_inferred_segmentation(memory, chunked)
+    assert len(names) == 9  # root, 5 fitted centres, 3 end points
+    assert memory.joints.attrs["excluded_markers"] == ["Sync=label 'sync'", "q_still=static"]
+    assert memory_said == chunked_said and len(memory_said) == 1  # the props, once
+
+
+def test_joints_inferred_chunked_warns_once_of_poor_joints():
+    # a real recording whose inferred body has poorly determined joints: said once, as in
+    # memory (the chunked path's probe says it; its task does not say it again)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kinelab.KinelabWarning)
+        ds = kinelab.load(shared_file("UE_ADLdatabase/ADL001FR1.csv"))
+    memory, memory_said = _run_inferred(ds)
+    chunked, chunked_said = _run_inferred(ds.chunk({"marker": 5}), joints_per_chunk=2)
+    _same_inferred_segmentation(memory, chunked)
+    assert memory_said == chunked_said
+    assert sum("poorly determined" in text for text in chunked_said) == 1
