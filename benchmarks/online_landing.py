@@ -77,12 +77,24 @@ def session_errors(items: list, **settings: Any) -> dict[str, Any]:
     return {"errors": point, "end_errors": end, "sites_used": site / max(len(peaks), 1)}
 
 
-def run_errors(items: list, **settings: Any) -> list[float]:
-    """The same, each run a stream of its own (only its own earlier ends are sites)."""
+def run_errors(items: list, *, carry: bool = False, **settings: Any) -> list[float]:
+    """The same, each run a stream of its own: only its own earlier ends are sites, or
+    (``carry``) also those of the earlier runs, saved and read back as ``kinelab stream
+    --sites`` does (:func:`kinelab.online.write_landing`, :func:`~kinelab.online.read_landing`).
+    """
+    import tempfile
+
+    from kinelab.online import read_landing, stream_dataset, write_landing
+
     out: list[float] = []
-    for _, run, labels in items:
-        events = _quiet(run_online, run, chunk=10, **settings)
-        out += _quiet(score_labelled, run, events, labels)["point_errors"]
+    with tempfile.TemporaryDirectory() as folder:
+        state = Path(folder) / "sites.json"
+        for _, run, labels in items:
+            learnt = read_landing(state) if carry and state.exists() else {}
+            seg, events = _quiet(stream_dataset, run, chunk=10, **settings, **learnt)
+            if carry:
+                write_landing(seg, state)
+            out += _quiet(score_labelled, run, events, labels)["point_errors"]
     return out
 
 
@@ -120,6 +132,7 @@ def real(folder: Path, *, quick: bool) -> None:
         k = session_errors(items, landing="kinematic")
         s = session_errors(items, landing="sites", **limits)
         a = session_errors(items, landing="auto", **limits)
+        carried = np.median(run_errors(items, carry=True, landing="auto", **limits))
         per_run = [
             np.median(run_errors(items, **mode))
             for mode in (
@@ -138,6 +151,7 @@ def real(folder: Path, *, quick: bool) -> None:
                 " / ".join(f"{np.mean(np.asarray(x['errors']) < 0.1):.0%}" for x in (k, s, a)),
                 " / ".join(f"{1e3 * np.mean(x['end_errors']):.0f}" for x in (k, s, a)),
                 " / ".join(f"{e:.1%}" for e in per_run),
+                f"{carried:.1%}",
             ]
         )
     print(
@@ -155,6 +169,7 @@ def real(folder: Path, *, quick: bool) -> None:
                 "within 10 %: kinematic / sites / auto",
                 "end time MAE ms: kinematic / sites / auto",
                 "each run alone: kinematic / sites / auto",
+                "each run, sites carried (auto)",
             ],
         )
     )

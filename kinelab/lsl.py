@@ -284,6 +284,7 @@ def segment_stream(
     duration: float | None = None,
     timeout: float = DEFAULTS.stream_timeout,
     out: Any = None,
+    sites: Any = None,
 ) -> int:
     """Segment a live LSL marker stream; publish and print the events (``kinelab stream``).
 
@@ -301,6 +302,10 @@ def segment_stream(
         stopped.
     out : file, optional
         Where the JSON lines go (default: stdout); notes go to stderr.
+    sites : str or os.PathLike, optional
+        A landing-sites file (:func:`kinelab.online.write_landing`): read at the start
+        when it exists, written at the end with what the stream learnt (kept across a
+        restart of the stream).
 
     Returns
     -------
@@ -349,6 +354,12 @@ def segment_stream(
             "(the stream gives rate and units)"
         )
 
+    from kinelab.online import read_landing, write_landing
+
+    landing: dict[str, Any] = {}
+    if sites is not None and Path(sites).exists():
+        landing = read_landing(sites)
+
     pylsl = import_pylsl()
     out = out or sys.stdout
     found = pylsl.resolve_byprop("name", name, 1, float(timeout))
@@ -367,8 +378,11 @@ def segment_stream(
     )
     outlet = pylsl.StreamOutlet(events_info)
 
-    def new_segmenter() -> OnlineSegmenter:
-        return OnlineSegmenter(markers, rate=rate, units=units, **(settings or {}))
+    def new_segmenter(before: OnlineSegmenter | None = None) -> OnlineSegmenter:
+        learnt = landing if before is None else {
+            "sites": before.sites, "site_wins": before.site_wins
+        }  # fmt: skip
+        return OnlineSegmenter(markers, rate=rate, units=units, **{**(settings or {}), **learnt})
 
     seg = new_segmenter()
     print(f"segmenting {name!r}: {len(markers)} markers, {rate:g} Hz, {units}", file=sys.stderr)
@@ -396,7 +410,7 @@ def segment_stream(
         if previous is not None and (stamps[0] <= previous or stamps[0] - previous > timeout):
             print(f"stream {name!r} restarted; starting again", file=sys.stderr)
             emit(seg.close())
-            seg, previous = new_segmenter(), None
+            seg, previous = new_segmenter(seg), None
         frames, dropped = frames_from_samples(samples, stamps, rate=rate, previous=previous)
         if dropped:
             dropped_total += dropped
@@ -404,5 +418,8 @@ def segment_stream(
         previous = float(stamps[-1])
         emit(seg.push(frames))
     emit(seg.close())
+    if sites is not None:
+        write_landing(seg, sites)
+        print(f"landing sites saved to {sites}", file=sys.stderr)
     print(f"stopped; {dropped_total} samples dropped in all", file=sys.stderr)
     return 0

@@ -41,7 +41,9 @@ __all__ = [
     "event_json",
     "fit_minimum_jerk",
     "online_defaults",
+    "read_landing",
     "stream_dataset",
+    "write_landing",
 ]
 
 #: The ``type`` of the events :class:`OnlineSegmenter` emits.
@@ -600,7 +602,11 @@ class OnlineSegmenter:
         The sites are the joint's last this many ends at rest.
     sites : dict, optional
         Sites to start from, ``{joint: (n, 3) positions in m}`` (e.g. :attr:`sites` of a
-        segmenter that streamed an earlier trial of the task).
+        segmenter that streamed an earlier trial of the task; :func:`read_landing`).
+    site_wins : dict, optional
+        ``landing="auto"``'s record to start from, ``{joint: [bool, ...]}`` oldest first
+        (:attr:`site_wins`): whether the site on offer lay nearer the end than the
+        kinematic point.
 
     Attributes
     ----------
@@ -799,6 +805,7 @@ class OnlineSegmenter:
         landing_ratio: float = DEFAULTS.online_landing_ratio,
         landing_memory: int = DEFAULTS.online_landing_memory,
         sites: Mapping[str, Any] | None = None,
+        site_wins: Mapping[str, Sequence[bool]] | None = None,
         attrs: dict[str, Any] | None = None,
         absent: Sequence[str] = (),
     ) -> None:
@@ -932,6 +939,8 @@ class OnlineSegmenter:
         self._trust_n = np.zeros(J, dtype=np.int64)
         if sites is not None:
             self._seed_sites(sites)
+        if site_wins is not None:
+            self._seed_wins(site_wins)
         self._attention: tuple[str, ...] = ()
         self._attention_state: tuple[Any, ...] = ((), ())
         self._now = self._t_first - self._dt
@@ -1814,15 +1823,47 @@ class OnlineSegmenter:
     def _seed_sites(self, sites: Mapping[str, Any]) -> None:
         """Start the landing sites from ``sites`` ({joint: (n, 3) positions, m})."""
         for name, points in sites.items():
-            if name not in self.joints:
+            j = self._joint_index(name, "sites")
+            x = np.asarray(points, dtype=float)
+            if x.size and (x.ndim != 2 or x.shape[1] != 3):
                 raise KinelabError(
-                    f"sites: {name!r} is not a joint of the stream ({', '.join(self.joints)})"
+                    f"sites: {name!r} needs (n, 3) positions in m, got shape {x.shape}"
                 )
-            x = np.asarray(points, dtype=float).reshape(-1, 3)
+            x = x.reshape(-1, 3)
             x = x[np.isfinite(x).all(axis=1)][-self.landing_memory :]
-            j = self.joints.index(name)
             self._sites[j, : len(x)] = x
             self._sites_n[j] = len(x)
+
+    def _joint_index(self, name: str, what: str) -> int:
+        if name not in self.joints:
+            raise KinelabError(
+                f"{what}: {name!r} is not a joint of the stream ({', '.join(self.joints)})"
+            )
+        return self.joints.index(name)
+
+    def _seed_wins(self, wins: Mapping[str, Sequence[bool]]) -> None:
+        """Start ``landing="auto"``'s record from ``wins`` ({joint: [bool, ...]})."""
+        for name, record in wins.items():
+            j = self._joint_index(name, "site_wins")
+            flags = [bool(w) for w in record][-_TRUST_MEMORY:]
+            self._trust[j, : len(flags)] = flags
+            self._trust_n[j] = len(flags)
+
+    @property
+    def site_wins(self) -> dict[str, list[bool]]:
+        """``landing="auto"``'s record: ``{joint: [bool, ...]}``, oldest first.
+
+        For each of the joint's last (at most 10) ends whose peak had a site on offer:
+        whether the site lay nearer the joint's position at the end than the kinematic
+        landing point. The site is used while most are True.
+        """
+        out = {}
+        for j, name in enumerate(self.joints):
+            n = int(self._trust_n[j])
+            if n:
+                order = np.arange(max(n - _TRUST_MEMORY, 0), n) % _TRUST_MEMORY
+                out[name] = [bool(w) for w in self._trust[j, order]]
+        return out
 
     @property
     def sites(self) -> dict[str, np.ndarray]:
@@ -2106,6 +2147,132 @@ def stream_dataset(
         events += seg._feed(joints[k : k + chunk])
     events += seg.close()
     return seg, events
+
+
+#: ``format`` of the files :func:`write_landing` writes.
+LANDING_FORMAT = "kinelab-landing-sites"
+
+
+def write_landing(segmenter: OnlineSegmenter, path: Any, /) -> None:
+    """Save what a segmenter learnt about where its joints land, for a later stream.
+
+    A JSON file: ``{"format": "kinelab-landing-sites", "version": 1, "units": "m",
+    "joints": {joint: {"sites": [[x, y, z], ...], "site_wins": [bool, ...]}}}``, written
+    atomically (an existing file is replaced only by a complete new one).
+    :func:`read_landing` reads it back as keyword arguments of :class:`OnlineSegmenter`.
+
+    Parameters
+    ----------
+    segmenter : OnlineSegmenter
+        Its :attr:`~OnlineSegmenter.sites` and :attr:`~OnlineSegmenter.site_wins`.
+    path : str or os.PathLike
+        The file to write.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from kinelab.synthetic.reaches import Reach, reach_positions
+    >>> ds = reach_positions([Reach(0.5, 0.6, (0.2, 0.0, 0.0))], rate=100.0)
+    >>> seg, _ = stream_dataset(ds, chunk=25)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sites.json"
+    >>> write_landing(seg, path)
+    >>> state = read_landing(path)
+    >>> [round(float(v), 2) + 0.0 for v in state["sites"]["RHand"][0]]
+    [0.2, 0.0, 1.0]
+    >>> later = OnlineSegmenter.for_dataset(ds, **state)  # starts from what was learnt
+    >>> len(later.sites["RHand"])
+    1
+    """
+    import json
+
+    from kinelab._atomic import atomic_path
+
+    sites, wins = segmenter.sites, segmenter.site_wins
+    joints = {
+        name: {
+            "sites": [[float(v) for v in p] for p in sites.get(name, ())],
+            "site_wins": list(wins.get(name, [])),
+        }
+        for name in segmenter.joints
+        if name in sites or name in wins
+    }
+    text = json.dumps(
+        {"format": LANDING_FORMAT, "version": 1, "units": "m", "joints": joints}, indent=1
+    )
+    with atomic_path(path) as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+
+
+def read_landing(path: Any, /) -> dict[str, Any]:
+    """Read a file of :func:`write_landing`: ``{"sites": {...}, "site_wins": {...}}``.
+
+    The two are keyword arguments of :class:`OnlineSegmenter` (a joint the stream lacks
+    is refused there, by name).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    kinelab.KinelabError
+        One line naming the file and what is wrong with it (unreadable, not JSON, not a
+        landing-sites file, a joint's sites not (n, 3) finite numbers in m).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sites.json"
+    >>> import json, pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sites.json"
+    >>> hand = {"sites": [[0.2, 0.0, 1.0]], "site_wins": [True]}
+    >>> content = {"format": LANDING_FORMAT, "version": 1, "units": "m", "joints": {"RHand": hand}}
+    >>> _ = path.write_text(json.dumps(content))
+    >>> state = read_landing(path)
+    >>> state["sites"]["RHand"].shape, state["site_wins"]
+    ((1, 3), {'RHand': [True]})
+    >>> _ = path.write_text("{}")
+    >>> try:
+    ...     read_landing(path)
+    ... except KinelabError as exc:
+    ...     print(str(exc).split(": ", 1)[1])
+    not a landing-sites file (no format 'kinelab-landing-sites')
+    """
+    import json
+    from pathlib import Path
+
+    where = repr(str(path))
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise KinelabError(f"{where}: cannot read landing sites: {exc.strerror or exc}") from exc
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise KinelabError(f"{where}: not a JSON file of landing sites ({exc})") from exc
+    if not isinstance(data, dict) or data.get("format") != LANDING_FORMAT:
+        raise KinelabError(f"{where}: not a landing-sites file (no format {LANDING_FORMAT!r})")
+    if data.get("units") != "m" or not isinstance(data.get("joints"), dict):
+        raise KinelabError(f"{where}: a landing-sites file needs units 'm' and a joints object")
+    sites: dict[str, Any] = {}
+    wins: dict[str, list[bool]] = {}
+    for name, entry in data["joints"].items():
+        if not isinstance(entry, dict):
+            raise KinelabError(f"{where}: joint {name!r} is not an object")
+        try:
+            x = np.asarray(entry.get("sites", []), dtype=float).reshape(-1, 3)
+        except (TypeError, ValueError) as exc:
+            raise KinelabError(f"{where}: joint {name!r}: sites must be [x, y, z] lists") from exc
+        if not np.isfinite(x).all():
+            raise KinelabError(f"{where}: joint {name!r}: sites must be finite numbers")
+        record = entry.get("site_wins", [])
+        if not isinstance(record, list) or not all(isinstance(w, bool) for w in record):
+            raise KinelabError(f"{where}: joint {name!r}: site_wins must be a list of booleans")
+        sites[str(name)], wins[str(name)] = x, record
+    return {"sites": sites, "site_wins": wins}
 
 
 def event_json(event: dict[str, Any], /) -> str:

@@ -322,3 +322,116 @@ def test_the_readme_live_loop_runs_as_written(tmp_path, loopback_env):
     assert {"start", "peak", "end"} <= {e["type"] for e in got}
     assert all(e["emitted_at"] >= e["time"] for e in got)
     assert "no data for 5 s; stopping" in procs[1].stderr.read()
+
+
+class _FakeChannel:
+    """The part of pylsl's XML element API ``kinelab.lsl`` reads (a channel list)."""
+
+    def __init__(self, labels, k=0):
+        self.labels, self.k = labels, k
+
+    def child(self, name):
+        return self
+
+    def child_value(self, name):
+        return self.labels[self.k] if name == "label" else "m"
+
+    def empty(self):
+        return self.k >= len(self.labels)
+
+    def next_sibling(self):
+        return _FakeChannel(self.labels, self.k + 1)
+
+
+class _FakePylsl:
+    """A stand-in for pylsl that opens no socket: one stream of ``frames`` (rate Hz, m),
+    delivered a second at a time, restarting (its time stamps jumping back) halfway."""
+
+    IRREGULAR_RATE = 0.0
+
+    def __init__(self, markers, frames, rate):
+        labels = [f"{m}_{a}" for m in markers for a in "XYZ"]
+        half = len(frames) // 2
+        stamps = np.r_[np.arange(half), np.arange(len(frames) - half)] / rate + 100.0
+        chunks = [(frames[k : k + int(rate)], stamps[k : k + int(rate)])
+                  for k in range(0, half, int(rate))]  # fmt: skip
+        chunks += [(frames[k : k + int(rate)], stamps[k : k + int(rate)])
+                   for k in range(half, len(frames), int(rate))]  # fmt: skip
+        outer = self
+
+        class Info:
+            def name(self):
+                return "fake"
+
+            def nominal_srate(self):
+                return rate
+
+            def channel_count(self):
+                return len(labels)
+
+            def desc(self):
+                return _FakeChannel(labels)
+
+        class Inlet:
+            def __init__(self, *args, **kwargs):
+                pass
+
+            def info(self, timeout=None):
+                return Info()
+
+            def pull_chunk(self, timeout=0.0, max_samples=1):
+                if not chunks:
+                    return [], []
+                x, t = chunks.pop(0)
+                return x.reshape(len(x), -1).tolist(), t.tolist()
+
+        class Outlet:
+            def __init__(self, info):
+                outer.published = []
+
+            def push_sample(self, sample):
+                outer.published.append(sample[0])
+
+        self.StreamInlet, self.StreamOutlet = Inlet, Outlet
+        self.StreamInfo = lambda *args: None
+        self.resolve_byprop = lambda *args: [Info()]
+
+
+def test_segment_stream_keeps_and_saves_landing_sites_across_a_restart(tmp_path, monkeypatch):
+    """``kinelab stream --lsl NAME --sites FILE``: read at the start, carried over when the
+    stream restarts, saved at the end (a fake pylsl: no socket is opened)."""
+    import io
+
+    import kinelab.lsl as lsl
+    from benchmarks.online_eval import target_reaches
+    from kinelab.online import read_landing, stream_dataset
+
+    ds, _ = target_reaches(3)
+    x = ds["position"].values
+    fake = _FakePylsl([str(m) for m in ds["marker"].values], x, float(ds.attrs["rate"]))
+    monkeypatch.setattr(lsl, "import_pylsl", lambda: fake)
+    sites = tmp_path / "sites.json"
+    out = io.StringIO()
+    settings = {"landing": "sites", "model": "markers"}
+    code = lsl.segment_stream("fake", settings=settings, timeout=0.3, out=out, sites=sites)
+    assert code == 0
+    events = [json.loads(line) for line in out.getvalue().splitlines()]
+    assert len(fake.published) == len(events) > 0
+    saved = read_landing(sites)["sites"]["RHand"]
+    # what the stream learnt before and after its restart: the two halves pushed as two
+    # streams, the second starting from the first's sites
+    half = len(x) // 2
+    first, _ = stream_dataset(ds.isel(time=slice(0, half)), chunk=100, **settings)
+    second, _ = stream_dataset(
+        ds.isel(time=slice(half, None)), chunk=100, sites=first.sites, **settings
+    )
+    assert len(saved) == len(second.sites["RHand"]) > len(first.sites["RHand"])
+    assert np.allclose(saved, second.sites["RHand"])
+    # the next stream reads them
+    fake2 = _FakePylsl([str(m) for m in ds["marker"].values], x, float(ds.attrs["rate"]))
+    monkeypatch.setattr(lsl, "import_pylsl", lambda: fake2)
+    out2 = io.StringIO()
+    lsl.segment_stream("fake", settings=settings, timeout=0.3, out=out2, sites=sites)
+    peaks = [json.loads(e) for e in out2.getvalue().splitlines()]
+    peaks = [e for e in peaks if e["type"] == "peak" and e["joint"] == "RHand"]
+    assert peaks[0]["landing"] == "site"

@@ -686,3 +686,85 @@ def test_the_landing_settings_are_checked_recorded_and_reach_the_cli():
     add_online_options(parser)
     assert online_options(parser.parse_args([]))["landing"] == "auto"
     assert online_options(parser.parse_args(["--landing", "sites"]))["landing"] == "sites"
+
+
+def test_landing_sites_are_saved_and_read_back_and_bad_files_are_one_line(tmp_path):
+    from benchmarks.online_eval import target_reaches
+    from kinelab.online import read_landing, write_landing
+
+    ds, _ = target_reaches(3)
+    seg, _ = stream_dataset(ds, chunk=10, landing="sites")
+    path = tmp_path / "sites.json"
+    write_landing(seg, path)
+    state = read_landing(path)
+    assert np.array_equal(state["sites"]["RHand"], seg.sites["RHand"])
+    assert state["site_wins"]["RHand"] == seg.site_wins["RHand"] and seg.site_wins["RHand"]
+    later = OnlineSegmenter.for_dataset(ds, landing="sites", **state)
+    assert np.array_equal(later.sites["RHand"], seg.sites["RHand"])
+    assert later.site_wins == seg.site_wins
+    good = json.loads(path.read_text())
+    for name, content in (
+        ("not_json.json", "{sites"),
+        ("other.json", json.dumps({"format": "something-else"})),
+        ("mm.json", json.dumps({**good, "units": "mm"})),
+        ("shape.json", json.dumps({**good, "joints": {"RHand": {"sites": [[1, 2]]}}})),
+        ("nan.json", json.dumps({**good, "joints": {"RHand": {"sites": [[1, 2, None]]}}})),
+        ("wins.json", json.dumps({**good, "joints": {"RHand": {"site_wins": [1, 0]}}})),
+    ):
+        bad = tmp_path / name
+        bad.write_text(content)
+        with pytest.raises(KinelabError, match=name) as info:
+            read_landing(bad)
+        assert "\n" not in str(info.value)
+    with pytest.raises(KinelabError, match="missing.json"):
+        read_landing(tmp_path / "missing.json")
+    with pytest.raises(KinelabError, match="'LHand' is not a joint of the stream"):
+        OnlineSegmenter.for_dataset(ds, sites={"LHand": [[0.0, 0.0, 1.0]]})
+    with pytest.raises(KinelabError, match=r"needs \(n, 3\) positions"):
+        OnlineSegmenter.for_dataset(ds, sites={"RHand": [[0.0, 1.0]]})
+
+
+def test_cli_stream_sites_carries_what_one_trial_learnt_to_the_next(tmp_path):
+    """``kinelab stream --sites FILE``: the first trial writes the sites it learnt, the next
+    starts from them, so its first movements can already land on them."""
+    from benchmarks.online_eval import target_reaches
+
+    ds, _ = target_reaches(3)
+    rec = tmp_path / "trial.nc"
+    save(ds, rec)
+    sites = tmp_path / "sites.json"
+    cmd = [sys.executable, "-m", "kinelab.cli", "stream", str(rec), "--replay"]
+    first_peaks = []
+    for k in range(2):
+        out = tmp_path / f"events{k}.jsonl"
+        result = subprocess.run(
+            [*cmd, "--out", str(out), "--landing", "sites", "--sites", str(sites)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert result.returncode == 0, result.stderr
+        peaks = [json.loads(x) for x in out.read_text().splitlines()]
+        peaks = [e for e in peaks if e["type"] == "peak" and e["joint"] == "RHand"]
+        first_peaks.append(peaks[0]["landing"])
+        saved = json.loads(sites.read_text())
+        assert saved["format"] == "kinelab-landing-sites" and saved["units"] == "m"
+        # 16 ends at rest per trial, the last 32 kept
+        assert len(saved["joints"]["RHand"]["sites"]) == min(16 * (k + 1), 32)
+    assert first_peaks == ["kinematic", "site"]
+    sites.write_text("not json")
+    bad = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "x.jsonl"), "--sites", str(sites)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and "sites.json" in bad.stderr and "Traceback" not in bad.stderr
+    assert sites.read_text() == "not json"  # nothing the user had is overwritten
+    bad = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "x.jsonl"), "--sites", str(rec)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and "input file" in bad.stderr

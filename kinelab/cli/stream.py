@@ -72,6 +72,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help="--lsl: give up when no stream is found / no data comes for this long (s)",
     )
+    p.add_argument(
+        "--sites",
+        metavar="FILE",
+        help="start from the landing sites in FILE (if it exists) and save what was learnt "
+        "there at the end (JSON, kinelab.online.write_landing): a later trial of the same "
+        "task then predicts from the earlier ones",
+    )
     add_online_options(p)
     p.set_defaults(func=_cmd_stream)
 
@@ -199,6 +206,7 @@ def _cmd_stream(args: argparse.Namespace) -> int:
             settings=online_options(args),
             duration=args.duration,
             timeout=args.timeout,
+            sites=args.sites,
         )
     if not args.replay:
         raise KinelabError("give --replay INPUT --out EVENTS.jsonl, or --lsl NAME")
@@ -207,7 +215,7 @@ def _cmd_stream(args: argparse.Namespace) -> int:
     if not args.out:
         raise KinelabError("--replay needs --out EVENTS.jsonl (or --out - for stdout)")
     from kinelab.io import load
-    from kinelab.online import event_json, stream_dataset
+    from kinelab.online import event_json, read_landing, stream_dataset, write_landing
 
     path = Path(args.input)
     if args.out != "-":
@@ -218,8 +226,14 @@ def _cmd_stream(args: argparse.Namespace) -> int:
             raise OutputError(f"{str(out)!r}: folder {str(out.parent)!r} does not exist")
         if out.is_dir():
             raise OutputError(f"{str(out)!r}: --out is a folder; give a file name (.jsonl)")
+    options = online_options(args)
+    sites = _sites_file(args.sites, path)
+    if sites is not None and sites.exists():
+        options.update(read_landing(sites))
     ds = load(path, **({"format": args.format} if args.format else {}))
-    seg, events = stream_dataset(ds, chunk=args.chunk, **online_options(args))
+    seg, events = stream_dataset(ds, chunk=args.chunk, **options)
+    if sites is not None:
+        write_landing(seg, sites)
     text = "".join(event_json(e) + "\n" for e in events)
     if args.out == "-":
         sys.stdout.write(text)
@@ -234,6 +248,21 @@ def _cmd_stream(args: argparse.Namespace) -> int:
     )
     print(f"wrote {out}")
     return 0
+
+
+def _sites_file(name: str | None, *inputs: Path) -> Path | None:
+    """``--sites FILE`` as a path, refused where it would overwrite an input or a folder."""
+    if name is None:
+        return None
+    sites = Path(name)
+    if sites.is_dir():
+        raise OutputError(f"{name!r}: --sites is a folder; give a file name (.json)")
+    if not sites.parent.is_dir():
+        raise OutputError(f"{name!r}: folder {str(sites.parent)!r} does not exist")
+    for other in inputs:
+        if sites.exists() and other.exists() and sites.resolve() == other.resolve():
+            raise OutputError(f"{name!r}: --sites is the input file; choose another name")
+    return sites
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
