@@ -30,6 +30,18 @@ __all__ = ["segment", "segment_chunked", "segment_file", "Segmentation", "CSV_CO
 
 #: What :func:`segment` can prune (``level``).
 LEVELS = ("bells", "submovement")
+#: The keywords of :func:`kinelab.find_extrema` that shape its rules (besides the two
+#: thresholds ``rest_speed`` and ``min_distance``): what an ``extrema`` dict may set with
+#: those two, and what ``params["extrema"]`` records, in this order.
+_EXTREMA_RULES = (
+    "placement",
+    "merge",
+    "min_prominence",
+    "min_pause",
+    "pause_noise",
+    "knee_level",
+    "knee_tail",
+)
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.
 CSV_COLUMNS = (
@@ -537,17 +549,7 @@ class _Request:
         elif isinstance(extrema, str) and extrema == "paper":
             extrema_kw = dict(PAPER)
         elif isinstance(extrema, dict):
-            allowed = {
-                "rest_speed",
-                "min_distance",
-                "placement",
-                "merge",
-                "min_prominence",
-                "min_pause",
-                "pause_noise",
-                "knee_level",
-                "knee_tail",
-            }
+            allowed = {"rest_speed", "min_distance", *_EXTREMA_RULES}
             unknown = sorted(set(map(str, extrema)) - allowed)
             if unknown:
                 raise KinelabError(
@@ -626,18 +628,7 @@ class _Request:
             "min_distance": _jsonable(extrema.attrs.get("min_distance", self.min_distance)),
             "rest_speed_by_joint": _jsonable(extrema.attrs.get("rest_speed_by_joint", {})),
             "min_distance_by_joint": _jsonable(extrema.attrs.get("min_distance_by_joint", {})),
-            "extrema": {
-                k: _jsonable(extrema.attrs.get(k))
-                for k in (
-                    "placement",
-                    "merge",
-                    "min_prominence",
-                    "min_pause",
-                    "pause_noise",
-                    "knee_level",
-                    "knee_tail",
-                )
-            },
+            "extrema": {k: _jsonable(extrema.attrs.get(k)) for k in _EXTREMA_RULES},
             "pause_speed_by_joint": _jsonable(extrema.attrs.get("pause_speed_by_joint", {})),
             "edges": bool(self.edges),
             "rule": self.rule_name,
