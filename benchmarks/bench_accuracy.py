@@ -529,6 +529,13 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     # work: a creeping stop's boundaries at the knee where the flank meets twice the stop's
     # own median speed, when that is >= knee_tail 0.15 s from the onset)
     "onset, knee 0": {"extrema": {"knee_level": 0.0}},
+    # rule 7's shape test (knee_shape; 0, off, is the default): a creeping stop's boundary
+    # also goes to the knee when its flank takes >= knee_shape times as long from 50 % to
+    # 20 % of its rise as from the peak to 50 % (minimum-jerk 0.374, constant braking 0.6):
+    # the midpoint 0.5, 0.55 and the constant-braking ratio
+    "onset, knee_shape 0.5": {"extrema": {"knee_shape": 0.5}},
+    "onset, knee_shape 0.55": {"extrema": {"knee_shape": 0.55}},
+    "onset, knee_shape 0.6": {"extrema": {"knee_shape": 0.6}},
     "onset, pause_noise 0": {"extrema": {"pause_noise": 0.0}},  # every brief stop collapsed
     "onset, pause_noise 3": {"extrema": {"pause_noise": 3.0}},  # 3 x: bounds noise alone
     "onset, pause 0.1": {"extrema": {"min_pause": 0.1, "pause_noise": 0.0}},

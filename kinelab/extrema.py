@@ -91,6 +91,7 @@ def find_extrema(
     noise_speed: Mapping[str, float] | None = None,
     knee_level: float = DEFAULTS.knee_level,
     knee_tail: float = DEFAULTS.knee_tail,
+    knee_shape: float = DEFAULTS.knee_shape,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -158,6 +159,13 @@ def find_extrema(
     knee_tail : float, default 0.15
         Shortest tail, s, that moves a creeping stop's boundary to the knee: a minimum-jerk
         flank reaches twice its stop's level a few tens of ms before its onset.
+    knee_shape : float, default 0.0
+        When positive, a creeping stop's boundary also moves to the knee (by any amount)
+        when its flank is not minimum-jerk-like: the time from 50 % to 20 % of its rise
+        (above the stop's slowest speed) is at least ``knee_shape`` times the time from its
+        peak to 50 %, a ratio (0.374 for a minimum-jerk flank, 0.6 for one braking at a
+        constant rate; 0.5 lies between them). 0: off (the tail test alone; the protocol
+        of ``benchmarks/bench_accuracy.py`` did not choose it, see the README).
 
     Returns
     -------
@@ -170,9 +178,9 @@ def find_extrema(
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
         ``min_prominence``, ``min_pause``, ``pause_noise``, ``knee_level``, ``knee_tail``,
-        ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s; None for a joint
-        with no brief stop whose noise ``noise_speed`` did not estimate), ``rate``,
-        ``source``.
+        ``knee_shape``, ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s;
+        None for a joint with no brief stop whose noise ``noise_speed`` did not estimate),
+        ``rate``, ``source``.
 
     Raises
     ------
@@ -234,13 +242,15 @@ def find_extrema(
        below ``rest_speed``. Its arrival goes back to the last sample before the stop's
        slowest one where speed is above ``knee_level * c`` (never past the previous
        extremum), and its departure forward to the first after it, when that moves it by
-       at least ``knee_tail``; otherwise the onset stays. The onset is exact for a
-       minimum-jerk flank, which meets ``2 c`` a few tens of ms from it; a flank that
-       brakes steadily (a straight line from the peak) overshoots: the minimum-jerk
-       profile through its 20 % and 50 % points reaches zero 18 % of the flank's duration
-       past its knee, deep in the stop. Hands homing in on an object and creeping through
-       the grasp do that, and their labellers mark the end of the movement at the knee,
-       where creeping begins (``benchmarks/placement_errors.py``).
+       at least ``knee_tail``, or by any amount when the flank's shape says it is not
+       minimum-jerk (``knee_shape``: its time from 50 % to 20 % over its time from the
+       peak to 50 %, 0.374 minimum-jerk, 0.6 constant braking); otherwise the onset stays.
+       The onset is exact for a minimum-jerk flank, which meets ``2 c`` a few tens of ms
+       from it; a flank that brakes steadily (a straight line from the peak) overshoots:
+       the minimum-jerk profile through its 20 % and 50 % points reaches zero 18 % of the
+       flank's duration past its knee, deep in the stop. Hands homing in on an object and
+       creeping through the grasp do that, and their labellers mark the end of the
+       movement at the knee, where creeping begins (``benchmarks/placement_errors.py``).
 
     Rest and edge boundaries are never removed except by rule 5.
 
@@ -326,6 +336,7 @@ def find_extrema(
     noise_k = non_negative(pause_noise, "pause_noise", "(a multiple of the noise speed)")
     knee = non_negative(knee_level, "knee_level", "(a multiple of the stop's speed)")
     tail_s = non_negative(knee_tail, "knee_tail", "s")
+    shape_k = non_negative(knee_shape, "knee_shape", "(a ratio of flank times)")
     if prominence > 1:
         raise KinelabError(
             f"min_prominence must be a fraction between 0 and 1, got {min_prominence!r}"
@@ -358,7 +369,7 @@ def find_extrema(
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
         limit = functools.partial(pause_limit, joints[j])  # read where a brief stop needs it
         idx, kind = _joint_extrema(
-            column, times, r, d, prominence, where, pause, limit, (knee, tail_s)
+            column, times, r, d, prominence, where, pause, limit, (knee, tail_s, shape_k)
         )
         if not edges:
             keep = kind != _EDGE
@@ -405,6 +416,7 @@ def find_extrema(
         pause_noise=float(noise_k),
         knee_level=float(knee),
         knee_tail=float(tail_s),
+        knee_shape=float(shape_k),
         pause_speed_by_joint=used_pause,
         rate=float(speed.attrs.get("rate", np.nan)),
         source=str(speed.attrs.get("source", "")),
@@ -654,6 +666,7 @@ def _knee_indices(
     tail: float,
     rest_limit: float | Callable[[], float] = 0.0,
     rest: float = np.inf,
+    shape: float = 0.0,
 ) -> np.ndarray:
     """Creeping stops' boundaries at the knee of a flank with a slow tail (rule 7).
 
@@ -675,10 +688,11 @@ def _knee_indices(
     if level <= 0 or pairs.size == 0:
         return out
     if level >= 1 and np.isfinite(rest):
-        # a boundary moves by >= tail only if the sample tail before the arrival (after the
-        # departure) is at most the knee level, itself at most level * rest: one test for
-        # every pair, so the loop below sees only the stops that may have a tail
-        t = int(np.ceil(tail))
+        # a boundary moves by >= tail (by the shape test: >= 1 sample) only if the sample
+        # that far before the arrival (after the departure) is at most the knee level,
+        # itself at most level * rest: one test for every pair, so the loop below sees only
+        # the stops that may have a tail
+        t = int(np.ceil(tail)) if shape <= 0 else min(int(np.ceil(tail)), 1)
         cap = level * rest
         before = s[np.clip(placed[pairs] - t, 0, n - 1)]
         after = s[np.clip(placed[pairs + 1] + t, 0, n - 1)]
@@ -700,6 +714,9 @@ def _knee_indices(
         depart = bottom + int(above[0]) if above.size else hi
         a, b = int(placed[k]), int(placed[k + 1])
         move_a, move_b = a - arrive >= tail, depart - b >= tail
+        if shape > 0:
+            move_a = move_a or (a > arrive and _flank_shape(s[lo : bottom + 1][::-1]) >= shape)
+            move_b = move_b or (depart > b and _flank_shape(s[bottom : hi + 1]) >= shape)
         if not (move_a or move_b):
             continue
         if limit is None:
@@ -711,6 +728,27 @@ def _knee_indices(
         if move_b:
             out[k + 1] = depart
     return out
+
+
+def _flank_shape(flank: np.ndarray) -> float:
+    """How slowly a flank's low part falls, next to its high part (rule 7's shape test).
+
+    ``flank`` runs from a stop's slowest sample out to (past) the peak. Returns the time
+    from 50 % to 20 % of the flank's rise (above the stop's slowest speed) over the time
+    from the peak to 50 %: 0.374 for a minimum-jerk flank, 0.6 for one that brakes at a
+    constant rate, more when the low part trails on (0 for a flank too short to read).
+    """
+    if flank.size < 3:
+        return 0.0
+    p = int(np.argmax(flank))
+    base = float(flank[0])
+    rise = float(flank[p]) - base
+    if rise <= 0 or p < 2:
+        return 0.0
+    down = -flank[p::-1]  # from the peak towards the stop, rising
+    t50 = _crossing(down, -(base + 0.5 * rise))
+    t20 = _crossing(down, -(base + 0.2 * rise))
+    return (t20 - t50) / t50 if t50 > 0 else 0.0
 
 
 def _collapse_brief(
@@ -796,7 +834,7 @@ def _joint_extrema(
     floor: bool | str = False,
     min_pause: float = 0.0,
     rest_limit: float | Callable[[], float] = 0.0,
-    knee: tuple[float, float] = (0.0, 0.0),
+    knee: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Extrema of one joint's speed: (frame indices, kind codes), in order.
 
@@ -818,7 +856,7 @@ def _joint_extrema(
             placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt, rest_limit)
         if knee[0] > 0 and floor == "onset":
             placed = _knee_indices(
-                s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit, rest
+                s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit, rest, knee[2]
             )
         idx = placed
         out_idx.append(idx + a)

@@ -41,6 +41,7 @@ _EXTREMA_RULES = (
     "pause_noise",
     "knee_level",
     "knee_tail",
+    "knee_shape",
 )
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.

@@ -62,6 +62,10 @@ class Settings:
     knee_tail : float
         Shortest slow tail of a flank, between the knee and the onset, that moves a
         creeping stop's boundary to the knee, s.
+    knee_shape : float
+        A creeping stop's boundary also moves to the knee, by any amount, when its flank
+        takes at least this many times as long from 50 % to 20 % of its rise as from its
+        peak to 50 % (0.374 for a minimum-jerk flank; 0: off), a ratio.
     extrema : str
         Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
         :data:`PAPER`'s).
@@ -269,6 +273,7 @@ class Settings:
     pause_noise: float = 4.75
     knee_level: float = 2.0
     knee_tail: float = 0.15
+    knee_shape: float = 0.0
     extrema: str = "auto"
     level: str = "bells"
     rule: str = "lineage"

@@ -427,7 +427,8 @@ def test_knee_places_a_creeping_stop_where_the_braking_flank_meets_its_level(rat
     rest = _stop_times(v, noise_speed={"RHand": 0.01}, knee_level=2.0)
     assert rest == _stop_times(v, noise_speed=creeping, knee_level=0.0)
     # a tail shorter than knee_tail is read as a minimum-jerk flank: the onset stays
-    short = _stop_times(v, noise_speed=creeping, knee_level=2.0, knee_tail=0.35)
+    # (with the shape test off: the linear flank's shape moves it, below)
+    short = _stop_times(v, noise_speed=creeping, knee_level=2.0, knee_tail=0.35, knee_shape=0)
     assert short == rest
 
 
@@ -447,7 +448,68 @@ def test_knee_leaves_minimum_jerk_reaches_into_creep_and_rest_alone():
         assert on.extrema.attrs["knee_tail"] == kinelab.settings.DEFAULTS.knee_tail
 
 
-@pytest.mark.parametrize("kw", [{"knee_level": -1.0}, {"knee_tail": float("nan")}])
+def test_flank_shape_tells_a_steadily_braking_flank_from_a_minimum_jerk_one():
+    from kinelab.extrema import _flank_shape
+
+    # from the stop (index 0) out to the peak; ratio of 50->20 % to peak->50 % times
+    u = np.linspace(0.0, 0.5, 3001)  # phase of a minimum-jerk reach, onset to peak
+    mj = 16 * u**2 * (1 - u) ** 2
+    assert _flank_shape(mj) == pytest.approx(0.374, abs=0.001)
+    assert _flank_shape(np.linspace(0.0, 1.0, 3001)) == pytest.approx(0.6, abs=0.001)
+    # on a creep of 3 % of the peak the minimum-jerk flank reads 0.37-0.38 (measured 0.376)
+    assert _flank_shape(mj + 0.03) == pytest.approx(0.376, abs=0.005)
+    assert _flank_shape(np.array([0.0, 1.0])) == 0.0
+
+
+@pytest.mark.parametrize("rate", [50.0, 60.0, 100.0, 240.0])
+def test_knee_shape_moves_a_steady_flank_whatever_its_tail(rate):
+    v = _braking_stop(rate)
+    creeping = {"RHand": 0.002}
+    onset = _stop_times(v, noise_speed=creeping, knee_level=0.0)
+    knee = _stop_times(v, noise_speed=creeping, knee_level=2.0, knee_shape=0.0)
+    # a tail (0.30 s) shorter than knee_tail (0.35 s): the tail test alone leaves the onset,
+    # the shape test (the linear flank reads 0.6 >= 0.5) moves both to the knee
+    long_tail = {"knee_level": 2.0, "knee_tail": 0.35}
+    assert _stop_times(v, noise_speed=creeping, **long_tail, knee_shape=0.0) == onset
+    assert _stop_times(v, noise_speed=creeping, **long_tail, knee_shape=0.5) == knee
+    arrive, depart = knee
+    assert -0.045 < arrive - 2.2 < -0.015 and -0.045 < 3.2 - depart < -0.015
+    # above the flank's ratio the shape test does not fire
+    assert _stop_times(v, noise_speed=creeping, **long_tail, knee_shape=0.7) == onset
+    # a resting joint keeps its onsets whatever the flank's shape
+    rest = _stop_times(v, noise_speed={"RHand": 0.01}, **long_tail, knee_shape=0.5)
+    assert rest == onset
+
+
+def test_knee_shape_leaves_a_minimum_jerk_flank_into_creep_at_its_onset():
+    # two minimum-jerk reaches (0.6 m/s peaks, 1.0 s) around a stop crept through at
+    # 20-30 mm/s: each flank reads ~0.38 < 0.5, and with a knee_tail longer than the
+    # tail the boundaries stay at the onsets, at every setting of knee_shape below 0.38
+    rate = 100.0
+    t = np.arange(0.0, 4.0, 1.0 / rate)
+
+    def mj(t0: float) -> np.ndarray:
+        u = np.clip(t - t0, 0.0, 1.0)
+        return 0.6 * 16 * u**2 * (1 - u) ** 2
+
+    s = mj(0.2) + mj(2.2) + 0.025 * ((t > 1.1) & (t < 2.3))
+    v = xr.DataArray(s[:, None], dims=("time", "marker"), coords={"time": t, "marker": ["RHand"]})
+    kw = {"noise_speed": {"RHand": 0.002}, "rest_speed": 0.05, "knee_level": 2.0}
+
+    def stop(**more):
+        ex = find_extrema(v, **kw, knee_tail=1.0, **more)
+        ex = ex[(ex.time > 0.8) & (ex.time < 2.6)]
+        assert ex["kind"].tolist() == ["rest-start", "rest-end"]
+        return ex["time"].tolist()
+
+    onset = stop(knee_shape=0.0)
+    assert stop(knee_shape=0.5) == onset
+    assert stop(knee_shape=0.3) != onset  # not vacuous: 0.38 >= 0.3 moves them
+
+
+@pytest.mark.parametrize(
+    "kw", [{"knee_level": -1.0}, {"knee_tail": float("nan")}, {"knee_shape": -0.5}]
+)
 def test_bad_knee_settings_raise(kw):
     with pytest.raises(KinelabError, match="knee"):
         find_extrema(_braking_stop(60.0), **kw)

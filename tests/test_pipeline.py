@@ -273,6 +273,7 @@ def test_params_are_complete_and_json_serialisable(seg):
             "pause_noise": 4.75,
             "knee_level": 2.0,
             "knee_tail": 0.15,
+            "knee_shape": 0.0,
         },
         "pause_speed_by_joint": seg.extrema.attrs["pause_speed_by_joint"],
         "edges": True,
