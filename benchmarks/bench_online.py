@@ -206,9 +206,13 @@ def real(folder: Path) -> dict[str, Any] | None:
     for name, ds, labels in runs:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            events = run_online(ds, chunk=1)
+            # predictions from the kinematics alone (the README's table; the landing sites
+            # of the default are measured by benchmarks/online_landing.py)
+            events = run_online(ds, chunk=1, landing="kinematic")
             s = score_labelled(ds, events, labels)
-            adaptive = score_labelled(ds, run_online(ds, chunk=1, prediction="adaptive"), labels)
+            adaptive = score_labelled(
+                ds, run_online(ds, chunk=1, prediction="adaptive", landing="kinematic"), labels
+            )
             agree = offline_agreement(ds, run_online(ds, chunk=1, placement="crossing"))
             # the default (onset placement) against offline onset placement, fixed thresholds
             onset = offline_agreement(
@@ -284,7 +288,9 @@ def session_scores(items: list) -> dict[str, dict[str, float]]:
     for prediction in ("minimum-jerk", "adaptive"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            events = run_online(ds, chunk=10, prediction=prediction)
+            # the kinematic landing point: what the learnt shape alone does (the README's
+            # rows; benchmarks/online_landing.py measures the landing sites)
+            events = run_online(ds, chunk=10, prediction=prediction, landing="kinematic")
             end, point, late_end, late_point = [], [], [], []
             for k, (offset, (_, run, labels)) in enumerate(placed):
                 duration = run.sizes["time"] / float(run.attrs["rate"])
