@@ -329,8 +329,8 @@ _REAL_KEYS = (
     "adaptive_point_errors",
 )
 #: Offline extrema settings of the online default (onset placement, with the paper's fixed
-#: thresholds, Osaki's merging and no pause rule, as online).
-_OFFLINE_ONSET = {"placement": "onset", "merge": "osaki", "min_pause": 0.0}
+#: thresholds, Osaki's merging, no pause rule and no knees, as online).
+_OFFLINE_ONSET = {"placement": "onset", "merge": "osaki", "min_pause": 0.0, "knee_level": 0.0}
 
 
 def main(argv: list[str] | None = None) -> int:
