@@ -1791,16 +1791,13 @@ class OnlineSegmenter:
             return None
         return np.asarray(pw[k])
 
-    def _learn_site(self, j: int, bell: _Bell, kind: str, time: float, now: float) -> None:
+    def _learn_site(self, j: int, bell: _Bell, kind: str, here: np.ndarray) -> None:
         """Score a bell's two landing points at its (non-edge) end; keep the end as a site.
 
         Which of the kinematic point and the site on offer at the peak lay nearer joint
         ``j``'s position at the end (``landing="auto"``'s trust); the position becomes a
-        site when the end is at rest.
+        site when the end is at rest. ``here``: that position (m).
         """
-        here = self._position_at(j, time, now)
-        if here is None:
-            return
         pair = bell.extra.get("landing")
         if pair is not None:  # a site was on offer at the peak: which was nearer?
             kin, site = pair
@@ -1894,9 +1891,12 @@ class OnlineSegmenter:
         self._last_end[j] = time
         if kind != "edge":  # an edge is not the movement's end: nothing learnt
             seen = time if observed is None or not np.isfinite(observed) else observed
-            self._learn(j, bell, max(seen, bell.start_time), now)
-            if self.landing != "kinematic":
-                self._learn_site(j, bell, kind, max(seen, bell.start_time), now)
+            seen = max(seen, bell.start_time)
+            here = self._position_at(j, seen, now)  # the joint's position at the end
+            if here is not None:
+                self._learn(j, bell, seen, here)
+                if self.landing != "kinematic":
+                    self._learn_site(j, bell, kind, here)
         ev = {
             "type": "end",
             "joint": self.joints[j],
@@ -1926,8 +1926,8 @@ class OnlineSegmenter:
             _shrunk_median(seen[:, 1], ones, _MJ_DISTANCE, self.shape_prior),
         )
 
-    def _learn(self, j: int, bell: _Bell, time: float, now: float) -> None:
-        """Learn joint ``j``'s shape from a completed bell (ended at ``time``, s).
+    def _learn(self, j: int, bell: _Bell, time: float, here: np.ndarray) -> None:
+        """Learn joint ``j``'s shape from a completed bell (ended at ``time``, s, at ``here``).
 
         The bell's fitted onset ``t0``, duration ``D`` and distance ``A`` (the rising half:
         ``t0 .. t0 + D / 2`` and ``A / 2``) against its end: the ratio of the time from the
@@ -1939,9 +1939,6 @@ class OnlineSegmenter:
         half = 0.5 * bell.fit_duration
         t_peak = bell.fit_t0 + half
         r_time = (time - t_peak) / half
-        here = self._position_at(j, time, now)
-        if here is None:
-            return
         r_dist = float(np.linalg.norm(here - bell.p0)) / (0.5 * bell.fit_amp)
         if not (np.isfinite(r_time) and np.isfinite(r_dist)):
             return
