@@ -8,7 +8,6 @@ boundary–maximum–boundary triples are the bell-shaped waveforms of
 
 from __future__ import annotations
 
-import functools
 import heapq
 from collections.abc import Callable, Mapping
 
@@ -71,6 +70,11 @@ _DISTANCE_FLOOR = 0.01
 # Differences of speed below this (m/s, relative to the run's peak when above 1 m/s) are
 # exact plateaus: floating-point ripple of a constant speed is not a sign change.
 _FLAT = 1e-9
+
+#: Joints whose extrema are found together (:func:`_batch_extrema`) hold at most this many
+#: samples in all: their runs are one array and each rule one pass over it, so the work per
+#: joint is a few array operations; the working memory, a few arrays of that size.
+_BATCH_SAMPLES = 1 << 16
 
 # Internal codes.
 _MIN, _MAX, _REST_START, _REST_END, _EDGE = range(5)
@@ -361,21 +365,43 @@ def find_extrema(
         return 0.0 if value is None else value
 
     used_dist: dict[str, float] = {}
-    parts: list[tuple[int, np.ndarray, np.ndarray]] = []
-    for j in order:
-        column = np.ascontiguousarray(values[:, j])  # one pass; the rules make many
+    dists = np.empty(len(joints))
+    for j in order.tolist():
         r = rests[j]
         d = max(MIN_DISTANCE_TIME * r, _DISTANCE_FLOOR) if min_dist is None else min_dist
         used_rest[joints[j]], used_dist[joints[j]] = float(r), float(d)
-        limit = functools.partial(pause_limit, joints[j])  # read where a brief stop needs it
-        idx, kind = _joint_extrema(
-            column, times, r, d, prominence, where, pause, limit, (knee, tail_s, shape_k)
+        dists[j] = d
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    per = max(1, _BATCH_SAMPLES // max(times.size, 1))  # joints found together
+    for g in range(0, order.size, per):
+        cols = order[g : g + per]
+        names = [joints[j] for j in cols.tolist()]
+
+        def limit(j: int, names: list[str] = names) -> float:
+            return pause_limit(names[j])  # read where a brief stop needs it
+
+        idx, kind, pos = _batch_extrema(
+            values,
+            cols,
+            times,
+            rests[cols],
+            dists[cols],
+            prominence,
+            where,
+            pause,
+            limit,
+            (knee, tail_s, shape_k),
         )
         if not edges:
             keep = kind != _EDGE
-            idx, kind = idx[keep], kind[keep]
-        if idx.size:
-            parts.append((int(j), idx.astype(np.int64), kind))
+            idx, kind, pos = idx[keep], kind[keep], pos[keep]
+        parts.append((idx, kind, cols[pos]))
+    # the limits read so far in the order of the joints (as if found one joint at a time)
+    rank = {joints[j]: r for r, j in enumerate(order.tolist())}
+    read_first = sorted(used_pause, key=rank.__getitem__)
+    ordered = {name: used_pause[name] for name in read_first}
+    used_pause.clear()
+    used_pause.update(ordered)
     # the limits of joints without a brief stop: where the noise is known without estimating
     # it (a plain mapping; a kinelab.speed.RestNoise only for the joints it estimated)
     known = getattr(noise_speed, "known", noise_speed)
@@ -387,15 +413,15 @@ def find_extrema(
                 used_pause[name] = 0.0
             else:
                 used_pause[name] = None  # not estimated: the joint has no brief stop
-    if parts:  # the table is built once, from every joint's arrays
-        idx = np.concatenate([p[1] for p in parts])
-        cols = np.concatenate([np.full(p[1].size, p[0]) for p in parts])
+    idx = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, dtype=np.int64)
+    if idx.size:  # the table is built once, from every joint's arrays
+        cols = np.concatenate([p[2] for p in parts])
         table = pd.DataFrame(
             {
                 "joint": np.asarray(joints, dtype=object)[cols],
                 "index": idx,
                 "time": times[idx],
-                "kind": np.asarray(KINDS, dtype=object)[np.concatenate([p[2] for p in parts])],
+                "kind": np.asarray(KINDS, dtype=object)[np.concatenate([p[1] for p in parts])],
                 "speed": values[idx, cols],
             }
         )
@@ -466,6 +492,19 @@ def _median_last(a: np.ndarray) -> np.ndarray:
     s = np.sort(a, axis=-1)
     h = a.shape[-1] // 2
     return s[..., h] if a.shape[-1] % 2 else (s[..., h - 1] + s[..., h]) / 2.0
+
+
+def _median(a: np.ndarray) -> float:
+    """``float(numpy.median(a))`` of a 1-D array of finite values, by partition: the same value.
+
+    The middle value, or the mean of the two middle ones, as numpy.median computes it,
+    without its checks and dispatch (ten times its cost on the short stops of rule 7).
+    """
+    h = a.size // 2
+    if a.size % 2:
+        return float(np.partition(a, h)[h])
+    part = np.partition(a, (h - 1, h))
+    return float((part[h - 1] + part[h]) / 2.0)
 
 
 def calibrate_rest(
@@ -663,9 +702,9 @@ def _knee_indices(
     placed: np.ndarray,
     kind: np.ndarray,
     level: float,
-    tail: float,
-    rest_limit: float | Callable[[], float] = 0.0,
-    rest: float = np.inf,
+    tail: float | np.ndarray,
+    rest_limit: float | Callable[[int], float] = 0.0,
+    rest: float | np.ndarray = np.inf,
     shape: float = 0.0,
 ) -> np.ndarray:
     """Creeping stops' boundaries at the knee of a flank with a slow tail (rule 7).
@@ -678,7 +717,7 @@ def _knee_indices(
     extremum), its departure forward to the first after it, each only when that moves it
     by at least ``tail`` samples, and only when the stop's mean speed between its placed
     boundaries is at least ``rest_limit`` (m/s, read as in :func:`_collapse_brief`, and
-    only for a stop with a tail).
+    only for a stop with a tail). ``tail`` and ``rest``: one number, or one per candidate.
     """
     out = placed.copy()
     n = s.size
@@ -687,24 +726,29 @@ def _knee_indices(
     )
     if level <= 0 or pairs.size == 0:
         return out
-    if level >= 1 and np.isfinite(rest):
+    tails = np.broadcast_to(np.asarray(tail, dtype=np.float64), out.shape)
+    rests = np.broadcast_to(np.asarray(rest, dtype=np.float64), out.shape)
+    if level >= 1:
         # a boundary moves by >= tail (by the shape test: >= 1 sample) only if the sample
         # that far before the arrival (after the departure) is at most the knee level,
         # itself at most level * rest: one test for every pair, so the loop below sees only
-        # the stops that may have a tail
-        t = int(np.ceil(tail)) if shape <= 0 else min(int(np.ceil(tail)), 1)
-        cap = level * rest
+        # the stops that may have a tail (a sample read past the end of a run, in another
+        # run, is never that far from a boundary that can move, so it changes nothing)
+        t = np.ceil(tails[pairs]).astype(np.int64)
+        if shape > 0:
+            t = np.minimum(t, 1)
+        cap = level * rests[pairs]
         before = s[np.clip(placed[pairs] - t, 0, n - 1)]
         after = s[np.clip(placed[pairs + 1] + t, 0, n - 1)]
-        pairs = pairs[(before <= cap) | (after <= cap)]
-    read = rest_limit if callable(rest_limit) else functools.partial(float, rest_limit)
-    limit: float | None = None
+        pairs = pairs[~np.isfinite(cap) | (before <= cap) | (after <= cap)]
+    limit = rest_limit if callable(rest_limit) else _constant(rest_limit)
     for k in pairs.tolist():
         ca, cb = int(crossing[k]), int(crossing[k + 1])
         if cb < ca:
             continue
         stop = s[ca : cb + 1]
-        knee = level * min(float(np.median(stop)), rest)
+        tail_k = float(tails[k])
+        knee = level * min(_median(stop), float(rests[k]))
         bottom = ca + int(np.argmin(stop))
         lo = int(crossing[k - 1]) if k > 0 else 0
         hi = int(crossing[k + 2]) if k + 2 < crossing.size else n - 1
@@ -713,21 +757,24 @@ def _knee_indices(
         above = np.flatnonzero(s[bottom + 1 : hi + 1] > knee)
         depart = bottom + int(above[0]) if above.size else hi
         a, b = int(placed[k]), int(placed[k + 1])
-        move_a, move_b = a - arrive >= tail, depart - b >= tail
+        move_a, move_b = a - arrive >= tail_k, depart - b >= tail_k
         if shape > 0:
             move_a = move_a or (a > arrive and _flank_shape(s[lo : bottom + 1][::-1]) >= shape)
             move_b = move_b or (depart > b and _flank_shape(s[bottom : hi + 1]) >= shape)
         if not (move_a or move_b):
             continue
-        if limit is None:
-            limit = float(read())
-        if np.trapezoid(s[a : b + 1]) / (b - a) < limit:
+        if np.trapezoid(s[a : b + 1]) / (b - a) < float(limit(k)):
             continue  # the joint truly rests: its onsets stay
         if move_a:
             out[k] = arrive
         if move_b:
             out[k + 1] = depart
     return out
+
+
+def _constant(value: float) -> Callable[[int], float]:
+    """A ``rest_limit`` callable that returns ``value`` (m/s) for every stop."""
+    return lambda k: float(value)
 
 
 def _flank_shape(flank: np.ndarray) -> float:
@@ -756,8 +803,8 @@ def _collapse_brief(
     crossing: np.ndarray,
     placed: np.ndarray,
     kind: np.ndarray,
-    min_pause: float,
-    rest_limit: float | Callable[[], float] = 0.0,
+    min_pause: float | np.ndarray,
+    rest_limit: float | Callable[[int], float] = 0.0,
 ) -> np.ndarray:
     """Collapse brief stops into one boundary at their middle.
 
@@ -767,23 +814,22 @@ def _collapse_brief(
     from each, where the lowest speed of a flat, noisy stop may lie anywhere in it. When
     placement crossed the two (departure before arrival) the boundary is the lowest speed
     between the two threshold crossings. A stop whose mean speed between the placed
-    arrival and departure is below ``rest_limit`` (m/s; a callable is called once, at the
-    first brief stop) keeps both (a true rest).
+    arrival and departure is below ``rest_limit`` (m/s; a callable is called with the
+    index of the stop's arrival in ``placed``, only for a brief stop that needs it) keeps
+    both (a true rest). ``min_pause`` (samples): one number, or one per candidate.
     """
     out = placed.copy()
-    read = rest_limit if callable(rest_limit) else functools.partial(float, rest_limit)
-    limit: float | None = None  # read at the first brief stop
+    limit = rest_limit if callable(rest_limit) else _constant(rest_limit)
+    pause = np.broadcast_to(np.asarray(min_pause, dtype=np.float64), out.shape)
     pairs = np.flatnonzero(
-        (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < min_pause)
+        (kind[:-1] == _REST_START) & (kind[1:] == _REST_END) & (out[1:] - out[:-1] < pause[:-1])
     )
-    for k in pairs:
-        if out[k + 1] - out[k] < min_pause:  # (a collapse never moves a later pair)
+    for k in pairs.tolist():
+        if out[k + 1] - out[k] < pause[k]:  # (a collapse never moves a later pair)
             if out[k + 1] >= out[k]:
                 a, b = int(out[k]), int(out[k + 1])
                 if b > a:
-                    if limit is None:
-                        limit = float(read())
-                    if np.trapezoid(s[a : b + 1]) / (b - a) < limit:
+                    if np.trapezoid(s[a : b + 1]) / (b - a) < float(limit(k)):
                         continue  # a true rest: its arrival and departure stay
                 out[k] = out[k + 1] = (int(out[k]) + int(out[k + 1])) // 2
             else:
@@ -825,93 +871,155 @@ def _empty() -> pd.DataFrame:
     )
 
 
-def _joint_extrema(
-    s: np.ndarray,
-    t: np.ndarray,
-    rest: float,
-    min_dist: float,
+def _batch_extrema(
+    values: np.ndarray,
+    cols: np.ndarray,
+    times: np.ndarray,
+    rest: np.ndarray,
+    min_dist: np.ndarray,
     prominence: float = 0.0,
     floor: bool | str = False,
     min_pause: float = 0.0,
-    rest_limit: float | Callable[[], float] = 0.0,
+    rest_limit: Callable[[int], float] | None = None,
     knee: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> tuple[np.ndarray, np.ndarray]:
-    """Extrema of one joint's speed: (frame indices, kind codes), in order.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Extrema of the joints ``cols`` of ``values`` (time, joint), all their runs at once.
 
-    ``knee``: (``knee_level``, ``knee_tail`` in s) of rule 7.
+    ``rest``, ``min_dist``: per joint of ``cols`` (m/s, m); ``rest_limit(j)``: the
+    brief-stop speed limit of joint ``cols[j]``; ``knee``: (``knee_level``, ``knee_tail``
+    in s, ``knee_shape``) of rule 7. Every finite run of every joint is one stretch of a
+    single array, and each rule is applied to all of them in one pass: no rule looks across
+    the end of a run, and every run's first and last candidates are edges that no rule
+    removes or moves, so each run's extrema are those it has on its own. Returns (frame
+    indices, kind codes, position in ``cols``), by joint then frame.
     """
-    starts, stops = valid_runs(np.isfinite(s))
-    out_idx: list[np.ndarray] = []
-    out_kind: list[np.ndarray] = []
-    for a, b in zip(starts, stops, strict=True):
-        idx, kind = _run_extrema(s[a:b], t[a:b], rest, min_dist, prominence)
-        dt = float(t[a + 1] - t[a]) if b - a > 1 else 1.0
-        if floor == "onset":
-            placed = _onset_indices(s[a:b], idx, kind)
-        elif floor:
-            placed = _floor_indices(s[a:b], idx, kind)
-        else:
-            placed = idx
-        if min_pause > 0 or floor:
-            placed = _collapse_brief(s[a:b], idx, placed, kind, min_pause / dt, rest_limit)
-        if knee[0] > 0 and floor == "onset":
-            placed = _knee_indices(
-                s[a:b], idx, placed, kind, knee[0], knee[1] / dt, rest_limit, rest, knee[2]
-            )
-        idx = placed
-        out_idx.append(idx + a)
-        out_kind.append(kind)
-    if not out_idx:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    return np.concatenate(out_idx), np.concatenate(out_kind)
+    n = times.size
+    c = cols.size
+    x = np.ascontiguousarray(values[:, cols].T)  # (joint, time), one copy
+    s = x.reshape(-1)  # sample i: joint i // n, frame i % n; NaN between the runs
+    finite = np.isfinite(x)
+    whole = bool(finite.all())
+    if whole:  # one run per joint (most recordings)
+        rs = np.arange(c, dtype=np.int64) * n
+        re = rs + n
+    else:
+        padded = np.zeros((c, n + 1), dtype=bool)
+        padded[:, :n] = finite
+        a, b = valid_runs(padded.reshape(-1))
+        row, frame0 = np.divmod(a, n + 1)
+        rs, re = row * n + frame0, row * n + frame0 + (b - a)
+    if rs.size == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    rlen = re - rs
+    at_rest = x < rest[:, None]  # False at NaN
+    flat_rest = at_rest.reshape(-1)
 
-
-def _run_extrema(
-    s: np.ndarray, t: np.ndarray, rest: float, min_dist: float, prominence: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """Candidates of one finite run (rules 1-3), then merging (rules 4-5)."""
-    n = s.size
-    if n == 1:
-        return np.array([0]), np.array([_EDGE])
-    at_rest = s < rest
-
-    # Rule 1: rest transitions.
-    change = np.diff(at_rest.view(np.int8))
+    # Rule 1: rest transitions (those with a sample outside the run dropped).
+    change = np.diff(flat_rest.view(np.int8))
     rest_start = np.flatnonzero(change == 1) + 1  # first sample at rest
     rest_end = np.flatnonzero(change == -1)  # last sample at rest
+    if whole:
+        rest_start = rest_start[rest_start % n != 0]
+        rest_end = rest_end[rest_end % n != n - 1]
+    else:
+        fin = finite.reshape(-1)
+        rest_start = rest_start[(rest_start % n != 0) & fin[rest_start - 1]]
+        rest_end = rest_end[(rest_end % n != n - 1) & fin[np.minimum(rest_end + 1, s.size - 1)]]
 
     # Rule 2: sign changes of the derivative, plateaus skipped, outside rest.
-    d = np.diff(s)
-    nz = np.flatnonzero(np.abs(d) > _FLAT * max(1.0, float(s.max())))
+    d = np.empty(s.size)
+    np.subtract(s[1:], s[:-1], out=d[:-1])
+    d[-1] = 0.0
+    d2 = d.reshape(c, n)
+    d2[:, -1] = 0.0  # across joints
+    if whole:
+        flat = _FLAT * np.maximum(1.0, x.max(axis=1))
+        nz = np.flatnonzero(np.abs(d2) > flat[:, None])
+    else:  # each run's own threshold (NaN differences: never above it)
+        top = np.maximum.reduceat(np.where(fin, s, -np.inf), rs)  # a run and the gap after
+        floor_of = np.full(s.size, np.inf)
+        flats = (_FLAT * np.maximum(1.0, top)).tolist()
+        for a, b, value in zip(rs.tolist(), re.tolist(), flats, strict=True):
+            floor_of[a:b] = value
+        nz = np.flatnonzero(np.abs(d) > floor_of)
     sg = np.sign(d[nz])
     turn = np.flatnonzero(sg[:-1] != sg[1:])
+    first_nz = np.zeros(nz.size + 1, dtype=bool)  # the first difference of each run
+    first_nz[np.searchsorted(nz, rs)] = True
+    turn = turn[~first_nz[turn + 1]]
     where = (nz[turn] + 1 + nz[turn + 1]) // 2  # middle of the plateau
     is_max = sg[turn] > 0
-    moving = ~at_rest[where]
+    moving = ~flat_rest[where]
     maxima, minima = where[is_max & moving], where[~is_max & moving]
 
     # Rule 3: edges; assemble in order (ties: first edge, rest-start, rest-end, last edge).
-    idx = np.concatenate(([0], rest_start, rest_end, maxima, minima, [n - 1]))
+    last = (re - 1)[rlen > 1]
+    idx = np.concatenate((rs, rest_start, rest_end, maxima, minima, last))
     kind = np.concatenate(
         (
-            [_EDGE],
+            np.full(rs.size, _EDGE),
             np.full(rest_start.size, _REST_START),
             np.full(rest_end.size, _REST_END),
             np.full(maxima.size, _MAX),
             np.full(minima.size, _MIN),
-            [_EDGE],
+            np.full(last.size, _EDGE),
         )
     )
-    tie = np.where(kind == _REST_START, 1, 2)  # rest-end and the others: 2
-    tie[0], tie[-1] = 0, 3
+    tie = np.concatenate(
+        (
+            np.zeros(rs.size, dtype=np.int64),
+            np.ones(rest_start.size, dtype=np.int64),
+            np.full(rest_end.size + maxima.size + minima.size, 2),
+            np.full(last.size, 3),
+        )
+    )
     order = np.lexsort((tie, idx))
     idx, kind = idx[order].astype(np.int64), kind[order].astype(np.int64)
+    run = np.searchsorted(rs, idx, side="right") - 1  # of each candidate
+    rcol = rs // n
 
-    if (min_dist > 0 or prominence > 0) and idx.size > 2:
-        cum = np.concatenate(([0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(t))))
-        alive = _merge(idx, kind, s, cum, min_dist, prominence)
-        idx, kind = idx[alive], kind[alive]
-    return idx, kind
+    # Rules 4 and 5 (a no-op where both thresholds are 0).
+    dist = min_dist[rcol[run]]
+    if n > 1 and (prominence > 0 or (dist > 0).any()):
+        steps = np.diff(times)
+        cum = np.zeros((c, n))
+        if whole:  # row by row, as one run's cumsum
+            np.cumsum(0.5 * (x[:, 1:] + x[:, :-1]) * steps, axis=1, out=cum[:, 1:])
+        else:
+            flat_cum = cum.reshape(-1)
+            for a, b in zip(rs.tolist(), re.tolist(), strict=True):  # one cumsum per run
+                f = a % n
+                inc = 0.5 * (s[a + 1 : b] + s[a : b - 1]) * steps[f : f + b - a - 1]
+                np.cumsum(inc, out=flat_cum[a + 1 : b])
+        alive = _merge(idx, kind, s, cum.reshape(-1), dist, prominence)
+        idx, kind, run = idx[alive], kind[alive], run[alive]
+
+    # Rules 6 and 7: placement, in samples of each run's own step.
+    if floor == "onset":  # (a flank of a run of 1 or 2 samples is too short to read)
+        placed = _onset_indices(s, idx, kind)
+    elif floor:
+        placed = _floor_indices(s, idx, kind)
+    else:
+        placed = idx
+    dt = np.ones(rs.size)
+    long = rlen > 1
+    dt[long] = times[rs[long] % n + 1] - times[rs[long] % n]
+    limits: dict[int, float] = {}  # of each joint of cols, read where a stop needs it
+
+    def limit(k: int) -> float:
+        j = int(rcol[run[k]])
+        if j not in limits:
+            limits[j] = 0.0 if rest_limit is None else float(rest_limit(j))
+        return limits[j]
+
+    if min_pause > 0 or floor:
+        placed = _collapse_brief(s, idx, placed, kind, (min_pause / dt)[run], limit)
+    if knee[0] > 0 and floor == "onset":
+        placed = _knee_indices(
+            s, idx, placed, kind, knee[0], (knee[1] / dt)[run], limit, rest[rcol[run]], knee[2]
+        )
+    return placed % n, kind, rcol[run]
 
 
 def _merge(
@@ -919,13 +1027,15 @@ def _merge(
     kind: np.ndarray,
     s: np.ndarray,
     cum: np.ndarray,
-    min_dist: float,
+    min_dist: np.ndarray,
     prominence: float = 0.0,
 ) -> np.ndarray:
-    """Rules 4 and 5 on one run's candidates; return the mask of survivors.
+    """Rules 4 and 5 on the candidates of one or more runs; return the mask of survivors.
 
-    A loop over candidates, on Python lists (scalar access to a list is several times
-    faster than to an array; the floats and the comparisons are the same).
+    ``min_dist``: per candidate, m. Every run starts and ends with an edge, which is never
+    removed, so no candidate's neighbours are in another run. A loop over candidates, on
+    Python lists (scalar access to a list is several times faster than to an array; the
+    floats and the comparisons are the same).
     """
     n = idx.size
     alive = [True] * n
@@ -935,6 +1045,7 @@ def _merge(
     val = s[idx].tolist()
     pos = cum[idx].tolist()
     kinds = kind.tolist()
+    dist = min_dist.tolist()
 
     def unlink(k: int) -> None:
         alive[k] = False
@@ -953,7 +1064,7 @@ def _merge(
         flanks = [f for f in (a, b) if f >= 0 and kinds[f] == _MAX]
         if not flanks:
             continue
-        near = min(abs(pos[k] - pos[f]) for f in flanks) < min_dist
+        near = min(abs(pos[k] - pos[f]) for f in flanks) < dist[k]
         if not near and prominence > 0:
             sides = [val[f] for f in (a, b) if f >= 0 and kinds[f] in (_MAX, _EDGE)]
             lower = min(sides)
@@ -975,7 +1086,7 @@ def _merge(
         a, b = prev[top], nxt[top]
         if a < 0 or b < 0 or kinds[a] == _MIN or kinds[b] == _MIN:
             continue
-        if pos[b] - pos[a] < min_dist:
+        if pos[b] - pos[a] < dist[top]:
             unlink(top)
             if kinds[a] == _REST_END and kinds[b] == _REST_START:
                 unlink(a)

@@ -215,3 +215,72 @@ def test_the_block_median_by_sorting_is_numpys_median_bit_for_bit(width):
     blocks[0, :5] = 0.02  # ties
     blocks[1, :5, :1] = 0.0
     assert _median_last(blocks).tobytes() == np.median(blocks, axis=-1).tobytes()
+
+
+def _mixed_speeds():
+    """Six joints: bumps and rests, NaN gaps, runs of 1 and 2 samples, a plateau, > 1 m/s."""
+    rng = np.random.default_rng(3)
+    t = np.arange(3000) / RATE
+    cols = []
+    for k in range(5):
+        bumps = np.clip(np.sin(2 * np.pi * (0.3 + 0.07 * k) * t + k), 0.0, None) ** 2
+        v = (0.15 + 0.35 * k) * bumps + np.abs(rng.normal(0.0, 0.004, t.size))
+        if k >= 2:  # the others are one run each
+            v[400 + 50 * k : 430 + 50 * k] = np.nan  # a gap
+            v[1000], v[1002], v[1005] = np.nan, np.nan, np.nan  # runs of one and two samples
+            v[1001], v[1003:1005] = 0.3, (0.3, 0.0001)
+            v[1990], v[2060] = np.nan, np.nan
+        v[2000:2050] = 0.5 + 6e-10 * (-1.0) ** np.arange(50)  # plateaus with float ripple
+        v[2500:2550] = 0.9 + 6e-10 * (-1.0) ** np.arange(50)
+        cols.append(v)
+    cols.append(np.full(t.size, np.nan))  # never seen
+    return as_speed(*cols, names=["wrist", "elbow", "head", "knee", "ankle", "lost"])
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [{}, PAPER, {"placement": "floor"}, {"knee_shape": 0.5}, {"edges": False}],
+    ids=["default", "paper", "floor", "shape", "no-edges"],
+)
+@pytest.mark.parametrize("batch", [1, 10**9])
+def test_joints_found_together_equal_each_joint_alone(settings, batch, monkeypatch):
+    # the joints' runs are one array, each rule one pass over it: no rule may look across
+    # a run's end (into a gap or the next joint), whatever the number of joints per pass
+    import kinelab.extrema as module
+
+    monkeypatch.setattr(module, "_BATCH_SAMPLES", batch)
+    v = _mixed_speeds()
+    noise = {name: 0.004 for name in v.marker.values}
+    together = _find_extrema(v, noise_speed=noise, **settings)
+    alone = [
+        _find_extrema(v.isel(marker=[j]), noise_speed=noise, **settings)
+        for j in np.argsort(v.marker.values)
+    ]
+    expected = pd.concat(alone, ignore_index=True).astype(together.dtypes.to_dict())
+    assert len(together) > 100
+    pd.testing.assert_frame_equal(together, expected, check_exact=True)
+    for key in ("rest_speed_by_joint", "min_distance_by_joint", "pause_speed_by_joint"):
+        joined = {k: x for part in alone for k, x in part.attrs[key].items()}
+        assert together.attrs[key] == joined
+
+
+@pytest.mark.parametrize(
+    "settings", [{}, {"placement": "floor"}, {"knee_shape": 0.5}], ids=["default", "floor", "shape"]
+)
+def test_each_run_of_a_joint_gives_the_extrema_it_gives_alone(settings):
+    # with fixed thresholds, the extrema of a joint with gaps are those of each of its runs
+    # on its own (runs of 1 and 2 samples, a run whose own peak is below 1 m/s while the
+    # joint's is above: the plateau threshold is the run's)
+    v = _mixed_speeds().sel(marker=["ankle"])
+    fixed = dict(settings, rest_speed=0.05, min_distance=0.02, noise_speed={"ankle": 0.004})
+    whole = _find_extrema(v, **fixed)
+    finite = np.isfinite(v.values[:, 0])
+    edges = np.diff(np.concatenate(([0], finite.view(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    assert {1, 2} <= set((stops - starts).tolist())
+    parts = []
+    for a, b in zip(starts, stops, strict=True):
+        part = _find_extrema(v.isel(time=slice(a, b)), **fixed)
+        parts.append(part.assign(index=part["index"] + a))
+    expected = pd.concat(parts, ignore_index=True).astype(whole.dtypes.to_dict())
+    pd.testing.assert_frame_equal(whole, expected, check_exact=True)
