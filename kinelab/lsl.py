@@ -38,6 +38,7 @@ from kinelab.settings import DEFAULTS
 
 __all__ = [
     "LOOPBACK_CONFIG",
+    "LiveStream",
     "channel_markers",
     "frames_from_samples",
     "import_pylsl",
@@ -262,6 +263,10 @@ def publish_recording(
     x = np.where(np.isfinite(x), x, np.nan).astype(np.float32)
     step = max(1, int(round(rate / 50)))  # ~20 ms of frames per push
     print(f"publishing {name!r}: {len(markers)} markers at {rate:g} Hz x {speed:g}", file=out)
+    # each chunk stamped with its frames' time (its last frame's; liblsl dates the others
+    # one period apart), not the time it left: a late wake-up would otherwise look like
+    # dropped samples to the reader
+    clock0, sent = pylsl.local_clock(), 0
     while True:
         started = time.perf_counter()
         for k in range(0, x.shape[0], step):
@@ -269,7 +274,9 @@ def publish_recording(
             pause = due - time.perf_counter()
             if pause > 0:
                 time.sleep(pause)
-            outlet.push_chunk(x[k : k + step].tolist())
+            chunk = x[k : k + step]
+            sent += len(chunk)
+            outlet.push_chunk(chunk.tolist(), clock0 + (sent - 1) / (rate * speed))
         if not loop:
             break
     print(f"published {x.shape[0]} frames", file=out)
@@ -423,3 +430,163 @@ def segment_stream(
         print(f"landing sites saved to {sites}", file=sys.stderr)
     print(f"stopped; {dropped_total} samples dropped in all", file=sys.stderr)
     return 0
+
+
+class LiveStream:
+    """A live LSL marker stream shown in a notebook (:meth:`LiveAttention.for_stream`).
+
+    Opening it finds the stream, reads its channel labels, rate and unit, and makes an
+    :class:`kinelab.OnlineSegmenter` and a live widget from them alone (no recording);
+    :meth:`pull` then feeds what arrives, for a bounded time. Display the object (or
+    :attr:`live`'s ``viewer``) first, then pull: the viewer draws the last frame, the
+    attention points and the crosses at their predicted landing points as the frames come.
+
+    Parameters
+    ----------
+    name : str
+        Name of the marker stream (the layout of this module's docstring).
+    timeout : float, default 10.0
+        Seconds to wait for the stream to appear.
+    settings : dict, optional
+        Keyword arguments of :class:`kinelab.OnlineSegmenter` (all but ``rate`` and
+        ``units``, which the stream gives).
+    **view
+        Keyword arguments of :meth:`kinelab.viz.widgets.LiveAttention.for_stream`
+        (``view``, ``trail``, ``rate``, ``skeleton``, ``title``; the title defaults to the
+        stream's name).
+
+    Attributes
+    ----------
+    live : kinelab.viz.widgets.LiveAttention
+        The live view (its ``segmenter`` the stream's).
+    markers : list of str
+        The stream's markers.
+    rate : float
+        Its nominal rate, Hz.
+    units : str
+        Its unit (``"m"`` or ``"mm"``).
+    dropped : int
+        Samples missing between time stamps so far (pushed as NaN frames: gaps).
+    restarts : int
+        How many times the stream started again (time stamps going back).
+
+    Examples
+    --------
+    The arguments are checked before pylsl is imported or any stream is looked for (so
+    this opens no socket):
+
+    >>> import kinelab
+    >>> try:
+    ...     LiveStream("mocap", timeout=-1)
+    ... except kinelab.KinelabError as exc:
+    ...     print(exc)
+    timeout must be a finite number > 0 s, got -1
+    """
+
+    def __init__(
+        self,
+        name: str,
+        /,
+        *,
+        timeout: float = DEFAULTS.stream_timeout,
+        settings: dict[str, Any] | None = None,
+        **view: Any,
+    ) -> None:
+        import inspect
+
+        from kinelab._checks import positive
+        from kinelab.online import OnlineSegmenter
+        from kinelab.viz.widgets import LiveAttention
+
+        if not isinstance(name, str) or not name.strip():
+            raise KinelabError(f"the stream name must be a non-empty string, got {name!r}")
+        positive(timeout, "timeout", "s")
+        accepted = set(inspect.signature(OnlineSegmenter).parameters) - {"markers", "rate", "units"}
+        unknown = sorted(set(settings or {}) - accepted)
+        if unknown:
+            raise KinelabError(
+                f"unknown setting(s) of kinelab.OnlineSegmenter: {', '.join(map(str, unknown))} "
+                "(the stream gives rate and units)"
+            )
+        pylsl = import_pylsl()
+        found = pylsl.resolve_byprop("name", name, 1, float(timeout))
+        if not found:
+            raise KinelabError(f"no LSL stream named {name!r} found within {timeout:g} s")
+        self.name = name
+        self._inlet = pylsl.StreamInlet(found[0], max_buflen=10, recover=True)
+        full = self._inlet.info(timeout=float(timeout))
+        self.rate = float(full.nominal_srate())
+        if not self.rate > 0:
+            raise KinelabError(f"stream {name!r} has no nominal rate; kinelab needs a regular one")
+        self.markers = channel_markers(_labels_of(full))
+        self.units = _unit_of(full)
+        self._settings = dict(settings or {})
+        self._timeout = float(timeout)
+        self.live = LiveAttention.for_stream(self._segmenter(), **{"title": name, **view})
+        self._previous: float | None = None
+        self.dropped = 0
+        self.restarts = 0
+
+    def _segmenter(self) -> Any:
+        from kinelab.online import OnlineSegmenter
+
+        return OnlineSegmenter(self.markers, rate=self.rate, units=self.units, **self._settings)
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
+        return self.live.viewer._repr_mimebundle_(**kwargs)
+
+    def pull(self, duration: float, /, *, idle: float | None = None) -> list[dict[str, Any]]:
+        """Feed the stream's frames to the live view for ``duration`` seconds at most.
+
+        Parameters
+        ----------
+        duration : float
+            Return after this many seconds (wall clock), s.
+        idle : float, optional
+            Return earlier when no sample came for this long, s; default: the ``timeout``.
+
+        Returns
+        -------
+        list of dict
+            The events of the frames pulled (:meth:`kinelab.OnlineSegmenter.push`), in order.
+
+        Notes
+        -----
+        Chunks of at most one second of samples are pulled (waiting at most 0.2 s for
+        each); samples missing between two time stamps (a dropped chunk) become NaN
+        frames; time stamps going back (the stream started again) close the open bells
+        and start a new segmenter (:meth:`kinelab.viz.widgets.LiveAttention.restart`).
+        The pending state is sent before returning (:meth:`LiveAttention.flush`).
+        """
+        from kinelab._checks import positive
+
+        positive(duration, "duration", "s")
+        idle = self._timeout if idle is None else positive(idle, "idle", "s")
+        live = self.live
+        events: list[dict[str, Any]] = []
+        started = last_data = time.monotonic()
+        while (now := time.monotonic()) - started < duration and now - last_data < idle:
+            wait = max(0.0, min(0.2, duration - (now - started)))
+            samples, stamps = self._inlet.pull_chunk(timeout=wait, max_samples=int(self.rate))
+            if not samples:
+                continue
+            last_data = time.monotonic()
+            ts = np.asarray(stamps, dtype=np.float64)
+            previous = self._previous
+            if previous is not None and (ts[0] <= previous or ts[0] - previous > self._timeout):
+                events += live.close()
+                live.restart(self._segmenter())
+                self.restarts += 1
+                previous = None
+            frames, dropped = frames_from_samples(samples, ts, rate=self.rate, previous=previous)
+            self.dropped += dropped
+            self._previous = float(ts[-1])
+            events += live.push(frames)
+        live.flush()
+        return events
+
+    def close(self) -> list[dict[str, Any]]:
+        """Close the inlet and end the stream's open bells; the events of that end."""
+        events = self.live.close()
+        self._inlet.close_stream()
+        return events

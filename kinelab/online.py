@@ -617,6 +617,10 @@ class OnlineSegmenter:
         the backward difference), s; event times are compensated by it.
     params : dict
         The settings used (JSON-serialisable).
+    last_joints : numpy.ndarray, shape (n, len(joints), 3)
+        The joint positions of the frames of the last :meth:`push`, m (NaN where a joint
+        cannot be computed; what the segmenter read, for a live view to draw); empty
+        before the first push.
 
     Notes
     -----
@@ -944,6 +948,7 @@ class OnlineSegmenter:
         self._attention: tuple[str, ...] = ()
         self._attention_state: tuple[Any, ...] = ((), ())
         self._now = self._t_first - self._dt
+        self.last_joints = np.empty((0, J, 3))
         self.params = {
             "rate": self.rate,
             "units": self.units,
@@ -1074,7 +1079,8 @@ class OnlineSegmenter:
             raise KinelabError("frames hold ±inf values (use NaN for a missing marker)")
         if not x.shape[0]:
             return []
-        return self._feed(self._joint_frames(x))
+        self.last_joints = self._joint_frames(x)
+        return self._feed(self.last_joints)
 
     def _feed(self, p: np.ndarray) -> list[dict[str, Any]]:
         """Push joint positions (n, J, 3 metres); the events they make known."""

@@ -248,6 +248,13 @@ class Settings:
         The WebGL viewer and the notebook player also show, from the peak of each movement
         until it ends, where and when the online segmenter predicts it lands
         (:func:`kinelab.viz.webgl.predictions_payload`; ``kinelab animate --predictions``).
+    live_rate : float
+        Most updates per second of stream time that
+        :meth:`kinelab.viz.widgets.LiveAttention.for_stream` sends to the browser, Hz
+        (the pushes in between are coalesced into the next update).
+    live_trail_frames : int
+        Most frames a live stream's widget keeps and sends for the trails (its ring
+        buffer; a longer ``trail`` at a high frame rate is shortened to it), frames.
 
     Examples
     --------
@@ -338,6 +345,8 @@ class Settings:
     online_landing_memory: int = 32
     replay_chunk: float = 1.0
     viewer_predictions: bool = False
+    live_rate: float = 20.0
+    live_trail_frames: int = 64
 
     def as_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (field name → value).

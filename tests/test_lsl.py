@@ -435,3 +435,108 @@ def test_segment_stream_keeps_and_saves_landing_sites_across_a_restart(tmp_path,
     peaks = [json.loads(e) for e in out2.getvalue().splitlines()]
     peaks = [e for e in peaks if e["type"] == "peak" and e["joint"] == "RHand"]
     assert peaks[0]["landing"] == "site"
+
+
+_WATCHER = """
+import base64, json, sys
+import numpy as np
+from kinelab.lsl import LiveStream
+
+view = LiveStream(sys.argv[1], timeout=60, settings={"model": "markers"})
+log = []
+view.live.viewer.observe(
+    lambda change: log.append((change["new"]["time"], change["new"]["predictions"])), names="live"
+)
+events = view.pull(60, idle=3)
+state = view.live.viewer.live
+print(json.dumps({
+    "markers": view.markers, "units": view.units, "rate": view.rate,
+    "joints": view.live.viewer.payload["joints"], "state": state, "log": log,
+    "frames": base64.b64encode(view.live.viewer.frames).decode(), "events": events,
+    "updates": view.live.updates, "pushed": view.live.segmenter.time,
+    "matrix": view.live._scene.matrix.tolist(), "dropped": view.dropped,
+    "restarts": view.restarts,
+}))
+"""
+
+
+def test_a_replayed_file_is_drawn_live_in_the_widget(tmp_path, loopback_env):
+    """``kinelab.lsl.LiveStream`` on a stream ``kinelab replay`` publishes (both on loopback,
+    every socket checked): the widget's traits end with the file's last frame and the crosses
+    drawn after each peak event and removed at its end."""
+    import base64
+
+    pytest.importorskip("anywidget")
+    from kinelab import save
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    # rest first: the watcher may connect a little after the first samples were sent
+    reaches = [Reach(2.5, 0.6, (0.25, 0.0, 0.0)), Reach(3.8, 0.6, (-0.2, 0.1, 0.0))]
+    ds = reach_positions(reaches, joints=["RHand"], rate=100.0, duration=5.0, noise=0.0005)
+    rec = tmp_path / "reach.nc"
+    save(ds, rec)
+    name = f"kl-live-{os.getpid()}"
+    watcher = subprocess.Popen(
+        [sys.executable, "-c", _WATCHER, name],
+        env=loopback_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    out: list[str] = []
+    err: list[str] = []
+    readers = [_lines(watcher.stdout, out), _lines(watcher.stderr, err)]
+    cli = [sys.executable, "-m", "kinelab.cli"]
+    pub = subprocess.Popen(
+        [*cli, "replay", str(rec), "--lsl", name], env=loopback_env, stderr=subprocess.DEVNULL
+    )
+    procs = [watcher, pub]
+    bad: list = []
+    try:
+        ended = _wait(lambda: watcher.poll() is not None, procs, bad, seconds=90)
+        assert ended, "".join(err)
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+        for reader in readers:
+            reader.join(timeout=10)
+    assert not bad, bad
+    assert watcher.returncode == 0, "".join(err)
+    got = json.loads("".join(out))
+    assert got["markers"] == ["RHand"] and got["units"] == "m" and got["rate"] == 100.0
+    assert got["joints"] == ["RHand"]
+    state = got["state"]
+    drawn = np.frombuffer(base64.b64decode(got["frames"]), "<f4").reshape(state["frames"], 1, 3)
+    matrix = np.asarray(got["matrix"])
+    # the frames drawn are the file's last frames pulled, in order (float32, display frame):
+    # the publisher may exit before its last chunk leaves, and the watcher may connect after
+    # the first samples, so the file's frame is found by its values (the noise makes each
+    # frame unique)
+    assert state["frames"] == 31 and np.isfinite(drawn).all()  # the trail: 0.3 s at 100 Hz
+    shown = ds["position"].values[:, 0] @ matrix.T
+    last = int(np.argmin(np.abs(shown - drawn[-1, 0]).max(axis=1)))
+    assert np.abs(drawn[:, 0] - shown[last - 30 : last + 1]).max() < 1e-6
+    assert last >= len(shown) - 20  # within 0.2 s of the file's end
+    assert state["predictions"]["joint"] == [] and state["bells"]["joint"] == []
+    # the crosses: from each peak event's emission until its end event, and only then
+    events = got["events"]
+    peaks = [e for e in events if e["type"] == "peak"]
+    ends = [e for e in events if e["type"] == "end"]
+    assert len(peaks) == 2 and len(ends) == 2
+    # the replay stamps its chunks with their frames' times: no sample looks dropped
+    assert got["dropped"] == 0 and got["restarts"] == 0
+    for peak, end in zip(peaks, ends, strict=True):
+        during = [p for t, p in got["log"] if peak["emitted_at"] <= t < end["emitted_at"]]
+        assert during and all(p["predicted_end"] == [round(peak["predicted_end"], 4)]
+                              for p in during)  # fmt: skip
+        where = matrix @ np.asarray(peak["predicted_position"])
+        assert np.abs(np.asarray(during[0]["position"][0]) - where).max() < 1e-3
+    crossed = [(t, len(p["joint"])) for t, p in got["log"]]
+    shown = lambda t: any(  # noqa: E731
+        p["emitted_at"] <= t < e["emitted_at"] for p, e in zip(peaks, ends, strict=True)
+    )
+    assert all(n == int(shown(t)) for t, n in crossed)
+    # at most 20 updates per second of stream, one per push
+    assert got["updates"] <= 20 * got["pushed"] + 2

@@ -149,3 +149,35 @@ export function activePredictions(predictions, t, out) {
 export function timeLeft(predictedEnd, t) {
   return `${Math.max(0, predictedEnd - t).toFixed(2)} s`;
 }
+
+/** A DataView over binary trait data (ipywidgets gives a DataView; also ArrayBuffer, typed arrays). */
+export function bytesView(raw) {
+  if (!raw) return new DataView(new ArrayBuffer(0));
+  if (raw instanceof DataView) return raw;
+  if (ArrayBuffer.isView(raw)) return new DataView(raw.buffer, raw.byteOffset, raw.byteLength);
+  if (raw instanceof ArrayBuffer) return new DataView(raw);
+  throw new Error("live frames: expected binary data");
+}
+
+/**
+ * Copy the recent frames of a live stream into the viewer's positions: `raw` holds `m` frames
+ * of `points` points as little-endian float32 (frame, point, axis), oldest first, as
+ * kinelab.viz.widgets.LiveAttention.for_stream sends them; `out` is laid out (channel, time)
+ * with `n` frames (channel 3 * point + axis). The frames land at the end of `out` (the last
+ * one at n - 1), NaN before them; beyond n, the oldest are dropped. Returns the frames copied.
+ */
+export function liveFrames(raw, m, points, n, out) {
+  const view = bytesView(raw);
+  if (view.byteLength !== m * points * 12) {
+    throw new Error(`live frames: ${view.byteLength} bytes, expected ${m * points * 12}`);
+  }
+  if (out.length !== 3 * points * n) throw new Error("live frames: the positions do not match");
+  const kept = Math.min(m, n);
+  const first = n - kept;
+  for (let c = 0; c < 3 * points; c++) {
+    const base = c * n;
+    for (let i = 0; i < first; i++) out[base + i] = NaN;
+    for (let i = 0; i < kept; i++) out[base + first + i] = view.getFloat32(4 * ((m - kept + i) * 3 * points + c), true);
+  }
+  return kept;
+}

@@ -9,6 +9,13 @@ import { Viewer } from "./viewer.js";
 /** Decode a payload's channels and build a Viewer in `root`. */
 export async function createViewer(root, payload, options = {}) {
   if (!payload || payload.format !== "kinelab-viewer") throw new Error("not a kinelab viewer payload");
+  if (payload.live) {
+    // a live stream (LiveAttention.for_stream): no recording; the frames come with `live` updates
+    const J = payload.joints.length;
+    const positionsDecoded = new Float32Array(3 * J * payload.n).fill(NaN);
+    const speedDecoded = new Float32Array(J * payload.n).fill(NaN);
+    return new Viewer(root, { ...payload, positionsDecoded, speedDecoded }, options);
+  }
   const [positionsDecoded, speedDecoded] = await Promise.all([
     decodeBlock(payload.positions),
     decodeBlock(payload.speed),
@@ -55,12 +62,16 @@ async function render({ model, el }) {
     }
   };
   const onPlaying = () => viewer.setPlaying(model.get("playing"));
+  // a live stream: one message sets `frames` (binary) and `live` (the state) together
+  const onLive = () => viewer.setLive(model.get("live"), model.get("frames"));
+  if (payload.live && model.get("live") && model.get("live").time !== undefined) onLive();
   model.on("change:bells", onBells);
   model.on("change:speed", onSpeed);
   model.on("change:view", onView);
   model.on("change:predictions", onPredictions);
   model.on("change:time", onSeek);
   model.on("change:playing", onPlaying);
+  model.on("change:live", onLive);
   el.kinelabViewer = viewer;
   return () => {
     model.off("change:bells", onBells);
@@ -69,6 +80,7 @@ async function render({ model, el }) {
     model.off("change:predictions", onPredictions);
     model.off("change:time", onSeek);
     model.off("change:playing", onPlaying);
+    model.off("change:live", onLive);
     viewer.dispose();
   };
 }

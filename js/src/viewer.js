@@ -32,6 +32,7 @@ import {
   decodeBlock,
   formatTime,
   frameAt,
+  liveFrames,
   progressColour,
   timeLeft,
   timelineRows,
@@ -175,6 +176,7 @@ export class Viewer {
     this.speedFactor = 1;
     this.loop = true;
     this.follow = !!data.follow;
+    this.live = !!data.live; // a stream with no recording: setLive() brings the frames
     this.showRemoved = false;
     this.hovered = -1;
     this.dirty = true;
@@ -301,6 +303,10 @@ export class Viewer {
     this.speedPanel = el("canvas", "klv-panel", sw);
     this.speedPanel.setAttribute("aria-label", "joint speed");
     this.speedCursor = el("div", "klv-cursor", sw);
+    if (this.data.live) {
+      // live: no recording to play, seek or plot; the kernel's pushes move the time
+      for (const node of [controls, tw, sw]) node.style.display = "none";
+    }
   }
 
   // ------------------------------------------------------------------ scene
@@ -443,6 +449,12 @@ export class Viewer {
     const grid = new GridHelper(cells * cell, cells, 0xcccccc, 0xe6e6e6);
     grid.rotation.x = Math.PI / 2; // GridHelper lies in xz; the viewer's floor is xy (z up)
     grid.position.set(this.centre.x, this.centre.y, this.lo[2]);
+    if (this.floor) {
+      this.scene.remove(this.floor);
+      this.floor.geometry.dispose();
+      this.floor.material.dispose();
+    }
+    this.floor = grid;
     this.scene.add(grid);
   }
 
@@ -495,13 +507,14 @@ export class Viewer {
   }
 
   step(k) {
+    if (this.live) return; // the stream moves the time
     this.setPlaying(false);
     this.seek(this.t0 + (this.frame() + k) / this.rate);
     this._paused();
   }
 
   setPlaying(on) {
-    on = !!on && this.n > 1;
+    on = !!on && this.n > 1 && !this.live;
     if (on && this.time >= this.t1) this.time = this.t0;
     this.playing = on;
     this._lastNow = null;
@@ -523,6 +536,37 @@ export class Viewer {
   /** Replace the predictions (kinelab.viz.webgl.predictions_payload; null or {} for none). */
   setPredictions(predictions) {
     this.predictions = predictions && predictions.emitted_at ? predictions : null;
+    this.dirty = true;
+  }
+
+  /**
+   * A live stream's update (kinelab.viz.widgets.LiveAttention.for_stream): `state` the `live`
+   * trait (time, frames, views, bells in progress, predictions), `raw` the `frames` trait
+   * (binary float32 positions of the recent frames). The viewer shows the last frame.
+   */
+  setLive(state, raw) {
+    if (!this.live || !state || !Number.isFinite(state.time)) return;
+    liveFrames(raw, state.frames | 0, this.J, this.n, this.positions);
+    this.t1 = state.time;
+    this.t0 = state.time - (this.n - 1) / this.rate;
+    this.time = this.t1;
+    if (state.bells && state.bells.start) this.bells = state.bells;
+    this.predictions = state.predictions && state.predictions.emitted_at ? state.predictions : null;
+    if (state.views) this.data.views = state.views;
+    this.liveUpdates = (this.liveUpdates || 0) + 1;
+    if (!this._liveBounded) {
+      // the first frame with a point: the stage, floor and camera around the body
+      const P = this.positions;
+      let seen = false;
+      for (let c = 0; c < 3 * this.J && !seen; c++) seen = Number.isFinite(P[c * this.n + this.n - 1]);
+      if (seen) {
+        this._computeBounds();
+        this._placeFloor();
+        this.setView(this.viewName || this.data.view || "front");
+        this._layoutPanels();
+        this._liveBounded = true;
+      }
+    }
     this.dirty = true;
   }
 
@@ -1121,6 +1165,7 @@ export class Viewer {
     setText(this.activeText, active.length ? `attention: ${active.map((j) => d.joints[j]).join(", ")}` : "");
     setText(this.clock, `${formatTime(t)} / ${formatTime(this.t1)}`);
     this._drawPredictedLabels(t);
+    if (this.live) return; // no slider, timeline or speed panel for a stream
     if (document.activeElement !== this.slider && this._sliderAt !== t) {
       this.slider.value = String(t);
       this._sliderAt = t;
@@ -1147,6 +1192,13 @@ export class Viewer {
         label: this.predictedLabels[k] ? this.predictedLabels[k].textContent : "",
       })),
       showRemoved: this.showRemoved,
+      live: this.live,
+      liveUpdates: this.liveUpdates || 0,
+      // the drawn positions of the points (display frame, m; null: not drawn)
+      points: Array.from({ length: this.J }, (_, j) => {
+        const a = this.jointBalls.geometry.attributes;
+        return a.size.array[j] > 0 ? Array.from(a.position.array.subarray(3 * j, 3 * j + 3)) : null;
+      }),
       bells: this.bells.start.length,
       ...this.stats,
     };

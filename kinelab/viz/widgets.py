@@ -55,7 +55,10 @@ def viewer_widget_class() -> type:
         (:func:`kinelab.viz.webgl.speed_payload`), ``predictions``
         (:func:`kinelab.viz.webgl.predictions_payload`, empty when not shown), ``view``
         (a named view), ``time`` (s: set from Python to seek; set by the browser when
-        playback pauses or the user seeks, never per frame) and ``playing``.
+        playback pauses or the user seeks, never per frame) and ``playing``; for a live
+        stream with no recording (:meth:`LiveAttention.for_stream`) ``live`` (the state:
+        time, views, the open bells, the predictions) and ``frames`` (the recent frames'
+        positions as binary float32 data, see :meth:`LiveAttention.for_stream`).
 
     Raises
     ------
@@ -76,6 +79,8 @@ def viewer_widget_class() -> type:
         view = traitlets.Unicode("front").tag(sync=True)
         time = traitlets.Float(0.0).tag(sync=True)
         playing = traitlets.Bool(False).tag(sync=True)
+        live = traitlets.Dict().tag(sync=True)
+        frames = traitlets.Bytes(b"").tag(sync=True)
 
     return AttentionViewer
 
@@ -436,6 +441,9 @@ class LiveAttention:
     until the ``end`` event removes it. Only what changed is sent (a trait set to an equal
     value sends nothing).
 
+    For a live stream with no recording behind it, build it with :meth:`for_stream`: the
+    viewer then draws the frames pushed.
+
     Parameters
     ----------
     player : AttentionPlayer
@@ -449,7 +457,10 @@ class LiveAttention:
 
     Attributes
     ----------
-    player : AttentionPlayer
+    player : AttentionPlayer or None
+        None for a stream (:meth:`for_stream`).
+    viewer : anywidget.AnyWidget
+        The WebGL viewer the state is sent to (``player.viewer`` for a replay); display it.
     segmenter : kinelab.OnlineSegmenter
     active : dict of str to dict
         The ``peak`` event of each joint's movement in progress (joint name -> event as
@@ -457,6 +468,10 @@ class LiveAttention:
         in m in the data frame), whether or not the joint is an attention point.
     dependent : set of str
         The joints found dependent by the last ``attention`` event (no prediction shown).
+    started : dict of str to float
+        The start time (s) of each joint's bell in progress (from its ``start`` event).
+    updates : int
+        How many updates were sent to the browser (:meth:`for_stream` only; 0 otherwise).
 
     Notes
     -----
@@ -496,18 +511,133 @@ class LiveAttention:
             raise KinelabError(
                 f"LiveAttention needs an AttentionPlayer, got {type(player).__name__}"
             )
-        for needed in ("push", "close", "joints", "attention", "time"):
-            if not hasattr(segmenter, needed):
-                raise KinelabError(
-                    f"LiveAttention needs a kinelab.OnlineSegmenter, got {type(segmenter).__name__}"
-                )
-        self.player = player
+        _check_segmenter(segmenter)
+        self.player: AttentionPlayer | None = player
+        self.viewer = player.viewer
         self.segmenter = segmenter
         self.active: dict[str, dict[str, Any]] = {}
         self.dependent: set[str] = set()
+        self.started: dict[str, float] = {}
+        self.updates = 0
+        self._scene: _LiveScene | None = None
+        self._interval = 0.0  # s of stream between updates (for_stream)
+        self._sent_time: float | None = None  # stream time of the last update (for_stream)
+        self._pending = False  # state not sent yet (for_stream)
         self._index = {name: i for i, name in enumerate(player._names)}
         self._matrix = display_matrix(player.result)
-        self.player.viewer.predictions = self.payload()
+        self.viewer.predictions = self.payload()
+
+    @classmethod
+    def for_stream(
+        cls,
+        segmenter: Any,
+        /,
+        *,
+        view: str | Sequence[float] = DEFAULTS.view,
+        trail: float = DEFAULTS.trail,
+        rate: float = DEFAULTS.live_rate,
+        skeleton: Any = None,
+        title: str | None = None,
+    ) -> LiveAttention:
+        """A live view of a stream with no recording: the viewer draws the frames pushed.
+
+        Built from the segmenter alone (its channel labels, rate, units and joint model):
+        each :meth:`push` feeds the frames to the segmenter and keeps the last ones in a
+        ring buffer; an update sent to the browser holds the latest frame (markers, joint
+        centres, the skeleton's bones), the trail frames before it, the bells in progress
+        (drawn as attention points) and the crosses at the predicted landing points with
+        the time left.
+
+        Parameters
+        ----------
+        segmenter : kinelab.OnlineSegmenter
+            The stream's segmenter (e.g. ``kinelab.OnlineSegmenter(labels, rate=100.0)``).
+        view : str or (float, float), default "front"
+            Initial view, as for :class:`AttentionPlayer`.
+        trail : float, default 0.3
+            Length of the trail drawn behind each active joint, s (0 for none); at most
+            :attr:`kinelab.settings.Settings.live_trail_frames` frames are kept.
+        rate : float, default :attr:`kinelab.settings.Settings.live_rate`
+            Most updates sent per second of stream time, Hz: a push sends one update at
+            most, and pushes less than ``1 / rate`` after the last update are coalesced
+            into the next one (:meth:`flush` sends what is pending, :meth:`close` too).
+        skeleton : kinelab.model.skeleton.Skeleton or sequence of (str, str), optional
+            Bones drawn between joints; default: the joint model's skeleton
+            (:func:`kinelab.joint_skeleton` of the model applied to the labels).
+        title : str, optional
+            Shown above the viewer (as text); default: ``"live stream"``.
+
+        Returns
+        -------
+        LiveAttention
+            With :attr:`player` None and :attr:`viewer` the widget to display.
+
+        Notes
+        -----
+        The viewer's points are the segmenter's joints, then the stream's markers that are
+        not joints (drawn faint, without bones). The display frame (the body's vertical on
+        display z, :func:`kinelab.viz.scene.display_frame`) and the named views are chosen
+        from the first push that has a valid joint, then kept. An update sets two traits in
+        one message: ``frames``, the last ``m`` frames (``m`` at most the ring's length)
+        as little-endian float32 ``(m, points, 3)`` positions in m in the display frame
+        (NaN: missing), and ``live`` (JSON): ``time`` (s, the last frame), ``frames``
+        (``m``), ``views``, ``bells`` (one per bell in progress, as
+        :func:`kinelab.viz.webgl.bells_payload`: before its peak event ``middle`` is the
+        last frame's time and ``end`` as far after it; after it, the peak and the
+        predicted end) and ``predictions`` (as for a replay). Labels travel as data
+        (the payload's ``joints``), never as markup. The memory is bounded: the ring
+        buffer and one entry per joint.
+
+        Examples
+        --------
+        >>> import numpy as np, kinelab
+        >>> from kinelab.synthetic.reaches import Reach, reach_positions
+        >>> ds = reach_positions([Reach(0.5, 0.8, (0.3, 0.0, 0.0))], noise=0.0005)
+        >>> seg = kinelab.OnlineSegmenter(["RHand"], rate=100.0, units="m", model="markers")
+        >>> live = LiveAttention.for_stream(seg)
+        >>> frames = ds["position"].values
+        >>> for k in range(0, 100, 5):             # up to 0.99 s: the peak (0.9 s) is known
+        ...     _ = live.push(frames[k : k + 5])
+        >>> state = live.viewer.live
+        >>> state["time"], state["predictions"]["joint"], live.updates
+        (0.99, [0], 20)
+        >>> drawn = np.frombuffer(live.viewer.frames, "<f4").reshape(state["frames"], 1, 3)
+        >>> bool(np.allclose(drawn[-1, 0], frames[99, 0], atol=1e-6))  # z up: as the data
+        True
+        >>> for k in range(100, len(frames), 5):   # the reach ends at 1.3 s
+        ...     _ = live.push(frames[k : k + 5])
+        >>> live.viewer.live["predictions"]["joint"], live.active
+        ([], {})
+        """
+        from kinelab._checks import positive
+
+        _check_segmenter(segmenter)
+        trail = float(trail or 0.0)
+        if not (math.isfinite(trail) and trail >= 0):
+            raise KinelabError(f"trail must be a duration >= 0 in s, got {trail}")
+        positive(rate, "rate", "Hz")
+        self = cls.__new__(cls)
+        self.player = None
+        self.segmenter = segmenter
+        self.active, self.dependent, self.started = {}, set(), {}
+        self.updates = 0
+        scene = _LiveScene(segmenter, view=view, trail=trail, skeleton=skeleton)
+        self._scene = scene
+        self._index = {name: i for i, name in enumerate(scene.names)}
+        self._matrix = scene.matrix
+        self._interval = 1.0 / float(rate)
+        self._sent_time = None
+        self._pending = False
+        self.viewer = viewer_widget_class()(
+            payload=scene.payload("live stream" if title is None else str(title)),
+            bells=_no_bells(),
+            speed={},
+            predictions={},
+            view=scene.view,
+            time=0.0,
+        )
+        self.viewer.layout.width = "100%"
+        return self
 
     def __repr__(self) -> str:
         return (
@@ -529,6 +659,11 @@ class LiveAttention:
             The events the frames made known (:meth:`kinelab.OnlineSegmenter.push`).
         """
         events = self.segmenter.push(frames)
+        if self._scene is not None:
+            x = np.asarray(frames, dtype=np.float64)
+            if x.size:
+                self._scene.add(x if x.ndim == 3 else x[None], self.segmenter.last_joints)
+                self._pending = True
         self.update(events)
         return events
 
@@ -536,26 +671,66 @@ class LiveAttention:
         """End the stream (:meth:`kinelab.OnlineSegmenter.close`), show the state; the events."""
         events = self.segmenter.close()
         self.update(events)
+        self.flush()
         return events
+
+    def flush(self) -> None:
+        """Send the pending state now (a stream's updates are coalesced, :meth:`for_stream`)."""
+        if self._scene is not None and self._pending:
+            self._send()
+
+    def restart(self, segmenter: Any, /) -> None:
+        """Go on with a new segmenter (a stream that started again); the state is cleared.
+
+        Parameters
+        ----------
+        segmenter : kinelab.OnlineSegmenter
+            The new stream's segmenter, with the same joints (:meth:`for_stream`: the
+            points drawn stay those of the first).
+        """
+        _check_segmenter(segmenter)
+        if list(segmenter.joints) != list(self.segmenter.joints):
+            raise KinelabError("the new segmenter follows other joints than the live view's")
+        self.segmenter = segmenter
+        self.active.clear()
+        self.started.clear()
+        self.dependent.clear()
+        if self._scene is not None:
+            self._sent_time = None
+            self._pending = True
 
     def update(self, events: Sequence[dict[str, Any]], /) -> None:
         """Apply events of :attr:`segmenter` (in the order emitted) and update the viewer."""
         for ev in events:
             kind, joint = ev.get("type"), str(ev.get("joint"))
-            if kind == "peak":
+            if kind == "start":
+                self.started[joint] = float(ev["time"])
+            elif kind == "peak":
                 where = np.asarray(ev.get("predicted_position", ()), dtype=float)
                 end = float(ev.get("predicted_end", math.nan))
                 if where.shape == (3,) and np.isfinite(where).all() and math.isfinite(end):
                     self.active[joint] = dict(ev)
             elif kind == "attention":
                 self.dependent = {str(j) for j in dict(ev.get("dependent") or {})}
-            elif kind == "end" and joint in self.active:
-                peak = float(self.active[joint]["time"])
-                start = float(ev.get("start", -math.inf))
-                if start - 1e-9 <= peak <= float(ev["time"]) + 1e-9:
-                    del self.active[joint]
-        self.player.viewer.predictions = self.payload()
-        self.player.show_time(self.segmenter.time)
+            elif kind == "end":
+                self.started.pop(joint, None)
+                if joint in self.active:
+                    peak = float(self.active[joint]["time"])
+                    start = float(ev.get("start", -math.inf))
+                    if start - 1e-9 <= peak <= float(ev["time"]) + 1e-9:
+                        del self.active[joint]
+            if kind in ("start", "peak", "attention", "end"):
+                self._pending = True
+        if self._scene is None:
+            assert self.player is not None
+            self.viewer.predictions = self.payload()
+            self.player.show_time(self.segmenter.time)
+            return
+        now = float(self.segmenter.time)
+        if self._pending and (
+            self._sent_time is None or now - self._sent_time >= self._interval - 1e-9
+        ):
+            self._send()
 
     def payload(self) -> dict[str, Any]:
         """The ``predictions`` trait for the current state (see the class Notes).
@@ -572,16 +747,240 @@ class LiveAttention:
             for joint, ev in self.active.items()
             if joint in self._index and joint not in self.dependent
         ]
+        matrix = self._scene.matrix if self._scene is not None else self._matrix
         for joint, ev in sorted(shown, key=lambda item: (item[1]["emitted_at"], item[0])):
             out["joint"].append(self._index[joint])
             out["time"].append(round(float(ev["time"]), 4))
             out["emitted_at"].append(math.floor(float(ev["emitted_at"]) * 1e4) / 1e4)
             out["predicted_end"].append(round(float(ev["predicted_end"]), 4))
-            where = self._matrix @ np.asarray(ev["predicted_position"], dtype=float)
+            where = matrix @ np.asarray(ev["predicted_position"], dtype=float)
             out["position"].append([round(float(v), 4) for v in where])
             out["end"].append(None)
             out["shown_until"].append(None)
         return out
+
+    def bells(self) -> dict[str, list]:
+        """The bells in progress, as the ``bells`` of the ``live`` trait (:meth:`for_stream`).
+
+        Returns
+        -------
+        dict
+            Keys of :func:`kinelab.viz.webgl.bells_payload` (``joint`` as an index into the
+            viewer's points; times in s), one item per joint whose ``start`` event came and
+            whose ``end`` has not; ``kept`` False for the joints found dependent.
+        """
+        out = _no_bells()
+        now = float(self.segmenter.time)
+        for joint, start in sorted(self.started.items()):
+            if joint not in self._index:
+                continue
+            peak = self.active.get(joint)
+            if peak is None:  # rising: the bell's middle is now
+                middle, end, speed = now, now + max(now - start, 1e-3), 0.0
+            else:
+                middle = float(peak["time"])
+                end = max(float(peak["predicted_end"]), now)
+                speed = float(peak.get("peak_speed") or 0.0)
+            out["joint"].append(self._index[joint])
+            out["start"].append(round(start, 4))
+            out["middle"].append(round(min(middle, end), 4))
+            out["end"].append(round(end, 4))
+            out["peak"].append(round(speed, 4))
+            out["kept"].append(joint not in self.dependent)
+        return out
+
+    def _send(self) -> None:
+        assert self._scene is not None
+        scene = self._scene
+        frames = scene.recent()
+        state = {
+            "seq": self.updates + 1,
+            "time": round(float(self.segmenter.time), 6),
+            "frames": int(frames.shape[0]),
+            "views": scene.views,
+            "axes": scene.axes,
+            "bells": self.bells(),
+            "predictions": self.payload(),
+        }
+        with self.viewer.hold_sync():
+            self.viewer.frames = frames.astype("<f4").tobytes()
+            self.viewer.live = state
+        self.updates += 1
+        self._sent_time = float(self.segmenter.time)
+        self._pending = False
+
+
+def _check_segmenter(segmenter: Any) -> None:
+    for needed in ("push", "close", "joints", "attention", "time"):
+        if not hasattr(segmenter, needed):
+            raise KinelabError(
+                f"LiveAttention needs a kinelab.OnlineSegmenter, got {type(segmenter).__name__}"
+            )
+
+
+def _no_bells() -> dict[str, list]:
+    return {k: [] for k in ("joint", "start", "middle", "end", "peak", "kept")}
+
+
+class _LiveScene:
+    """What the viewer of a stream draws: its points, bones, display frame and recent frames.
+
+    The points are the segmenter's joints, then the markers that are not joints. The ring
+    buffer holds the last ``capacity`` frames of every point (m, in the data frame).
+    """
+
+    def __init__(self, segmenter: Any, *, view: Any, trail: float, skeleton: Any) -> None:
+        from kinelab.viz.scene import view_angles
+
+        joints = [str(j) for j in segmenter.joints]
+        markers = [str(m) for m in getattr(segmenter, "markers", joints)]
+        extra = [k for k, m in enumerate(markers) if m not in set(joints)]
+        self.joints = joints
+        self.names = joints + [markers[k] for k in extra]
+        self._extra = np.asarray(extra, dtype=np.int64)
+        self._factor = 1e-3 if getattr(segmenter, "units", "m") == "mm" else 1.0
+        self.rate = float(segmenter.rate)
+        self.trail = trail
+        frames = min(int(round(trail * self.rate)), int(DEFAULTS.live_trail_frames) - 1)
+        self.capacity = max(1, frames + 1)
+        self._ring = np.full((self.capacity, len(self.names), 3), np.nan)
+        self._count = 0  # frames added in all
+        self.matrix = np.eye(3)
+        self.axes = ["x", "y", "z"]
+        self._fixed = False
+        named = ("front", "side", "top", "back", "left")
+        if isinstance(view, str) and view not in named:
+            raise KinelabError(f"view must be one of {', '.join(named)} or (azimuth, elevation)")
+        self._view = view
+        self.view = view if isinstance(view, str) else "custom"
+        nothing = np.full((1, len(self.names), 3), np.nan)
+        self.views = self._views(view_angles, nothing)
+        self.edges = self._edges(segmenter, skeleton)
+
+    def _views(self, view_angles: Any, display: np.ndarray) -> dict[str, list[float]]:
+        named = ("front", "side", "top", "back", "left")
+        chosen = [*named, "custom"] if not isinstance(self._view, str) else list(named)
+        return {
+            name: [
+                round(float(v), 3)
+                for v in view_angles(self._view if name == "custom" else name, self.names, display)
+            ]
+            for name in chosen
+        }
+
+    def _edges(self, segmenter: Any, skeleton: Any) -> list[list[int]]:
+        index = {n: i for i, n in enumerate(self.joints)}
+        if skeleton is None:
+            pairs = _model_skeleton(segmenter)
+        else:
+            pairs = list(getattr(skeleton, "edges", skeleton))
+        edges = []
+        for pair in pairs:
+            a, b = (str(v) for v in pair)
+            if a in index and b in index:
+                edges.append([index[a], index[b]])
+        return edges
+
+    def add(self, frames: np.ndarray, joints: np.ndarray) -> None:
+        """Keep the last frames: ``frames`` (n, markers, 3) stream units, ``joints`` m."""
+        n = frames.shape[0]
+        keep = min(n, self.capacity)
+        points = np.empty((keep, len(self.names), 3))
+        points[:, : len(self.joints)] = joints[n - keep :]
+        if self._extra.size:
+            points[:, len(self.joints) :] = frames[n - keep :, self._extra] * self._factor
+        slots = (self._count + (n - keep) + np.arange(keep)) % self.capacity
+        self._ring[slots] = points
+        self._count += n
+        if not self._fixed:
+            self._fix(joints)
+
+    def _fix(self, joints: np.ndarray) -> None:
+        """Choose the display frame and the views from the first push with a valid joint."""
+        from kinelab.viz.scene import display_frame, view_angles
+
+        if not np.isfinite(joints).all(axis=2).any():
+            return
+        matrix, axes = display_frame(self.joints, joints)
+        self.matrix = np.asarray(matrix, dtype=float)
+        self.axes = list(axes)
+        self._fixed = True
+        self.views = self._views(view_angles, self.recent())
+
+    def recent(self) -> np.ndarray:
+        """The frames kept, oldest first, in the display frame (m, points, 3) m."""
+        m = min(self._count, self.capacity)
+        slots = (self._count - m + np.arange(m)) % self.capacity
+        return self._ring[slots] @ self.matrix.T
+
+    def payload(self, title: str) -> dict[str, Any]:
+        """The viewer's payload of a stream: no positions, the points' names and colours."""
+        from kinelab.viz.style import joint_colours, point_style
+        from kinelab.viz.webgl import _PROGRESS_LUT_SIZE, _SUBJECT_COLOURS, _hex, _subjects
+
+        subject, subjects, prop = _subjects(self.joints, {})
+        index_of = {name: k for k, name in enumerate(subjects)}
+        for name in self.names[len(self.joints) :]:
+            prefix = name.split(":", 1)[0].strip() if ":" in name else ""
+            subject.append(index_of.get(prefix, -1))
+            prop.append(True)
+        colours = joint_colours(self.names)
+        ramp = np.linspace(0.0, 1.0, _PROGRESS_LUT_SIZE)
+        _, lut = point_style(np.ones(ramp.size, bool), np.ones(ramp.size), ramp)
+        _, grey = point_style(np.zeros(1, bool), np.zeros(1), np.zeros(1))
+        return {
+            "format": "kinelab-viewer",
+            "version": 1,
+            "live": True,
+            "title": title,
+            "rule": "",
+            "rate": self.rate,
+            "t0": 0.0,
+            "n": self.capacity,
+            "joints": list(self.names),
+            "subject": subject,
+            "subjects": subjects,
+            "subject_colours": [
+                _SUBJECT_COLOURS[i % len(_SUBJECT_COLOURS)] for i in range(len(subjects))
+            ],
+            "prop": prop,
+            "colours": [_hex(colours[n]) for n in self.names],
+            "edges": [e for e in self.edges if not (prop[e[0]] or prop[e[1]])],
+            "positions": None,
+            "speed": None,
+            "bells": _no_bells(),
+            "views": self.views,
+            "view": self.view,
+            "axes": self.axes,
+            "lut": [_hex(c) for c in lut],
+            "grey": _hex(grey[0]),
+            "trail": self.trail,
+            "follow": False,
+            "autoplay": False,
+        }
+
+
+def _model_skeleton(segmenter: Any) -> list[tuple[str, str]]:
+    """The bones of the segmenter's joint model: its joint centres of one empty frame."""
+    import warnings
+
+    from kinelab.joint_centres import joint_centres, skeleton
+    from kinelab.model.positions import make_positions
+
+    model = str(getattr(segmenter, "joint_model", "markers"))
+    if model == "markers":
+        return []
+    markers = [str(m) for m in segmenter.markers]
+    empty = make_positions(
+        np.full((1, len(markers), 3), np.nan), markers, float(segmenter.rate),
+        units=str(segmenter.units),
+    )  # fmt: skip
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return list(skeleton(joint_centres(empty, model=model)).edges)
+    except Exception:  # noqa: BLE001 - a model that needs frames: no bones
+        return []
 
 
 def _number(value: Any) -> float | None:

@@ -530,3 +530,106 @@ def test_a_live_prediction_is_drawn_until_the_kernel_removes_it(browser, tmp_pat
     assert {**late, "label": ""} == {**at_peak, "label": ""} and late["label"] == "RHand 0.00 s"
     assert seen["after the end event"] == []
     assert p.errors == []
+
+
+_MOUNT_LIVE = """async ([source, payload]) => {
+  // the bundle's anywidget entry, mounted on a stand-in for the widget's model
+  const url = URL.createObjectURL(new Blob([source], { type: "text/javascript" }));
+  const widget = (await import(url)).default;
+  const attrs = { payload, bells: payload.bells, speed: {}, predictions: {}, view: payload.view,
+                  time: 0, playing: false, live: {}, frames: new DataView(new ArrayBuffer(0)) };
+  const listeners = {};
+  const model = {
+    get: (k) => attrs[k], set: (k, v) => { attrs[k] = v; }, save_changes() {},
+    on: (e, f) => { (listeners[e] = listeners[e] || []).push(f); }, off() {},
+  };
+  window.kinelabLive = (state, b64) => {  // one message of the kernel: frames, then live
+    const bin = atob(b64);
+    const bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+    attrs.frames = new DataView(bytes.buffer);
+    attrs.live = state;
+    for (const f of listeners["change:live"] || []) f();
+  };
+  const el = document.getElementById("root");
+  await widget.render({ model, el });
+  window.kinelabViewer = el.kinelabViewer;
+}"""
+
+
+def test_a_live_stream_is_drawn_from_the_kernels_updates(browser, tmp_path):
+    """The anywidget entry of the bundle, fed the traits LiveAttention.for_stream sends: the
+    last frame's points where the kernel put them, the cross from the peak to the end, the
+    labels (hostile) as text, no request, no dialog."""
+    import base64
+
+    pytest.importorskip("anywidget")
+    from kinelab.synthetic.reaches import Reach, reach_positions
+    from kinelab.viz.webgl import read_bundle
+    from kinelab.viz.widgets import LiveAttention
+
+    reach = Reach(0.5, 0.8, (0.3, 0.0, 0.0), (HOSTILE,))
+    ds = reach_positions([reach], joints=["Head", HOSTILE], noise=5e-4)
+    seg = kinelab.OnlineSegmenter([str(m) for m in ds["marker"].values], rate=100.0,
+                                  units="m", model="markers")  # fmt: skip
+    live = LiveAttention.for_stream(seg, title=HOSTILE)
+    page_file = tmp_path / "live.html"
+    page_file.write_text('<!DOCTYPE html><meta charset="utf-8"><div id="root"></div>')
+    context = browser.new_context(viewport={"width": 1366, "height": 768})
+    requests: list[str] = []
+    dialogs: list[str] = []
+    errors: list[str] = []
+    url = page_file.as_uri()
+    context.on("request", lambda r: requests.append(r.url))
+    context.route(
+        "**/*",
+        lambda route: (
+            route.continue_() if route.request.url == url else route.abort("blockedbyclient")
+        ),
+    )
+    page = context.new_page()
+    page.set_default_timeout(30_000)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
+    frames, seen = ds["position"].values, []
+    try:
+        page.goto(url)
+        page.evaluate(_MOUNT_LIVE, [read_bundle(), live.viewer.payload])
+        page.wait_for_function("window.kinelabViewer && window.kinelabViewer.stats.renders > 0")
+        for k in range(0, len(frames), 10):
+            before = live.updates
+            live.push(frames[k : k + 10])
+            if live.updates == before:
+                continue
+            state = live.viewer.live
+            raw = base64.b64encode(live.viewer.frames).decode()
+            renders = page.evaluate(SNAPSHOT)["renders"]
+            page.evaluate("([s, b]) => window.kinelabLive(s, b)", [state, raw])
+            page.wait_for_function(
+                f"window.kinelabViewer.stats.renders > {renders} && !window.kinelabViewer.dirty"
+            )
+            seen.append((state, np.frombuffer(live.viewer.frames, "<f4"), page.evaluate(SNAPSHOT)))
+        title = page.locator(".klv-title").text_content()
+        images = page.evaluate("document.querySelectorAll('img').length")
+    finally:
+        context.close()
+    assert errors == [] and dialogs == [] and images == 0
+    assert requests == [url]  # the bundle came as text: no request
+    assert title == HOSTILE
+    matrix = live._scene.matrix
+    crossed = []
+    for state, raw, snap in seen:
+        assert snap["live"] and snap["time"] == pytest.approx(state["time"])
+        last = raw.reshape(state["frames"], 2, 3)[-1]
+        for j in range(2):  # the balls drawn: the last frame's points (float32)
+            assert snap["points"][j] == pytest.approx(last[j].tolist(), abs=1e-6)
+        assert np.abs(last - frames[round(state["time"] * 100)] @ matrix.T).max() < 1e-6
+        crossed.append([p["joint"] for p in snap["predicted"]])
+        for p in snap["predicted"]:  # the label: text, the joint and the time left
+            left = state["predictions"]["predicted_end"][0] - state["time"]
+            assert p["label"] == f"{HOSTILE} {max(0.0, left):.2f} s"
+            assert p["position"] == state["predictions"]["position"][0]
+    sent = [bool(state["predictions"]["joint"]) for state, _, _ in seen]
+    assert [c == [HOSTILE] for c in crossed] == sent
+    first = crossed.index([HOSTILE])
+    assert crossed[first:].index([]) > 0 and crossed[-1] == []  # drawn, then removed
