@@ -19,6 +19,7 @@ idle and the server then shuts itself down (``shutdown_no_activity_timeout``).
 from __future__ import annotations
 
 import io
+import json
 import os
 import secrets
 import shutil
@@ -120,7 +121,7 @@ def lab(tmp_path_factory):
     base = f"http://127.0.0.1:{port}"
     try:
         _wait_ready(f"{base}/api/status?token={token}", server, home / "server.log", 60)
-        yield {"base": base, "token": token, "log": home / "server.log"}
+        yield {"base": base, "token": token, "log": home / "server.log", "work": work}
     finally:
         server.terminate()
         try:
@@ -248,5 +249,98 @@ def test_notebook_05_runs_plays_and_resegments_in_jupyterlab(lab, browser):
     assert old_rule == DEFAULTS.rule  # the notebook drives other players, not the shown one
     assert after["mark"] == "first" and after["viewers"] == 1  # the same viewer and canvas
     assert after["every"] and after["kept"] > old_kept  # rule "none" keeps every bell
+    assert errors == [], errors
+    assert elsewhere == [], elsewhere
+
+
+_LIVE_CELLS = [
+    """import json
+import kinelab
+from kinelab.synthetic.reaches import Reach, reach_positions
+
+reach = Reach(0.5, 0.8, (0.3, 0.0, 0.0), ("RHand",))
+ds = reach_positions([reach], joints=["Head", "RHand"], noise=0.0005)
+seg = kinelab.OnlineSegmenter(["Head", "RHand"], rate=100.0, units="m", model="markers")
+live = kinelab.LiveAttention.for_stream(seg)
+frames = ds["position"].values
+live.viewer""",
+    """for k in range(0, 100, 5):  # up to 0.99 s: past the peak (0.9 s), before the end
+    live.push(frames[k : k + 5])
+live.flush()
+state = live.viewer.live
+print(json.dumps({"time": state["time"], "crosses": state["predictions"],
+                  "last": (frames[99] @ live._scene.matrix.T).tolist(),
+                  "updates": live.updates}))""",
+]
+
+
+def test_a_live_stream_is_drawn_in_jupyterlab(lab, browser):
+    """LiveAttention.for_stream in a real JupyterLab: the binary frames and the JSON state
+    reach the viewer through the widget's comm in one message each push, and the viewer draws
+    the last frame pushed where the kernel put it, with the cross and its label."""
+    nbformat = pytest.importorskip("nbformat")
+    base, token = lab["base"], lab["token"]
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(source) for source in _LIVE_CELLS]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3"}
+    nbformat.write(nb, lab["work"] / "live.ipynb")
+    context = browser.new_context(viewport={"width": 1366, "height": 768})
+    elsewhere: list[str] = []
+
+    def route(r):
+        if r.request.url.startswith(f"{base}/"):
+            r.continue_()
+        else:
+            elsewhere.append(r.request.url)
+            r.abort("blockedbyclient")
+
+    context.route("**/*", route)
+    page = context.new_page()
+    page.set_default_timeout(60_000)
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(f"{base}/lab/tree/live.ipynb?token={token}")
+        page.wait_for_function(
+            "window.jupyterapp && window.jupyterapp.shell.currentWidget"
+            " && window.jupyterapp.shell.currentWidget.context"
+            " && window.jupyterapp.shell.currentWidget.context.sessionContext.session"
+            " && window.jupyterapp.shell.currentWidget.context.sessionContext.session.kernel"
+            " && window.jupyterapp.shell.currentWidget.context.sessionContext.session"
+            ".kernel.status === 'idle'"
+        )
+        page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        page.wait_for_function(
+            """() => {
+              const nb = window.jupyterapp.shell.currentWidget;
+              const cells = [...nb.content.model.cells].filter(c => c.type === 'code');
+              return cells.every(c => c.executionCount !== null)
+                && nb.context.sessionContext.session.kernel.status === 'idle';
+            }""",
+            timeout=120_000,
+        )
+        outputs = page.evaluate(
+            """() => [...window.jupyterapp.shell.currentWidget.content.model.cells]
+                 .filter(c => c.type === 'code')
+                 .map(c => c.outputs.toJSON().map(o => o.output_type === 'error'
+                      ? `${o.ename}: ${o.evalue}` : (o.text || null)).filter(Boolean))"""
+        )
+        assert outputs[0] == [] and len(outputs[1]) == 1, outputs
+        sent = json.loads("".join(outputs[1][0]))
+        page.wait_for_function(
+            f"{VIEWER} && {VIEWER}.stats.renders > 0 && {VIEWER}.time === {sent['time']}"
+            f" && !{VIEWER}.dirty"
+        )
+        shown = page.evaluate(f"{VIEWER}.snapshot()")
+    finally:
+        context.close()
+    assert shown["live"] and 1 <= shown["liveUpdates"] <= sent["updates"]
+    assert shown["points"][0] == pytest.approx(sent["last"][0], abs=1e-6)  # Head (float32)
+    assert shown["points"][1] == pytest.approx(sent["last"][1], abs=1e-6)  # RHand
+    (cross,) = shown["predicted"]
+    assert sent["crosses"]["joint"] == [1] and cross["joint"] == "RHand"
+    assert cross["position"] == sent["crosses"]["position"][0]
+    left = max(0.0, sent["crosses"]["predicted_end"][0] - sent["time"])
+    assert cross["label"] == f"RHand {left:.2f} s"
     assert errors == [], errors
     assert elsewhere == [], elsewhere
