@@ -421,8 +421,10 @@ def _noise_sigma(data: np.ndarray, frames: np.ndarray | None, j: int, factor: fl
         return math.nan
     # one contiguous row per axis (axis, frame): the differences and the medians'
     # partitions read rows, not strided columns (half the time; the same values)
-    picked = data[:, j] if frames is None else data[frames, j]
-    x = np.ascontiguousarray(picked.T, dtype=np.float64)
+    if frames is None:
+        x = np.ascontiguousarray(data[:, j].T, dtype=np.float64)
+    else:  # gathered straight into rows (a third of the time of data[frames, j].T)
+        x = np.take(data[:, j].T, frames, axis=1).astype(np.float64, copy=False)
     if frames is None:
         d = x[:, 2:] - 2.0 * x[:, 1:-1] + x[:, :-2]
     else:
@@ -433,20 +435,22 @@ def _noise_sigma(data: np.ndarray, frames: np.ndarray | None, j: int, factor: fl
         return math.nan
     rows = (d if ok.all() else d[:, ok]) * factor
     mad = _median_rows(np.abs(rows - _median_rows(rows)[:, None]))
-    return float(np.median(mad)) * _MAD_TO_SD / math.sqrt(6.0)
+    return float(_median_rows(mad)) * _MAD_TO_SD / math.sqrt(6.0)
 
 
 def _median_rows(a: np.ndarray) -> np.ndarray:
     """``numpy.median(a, axis=-1)`` of finite values, without its NaN check and wrappers.
 
-    The same partition and the same mean of the two middle values (the middle one of an
-    odd count), so the same values; a quarter less time on rest_noise's rows.
+    The same middle values and the same mean of the two (the middle one of an odd
+    count), so the same values. One partition: after it, the lower middle value is the
+    largest of the values before the upper one (a partition at both middle positions took
+    three to five times as long on rest_noise's rows).
     """
     h = a.shape[-1] // 2
+    p = np.partition(a, h, axis=-1)
     if a.shape[-1] % 2:
-        return np.partition(a, h, axis=-1)[..., h]
-    p = np.partition(a, [h - 1, h], axis=-1)
-    return (p[..., h - 1] + p[..., h]) / 2.0
+        return p[..., h]
+    return (p[..., :h].max(axis=-1) + p[..., h]) / 2.0
 
 
 class RestNoise(Mapping[str, float]):
