@@ -527,7 +527,8 @@ def _travelled(speed: xr.DataArray, joints: list[str]) -> Callable[..., np.ndarr
 
     The speed integrated by the trapezoid rule as scipy.integrate.cumulative_trapezoid
     computes it (same operations, same order: bit-identical), without importing
-    scipy.integrate (~0.5 s); missing speed counts as 0.
+    scipy.integrate (~0.5 s); missing speed counts as 0. Each joint's cumulative distance
+    is one contiguous row (``numpy.interp`` reads it without a copy), computed in place.
     """
     time = np.asarray(speed["time"].values, dtype=float)
     names = [str(m) for m in speed["marker"].values]
@@ -536,16 +537,20 @@ def _travelled(speed: xr.DataArray, joints: list[str]) -> Callable[..., np.ndarr
         picked = np.asarray(speed.values, dtype=float)[:, [column_of[j] for j in joints]]
     else:
         picked = np.asarray(speed.sel(marker=joints).values, dtype=float)
-    values = np.nan_to_num(picked, nan=0.0)
+    values = np.ascontiguousarray(picked.T)  # (joint, time), a copy
+    values[np.isnan(values)] = 0.0
+    cumulative = np.zeros_like(values)
     if time.size > 1:
-        steps = np.cumsum(np.diff(time)[:, None] * (values[1:] + values[:-1]) / 2.0, axis=0)
-        cumulative = np.concatenate([np.zeros((1, values.shape[1])), steps], axis=0)
-    else:
-        cumulative = np.zeros_like(values)
+        steps = cumulative[:, 1:]
+        np.add(values[:, 1:], values[:, :-1], out=steps)
+        np.multiply(np.diff(time), steps, out=steps)
+        np.divide(steps, 2.0, out=steps)
+        np.cumsum(steps, axis=1, out=steps)
+    del values
     column = {j: i for i, j in enumerate(joints)}
 
     def travelled(joint: str, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
-        c = cumulative[:, column[joint]]
+        c = cumulative[column[joint]]
         return np.interp(t1, time, c) - np.interp(t0, time, c)
 
     return travelled
@@ -938,24 +943,36 @@ def lineage_rule(
     for j in rows:
         rows[j] = rows[j][np.argsort(starts[rows[j]], kind="mergesort")]
 
-    losers, winners, strength = [], [], []
+    # Every (bell's joint, other joint) direction judged, grouped by the other joint: its
+    # coverage and its distance over all the bells it is compared with in one call each,
+    # and each joint's own distance over its bells once (numpy.interp is elementwise, so
+    # the values are those of one call per pair).
+    sides: dict[str, list[tuple[str, float, float]]] = {}
     for a, b, lineal in pairs:
         # Between an ancestor (a) and its descendant (b) the descendant's distance
         # counts 1 + distal_margin times: a near tie goes to the descendant.
         boost = 1.0 + distal_margin if lineal else 1.0
         for me, other, mine_w, other_w in ((a, b, 1.0, boost), (b, a, boost, 1.0)):
-            mine, theirs = rows[me], rows[other]
-            if mine.size == 0 or theirs.size == 0:
-                continue
-            t0, t1 = starts[mine], ends[mine]
-            covered = _covered(starts[theirs], ends[theirs], t0, t1)
-            ok = (t1 > t0) & (covered >= min_overlap * (t1 - t0))
-            if not ok.any():
-                continue
-            m, t0, t1 = mine[ok], t0[ok], t1[ok]
-            d_me, d_other = travelled(me, t0, t1), travelled(other, t0, t1)
-            lose = d_me * mine_w < d_other * other_w
-            losers.append(m[lose])
-            winners.append(np.full(int(lose.sum()), other, dtype=object))
-            strength.append(d_other[lose])
+            if rows[me].size and rows[other].size:
+                sides.setdefault(other, []).append((me, mine_w, other_w))
+    own = {
+        j: travelled(j, starts[rows[j]], ends[rows[j]])
+        for j in sorted({me for group in sides.values() for me, _, _ in group})
+    }
+    losers, winners, strength = [], [], []
+    for other, group in sides.items():
+        mine = np.concatenate([rows[me] for me, _, _ in group])
+        t0, t1 = starts[mine], ends[mine]
+        covered = _covered(starts[rows[other]], ends[rows[other]], t0, t1)
+        ok = (t1 > t0) & (covered >= min_overlap * (t1 - t0))
+        if not ok.any():
+            continue
+        d_other = travelled(other, t0, t1)
+        d_me = np.concatenate([own[me] for me, _, _ in group])
+        w_me = np.concatenate([np.full(rows[me].size, w) for me, w, _ in group])
+        w_other = np.concatenate([np.full(rows[me].size, w) for me, _, w in group])
+        lose = ok & (d_me * w_me < d_other * w_other)
+        losers.append(mine[lose])
+        winners.append(np.full(int(lose.sum()), other, dtype=object))
+        strength.append(d_other[lose])
     return _verdicts(bells.index, losers, winners, strength)
