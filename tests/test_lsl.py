@@ -161,6 +161,35 @@ def test_segment_stream_checks_its_arguments_before_pylsl_or_a_socket(call, mess
     assert error.startswith(message) and imported == "False"
 
 
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        ("'mocap', timeout=0", "timeout must be a finite number > 0 s, got 0"),
+        ("' ', timeout=1", "the stream name must be a non-empty string, got ' '"),
+        (
+            "'mocap', settings={'units': 'm'}",
+            "unknown setting(s) of kinelab.OnlineSegmenter: units",
+        ),
+    ],
+)
+def test_live_stream_checks_its_arguments_before_pylsl_or_a_socket(call, message):
+    """kinelab.lsl.LiveStream: bad arguments fail at once, without pylsl or a stream lookup."""
+    code = (
+        "import sys, kinelab.lsl as k\n"
+        "try:\n"
+        f"    k.LiveStream({call})\n"
+        "except k.KinelabError as exc:\n"
+        "    print(exc)\n"
+        "print('pylsl' in sys.modules)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    error, imported = result.stdout.strip().splitlines()
+    assert error.startswith(message) and imported == "False"
+
+
 def test_the_bind_shim_moves_wildcard_binds_to_loopback(loopback_env):
     """A plain socket bound to 0.0.0.0 under the shim ends up on 127.0.0.1."""
     code = (
@@ -471,8 +500,8 @@ def test_a_replayed_file_is_drawn_live_in_the_widget(tmp_path, loopback_env):
     from kinelab.synthetic.reaches import Reach, reach_positions
 
     # rest first: the watcher may connect a little after the first samples were sent
-    reaches = [Reach(2.5, 0.6, (0.25, 0.0, 0.0)), Reach(3.8, 0.6, (-0.2, 0.1, 0.0))]
-    ds = reach_positions(reaches, joints=["RHand"], rate=100.0, duration=5.0, noise=0.0005)
+    reaches = [Reach(3.5, 0.6, (0.25, 0.0, 0.0)), Reach(4.8, 0.6, (-0.2, 0.1, 0.0))]
+    ds = reach_positions(reaches, joints=["RHand"], rate=100.0, duration=6.0, noise=0.0005)
     rec = tmp_path / "reach.nc"
     save(ds, rec)
     name = f"kl-live-{os.getpid()}"
