@@ -9,6 +9,7 @@ boundary–maximum–boundary triples are the bell-shaped waveforms of
 from __future__ import annotations
 
 import heapq
+import math
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -64,6 +65,11 @@ _NOISE_FACTOR = 3.0
 _MOVE_FRACTION = 0.05
 _REST_FLOOR = 0.02
 _SAMPLE_CAP = 6_000
+# calibrate_rest of a joint that never rests: its slowest phases (the floor) faster than
+# this (m/s, the paper's fixed rest speed) and than _NOISE_FACTOR times its noise speed;
+# its rest speed then at most this fraction of its movement scale.
+_NEVER_REST_SPEED = 0.05
+_REST_CAP = 0.10
 # min_distance="auto": the smallest movement that can be an attention point, m.
 _DISTANCE_FLOOR = 0.01
 
@@ -151,7 +157,8 @@ def find_extrema(
         passes, as a :class:`kinelab.speed.RestNoise` that estimates a joint's noise only
         when one of its brief stops needs it). A speed does not show its noise: without it
         (or for a joint missing or NaN in it) the limit is 0 and every brief stop gives one
-        boundary.
+        boundary. With ``rest_speed="auto"`` it also tells a joint that never rests from a
+        noisy one (:func:`calibrate_rest`, read only where the slowest phases reach 0.05 m/s).
     knee_level : float, default 2.0
         With ``placement="onset"``: a stop the joint creeps through (its mean speed at or
         above the ``pause_noise`` limit, as for a brief stop) that keeps two boundaries
@@ -350,7 +357,15 @@ def find_extrema(
     where = _FLOOR_OF[placement]
 
     order = np.argsort(np.asarray(joints, dtype=str), kind="stable")
-    rests = _rest_speeds(values) if rest is None else np.full(len(joints), rest)
+
+    def noise_of(j: int) -> float | None:
+        """Joint ``j``'s noise speed (m/s), read the first time; None: not known."""
+        name = joints[j]
+        if noise_speed is None or name not in noise_speed:
+            return None
+        return float(noise_speed[name])
+
+    rests = _rest_speeds(values, noise_of) if rest is None else np.full(len(joints), rest)
     used_rest: dict[str, float] = {}
     used_pause: dict[str, float | None] = {}
 
@@ -449,18 +464,24 @@ def find_extrema(
     )
 
 
-def _rest_speeds(values: np.ndarray) -> np.ndarray:
+def _rest_speeds(
+    values: np.ndarray, noise: Callable[[int], float | None] = lambda j: None
+) -> np.ndarray:
     """:func:`calibrate_rest` of every column of ``values`` (time, joint), m/s.
 
     The columns without NaN (most) are calibrated together, with the same operations on
     the same samples as :func:`calibrate_rest` (so the same values, bit for bit); the
-    others one at a time.
+    others one at a time. ``noise(j)``: column ``j``'s ``noise_speed``, asked only of
+    the joints whose floor could be movement (:func:`_never_rests`).
     """
     n, k = values.shape
     out = np.empty(k)
     whole = np.isfinite(values).all(axis=0)
     for j in np.flatnonzero(~whole):
-        out[j] = calibrate_rest(values[:, j])
+        column = values[:, j]
+        out[j] = calibrate_rest(column, noise_speed=math.inf)  # never capped
+        if out[j] > _NEVER_REST_SPEED:  # a floor that could be movement: ask the noise
+            out[j] = calibrate_rest(column, noise_speed=noise(int(j)))
     cols = np.flatnonzero(whole)
     if not cols.size:
         return out
@@ -478,7 +499,11 @@ def _rest_speeds(values: np.ndarray) -> np.ndarray:
         blocks = v[:, None]
     floor = np.percentile(_median_last(blocks), 5, axis=-1)
     scale = np.percentile(v, 95, axis=-1)
-    out[cols] = np.maximum(np.maximum(_NOISE_FACTOR * floor, _MOVE_FRACTION * scale), _REST_FLOOR)
+    level = _NOISE_FACTOR * floor
+    for i in np.flatnonzero((floor >= _NEVER_REST_SPEED) & (level > _REST_CAP * scale)):
+        if _never_rests(float(floor[i]), _NOISE_FACTOR, noise(int(cols[i]))):
+            level[i] = _REST_CAP * scale[i]
+    out[cols] = np.maximum(np.maximum(level, _MOVE_FRACTION * scale), _REST_FLOOR)
     return out
 
 
@@ -514,6 +539,7 @@ def calibrate_rest(
     rate: float | None = None,
     noise_factor: float = _NOISE_FACTOR,
     move_fraction: float = _MOVE_FRACTION,
+    noise_speed: float | None = None,
 ) -> float:
     """The rest speed of one joint, from its own speed signal (``rest_speed="auto"``).
 
@@ -528,6 +554,11 @@ def calibrate_rest(
         Multiple of the noise floor below which a sample is at rest.
     move_fraction : float, default 0.05
         Fraction of the movement scale below which a sample is at rest.
+    noise_speed : float, optional
+        The speed the joint's position noise alone gives at rest, m/s
+        (``kinelab.speed.rest_noise(joints)["speed"]``); tells a joint that never rests
+        from a noisy one (see Notes). Without it the floor alone decides; ``math.inf``:
+        never capped (the rest speed before the cap).
 
     Returns
     -------
@@ -537,7 +568,8 @@ def calibrate_rest(
         is the lowest rest speed: postural sway (a few mm/s) is not an attention point,
         and since boundaries are placed from the flank (``placement="onset"``), a
         threshold above the noise only detects the rest, it does not delay the
-        boundary. NaN-only input gives 0.02.
+        boundary. For a joint that never rests, ``noise_factor * floor`` is capped at
+        10 % of the scale (see Notes). NaN-only input gives 0.02.
 
     Notes
     -----
@@ -557,6 +589,20 @@ def calibrate_rest(
     reaching studies), so a 60 cm reach and a 2 cm finger movement each get a threshold
     in proportion, and the two never mix across joints.
 
+    **A joint that never rests.** A dancer's hand, a wheelchair racer's or a walker's
+    arm moves all the time: its slowest twentieth is movement (0.13 m/s on the
+    MoCap Toolbox dancer's hand, 1.8 m/s on a racer's glove), and three times it would put
+    the joint "at rest" most of the time (60 % and 94 % of those recordings), its speed
+    minima between movements unseen and its spatial criterion (0.4 s at that speed)
+    larger than its strokes. So when the floor is at least 0.05 m/s (the paper's fixed
+    rest speed: the joint's slowest phases are faster than what the paper calls rest)
+    and, when ``noise_speed`` is known, at least ``noise_factor`` times it (the floor is
+    not noise), ``noise_factor * floor`` is capped at 10 % of the scale, the upper end
+    of the fixed-fraction onset thresholds of reaching studies (3-10 % of peak speed);
+    the movements are then bounded by the speed minima between them. A still, noisy
+    joint's floor is its noise (0.5-0.9 times its noise speed on the synthetic families
+    with 1-2 mm of noise) and a reaching hand's a few cm/s, so neither is capped.
+
     Both are computed on at most 6,000 evenly spaced samples, so the cost per joint is
     bounded on long recordings.
 
@@ -569,6 +615,10 @@ def calibrate_rest(
     0.08
     >>> calibrate_rest(still)                                     # never below 0.02 m/s
     0.02
+    >>> t = np.arange(0, 20, 0.01)                                # a hand that never rests:
+    >>> cyclic = 2.0 + 1.5 * np.sin(2 * np.pi * t)                # 0.5-3.5 m/s, 1 Hz strokes
+    >>> round(calibrate_rest(cyclic, noise_speed=0.005), 3)       # 10 % of its 95th pct
+    0.347
     """
     v = np.asarray(speed, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
@@ -581,7 +631,17 @@ def calibrate_rest(
     medians = np.median(blocks, axis=1)
     floor = float(np.percentile(medians, 5))
     scale = float(np.percentile(v, 95))
-    return float(max(noise_factor * floor, move_fraction * scale, _REST_FLOOR))
+    level = noise_factor * floor
+    if _never_rests(floor, noise_factor, noise_speed):
+        level = min(level, _REST_CAP * scale)
+    return float(max(level, move_fraction * scale, _REST_FLOOR))
+
+
+def _never_rests(floor: float, noise_factor: float, noise_speed: float | None) -> bool:
+    """Whether a joint's slowest phases (``floor``, m/s) are movement (calibrate_rest)."""
+    if not floor >= _NEVER_REST_SPEED:
+        return False
+    return noise_speed is None or floor >= noise_factor * noise_speed  # NaN: not capped
 
 
 def place_at_floor(speed: np.ndarray, index: np.ndarray, kind: np.ndarray, /) -> np.ndarray:

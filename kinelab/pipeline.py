@@ -586,10 +586,14 @@ class _Request:
             extrema_kw["rest_speed"] = self.rest_speed
         if self.min_distance is not None:
             extrema_kw["min_distance"] = self.min_distance
-        if float(extrema_kw.get("pause_noise", DEFAULTS.pause_noise)) > 0:
+        if (
+            float(extrema_kw.get("pause_noise", DEFAULTS.pause_noise)) > 0
+            or str(extrema_kw.get("rest_speed", DEFAULTS.rest_speed)) == "auto"
+        ):
             from kinelab.speed import RestNoise
 
-            # estimated for the joints with a brief stop only, when find_extrema reads it
+            # estimated when find_extrema reads it: for the joints with a brief stop, and
+            # for those whose slowest phases could be movement (calibrate_rest)
             extrema_kw["noise_speed"] = (
                 noise if noise is not None else RestNoise(joints, cutoff=self.cutoff)
             )

@@ -28,6 +28,7 @@ __all__ = [
     "reach_positions",
     "reach_speed",
     "with_gaps",
+    "never_resting",
     "boundary_times",
     "score_boundaries",
     "signed_errors",
@@ -317,6 +318,86 @@ def with_gaps(ds: xr.Dataset, gaps: Iterable[tuple[str, float, float]], /) -> xr
         format=ds.attrs.get("format", "array"),
         attrs=extra,
     )
+
+
+def never_resting(
+    seed: int = 0,
+    /,
+    *,
+    duration: float = 26.0,
+    rate: float = 100.0,
+    noise: float = 0.0005,
+    overlap: tuple[float, float] = (0.2, 0.45),
+    units: str = "m",
+) -> tuple[xr.Dataset, np.ndarray]:
+    """A hand that never rests (a dancer's), and the speed minima that bound its movements.
+
+    Parameters
+    ----------
+    seed : int, default 0
+        Seed of the movements and of the noise.
+    duration : float, default 26.0
+        Length of the recording, s.
+    rate : float, default 100.0
+        Sampling rate, Hz.
+    noise : float, default 0.0005
+        Standard deviation of white noise on every coordinate, m.
+    overlap : (float, float), default (0.2, 0.45)
+        Range of the fraction of each reach's duration that the next one overlaps: the
+        hand never stops, and the speed between two reaches dips to a median 45 % of the
+        lower peak (10 % of the dips are shallower than 80 % of it).
+    units : {"m", "mm"}, default "m"
+        Length unit of the returned dataset.
+
+    Returns
+    -------
+    positions : xarray.Dataset
+        One joint, ``RHand``, making minimum-jerk reaches of 0.5-0.9 s and 15-40 cm in
+        random 3-D directions, each starting before the previous one ends (its speed
+        only touches a few cm/s for an instant, where a reach reverses the previous
+        one); the recording starts and ends 1 s into that sequence, in movements.
+    boundaries : numpy.ndarray
+        The true boundaries, s: for every two consecutive reaches, the time of the
+        minimum of the noiseless speed (central differences) between their peaks, at
+        least 0.3 s from either end of the recording.
+
+    Examples
+    --------
+    >>> ds, boundaries = never_resting(0, duration=10.0)
+    >>> ds.sizes["time"], boundaries.size
+    (1000, 20)
+    >>> v = np.linalg.norm(np.gradient(ds["position"].values[:, 0], 0.01, axis=0), axis=1)
+    >>> round(float(np.mean(v < 0.05)), 3)  # never at rest
+    0.0
+    """
+    rng = np.random.default_rng(int(seed))
+    lo, hi = (float(x) for x in overlap)
+    if not 0.0 <= lo <= hi < 1.0:
+        raise KinelabError(f"overlap must be 0 <= low <= high < 1, got {overlap!r}")
+    t0, reaches = 0.0, []
+    while t0 < duration + 2.0:
+        d = float(rng.uniform(0.5, 0.9))
+        u = rng.normal(size=3)
+        step = float(rng.uniform(0.15, 0.4)) * u / np.linalg.norm(u)
+        reaches.append(Reach(t0, d, (float(step[0]), float(step[1]), float(step[2]))))
+        t0 += d * (1.0 - float(rng.uniform(lo, hi)))
+    span = duration + 2.0 + 1.0 / rate
+    ds = reach_positions(reaches, rate=rate, noise=noise, seed=int(seed), duration=span)
+    clean = reach_positions(reaches, rate=rate, duration=span)
+    t = clean["time"].values
+    v = np.linalg.norm(np.gradient(clean["position"].values[:, 0], 1.0 / rate, axis=0), axis=1)
+    peaks = np.array([r.peak_time for r in reaches])
+    i0, i1 = np.searchsorted(t, peaks[:-1]), np.searchsorted(t, peaks[1:])
+    dips = np.array([t[a + int(np.argmin(v[a : b + 1]))] for a, b in zip(i0, i1, strict=True)])
+    first = int(round(rate))
+    cut = ds.isel(time=slice(first, first + int(round(duration * rate))))
+    cut = cut.assign_coords(time=cut["time"].values - t[first])
+    if units != "m":
+        cut["position"] = cut["position"] / UNITS_TO_METRES[units]
+        cut.attrs["units"] = units
+    dips = dips - t[first]
+    keep = (dips >= 0.3) & (dips <= duration - 0.3)
+    return cut, dips[keep]
 
 
 def boundary_times(bells: pd.DataFrame, /, joint: str | None = None) -> np.ndarray:
