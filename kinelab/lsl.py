@@ -16,9 +16,14 @@ unless told otherwise. :func:`import_pylsl` sets ``LSLAPICFG`` to the shipped
 ``KnownPeers = {127.0.0.1}``, IPv6 off). liblsl (1.16-1.17, read in its ``tcp_server.cpp``
 and ``stream_outlet_impl.cpp``) nevertheless binds each outlet's TCP data server and UDP
 time server to the wildcard address ``0.0.0.0``, with no setting to change it: a stream
-published on this machine can be reached from the network. kinelab's tests therefore do not
-run liblsl (see ``tests/test_lsl.py``); in a lab, run it behind a firewall or in a network
-namespace with loopback only.
+published on this machine can be reached from the network. kinelab's live tests therefore run
+liblsl with ``tools/loopback_bind.c`` preloaded, which moves those binds to 127.0.0.1, and
+check every socket (see ``tests/test_lsl.py``); in a lab, run it behind a firewall or in a
+network namespace with loopback only.
+
+In a notebook, :class:`LiveStream` shows a stream live (the viewer of
+:meth:`kinelab.viz.widgets.LiveAttention.for_stream`: the last frame, the attention points and
+their predicted landing points), fed for a bounded time by :meth:`LiveStream.pull`.
 """
 
 from __future__ import annotations

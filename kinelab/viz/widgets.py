@@ -21,7 +21,9 @@ with research controls around it:
 :class:`LiveAttention` shows the live state of a :class:`kinelab.OnlineSegmenter` on a
 player, as frames arrive in chunks: the viewer's time follows the last frame pushed, and the
 predicted landing point and time of each active attention point is drawn from its ``peak``
-event until its ``end`` event.
+event until its ``end`` event. :meth:`LiveAttention.for_stream` does the same for a stream
+with no recording behind it: the viewer then draws the frames pushed (a ring buffer of the
+last ones, sent as binary data at a bounded rate).
 
 Headless (e.g. under ``nbval``) the widgets display as text and can be driven from code.
 ipywidgets and anywidget are imported here only: ``import kinelab`` does not import them.
@@ -612,6 +614,12 @@ class LiveAttention:
         from kinelab._checks import positive
 
         _check_segmenter(segmenter)
+        for needed in ("markers", "rate", "units", "last_joints"):
+            if not hasattr(segmenter, needed):
+                raise KinelabError(
+                    f"LiveAttention.for_stream needs a kinelab.OnlineSegmenter, got "
+                    f"{type(segmenter).__name__} (no {needed!r})"
+                )
         trail = float(trail or 0.0)
         if not (math.isfinite(trail) and trail >= 0):
             raise KinelabError(f"trail must be a duration >= 0 in s, got {trail}")
