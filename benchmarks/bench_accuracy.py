@@ -525,6 +525,10 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     # still+dense seeds 0-3 the true >= 0.1 s rests average 1.0-4.7 times it, the
     # labelled reaches' brief stops 4.9-45 times
     "onset": {},
+    # onset, then a still stop's boundary whose flank is still moving there (its speed
+    # above 3 x the stop's median and 1 % of the flank's rise over the floor) at the floor
+    # (kinelab.extrema rule 6; the lognormal tails of benchmarks/foreign.py)
+    "settle": {"extrema": {"placement": "settle"}},
     # without rule 7 of find_extrema (knee_level 2, the default since issue 10's placement
     # work: a creeping stop's boundaries at the knee where the flank meets twice the stop's
     # own median speed, when that is >= knee_tail 0.15 s from the onset)

@@ -6,9 +6,10 @@ Usage::
                                        [--families plamondon,skewed,...]
 
 For every family of :mod:`benchmarks.foreign` and seed: the default ``kinelab.segment``,
-the paper's method (``extrema="paper", rule="paper"``) and the speed-minima baseline
-(every local minimum of the 6 Hz filtered RHand speed plus the recording's ends,
-consecutive minima as segments, as ``benchmarks/bench_accuracy.py`` has it), scored by
+the same with ``extrema={"placement": "settle"}`` (a setting), the paper's method
+(``extrema="paper", rule="paper"``) and the speed-minima baseline (every local minimum
+of the 6 Hz filtered RHand speed plus the recording's ends, consecutive minima as
+segments, as ``benchmarks/bench_accuracy.py`` has it), scored by
 :func:`kinelab.evaluation.evaluate_family`: F1 of kept RHand/RWrist bell starts against
 true starts plus ends against true ends at +-50 / +-100 ms, timing bias (median signed
 error of starts leaving / ends reaching a still hand), kept bells per minute on joints
@@ -16,7 +17,9 @@ that never move on their own (all but RHand, RWrist, Head, LHand, LWrist), and t
 fraction of head nods and left-hand reaches kept as attention points of their own joint.
 The table gives median / worst over the seeds of each family and over all recordings.
 
-No default of kinelab was chosen on these recordings: every number is held out. A JSON
+No default of kinelab was chosen on these recordings: every number is held out (seeds
+0-3 were looked at while the generator and ``placement="settle"`` were written; the
+README's table is seeds 100-107, first run after both were fixed). A JSON
 copy goes to benchmarks/_results/bench_foreign.json.
 """
 
@@ -43,6 +46,8 @@ from benchmarks.foreign import FAMILIES, ForeignRecording, foreign_recording  # 
 #: Methods compared: ``segment()`` keywords, or None for the speed-minima baseline.
 METHODS: dict[str, dict[str, Any] | None] = {
     "kinelab (defaults)": {},
+    # a setting, not the default: see kinelab.extrema rule 6 and the README
+    "placement='settle'": {"extrema": {"placement": "settle"}},
     "paper's method": {"extrema": "paper", "rule": "paper"},
     "speed minima": None,
 }

@@ -16,8 +16,8 @@ Right hand (the movements to find)
     corrective submovements (a primary that lands 4-12 % short or long and a small
     correction that starts while the primary is still moving).
 Passive body
-    Trunk sway (0.03-0.3 Hz, 2-6 mm), the right shoulder carried forward by far reaches
-    (protraction, 0-3 cm), the elbow placed by two-link inverse kinematics from the
+    Trunk sway (below 0.03-0.3 Hz, 2-6 mm RMS), each shoulder carried forward by far reaches
+    (protraction, 0-4 cm), the elbow placed by two-link inverse kinematics from the
     shoulder and the hand (so it moves whenever the hand does, never on its own), the
     wrist on the forearm, legs still but for a fraction of the sway.
 Distractors (independent, with known truth)

@@ -47,13 +47,24 @@ START_KINDS = ("min", "rest-end", "edge")
 END_KINDS = ("min", "rest-start", "edge")
 
 #: Where a rest boundary is placed (see :func:`find_extrema`).
-PLACEMENTS = ("onset", "floor", "crossing")
+PLACEMENTS = ("onset", "floor", "crossing", "settle")
 # Each placement as the ``floor`` argument of the per-joint detector.
-_FLOOR_OF: dict[str, bool | str] = {"onset": "onset", "floor": True, "crossing": False}
+_FLOOR_OF: dict[str, bool | str] = {
+    "onset": "onset",
+    "floor": True,
+    "crossing": False,
+    "settle": "settle",
+}
 #: Over-detection criteria of the dip merging (see :func:`find_extrema`).
 MERGES = ("prominence", "osaki")
 #: ``placement="onset"``: the flank is read where it crosses these fractions of its rise.
 ONSET_LEVELS = (0.2, 0.5)
+#: ``placement="settle"``: an onset whose speed is above this many times its stop's median
+#: speed (the noise factor of :func:`calibrate_rest`) ...
+SETTLE_LEVEL = 3.0
+#: ... and above the local floor by more than this fraction of the flank's rise has not
+#: reached rest: the boundary goes to the floor (see :func:`find_extrema`, rule 6).
+SETTLE_RISE = 0.01
 #: ``min_distance="auto"``: the distance covered at the rest speed in this time, s.
 MIN_DISTANCE_TIME = 0.4
 #: The settings of the paper's method (Osaki et al. 2000 with fixed thresholds), for
@@ -123,14 +134,16 @@ def find_extrema(
         Report the first and last valid samples of every run as ``"edge"`` boundaries, so
         that movements cut by the start or end of the recording, or by a long gap, still
         form bells.
-    placement : {"onset", "floor", "crossing"}, default "onset"
+    placement : {"onset", "floor", "crossing", "settle"}, default "onset"
         Where a rest boundary goes. ``"crossing"`` (the paper): at the sample where speed
         crosses ``rest_speed`` -- late for departures, early for arrivals, by the time a
         movement takes to rise through the threshold. ``"onset"`` and ``"floor"``: the
         threshold only *detects* the rest; the departure is moved back from the crossing,
         and the arrival forward, to the movement's onset read from its flank
         (``"onset"``, see Notes) or to the local speed floor (``"floor"``,
-        :func:`place_at_floor`).
+        :func:`place_at_floor`). ``"settle"``: as ``"onset"``, but a boundary whose flank
+        is still moving at the onset read from it goes to the floor (rule 6; not the
+        default: see Notes).
     merge : {"prominence", "osaki"}, default "prominence"
         The over-detection criterion of rule 4 (see Notes). ``"osaki"``: the spatial
         criterion of Osaki et al. (a dip/peak pair travelling less than ``min_distance``).
@@ -246,8 +259,15 @@ def find_extrema(
        stop whose arrival and departure end up less than ``min_pause`` apart (a brief
        stop between two movements) gives one boundary, at its middle (a human labeller
        marks such a stop once, as a dip); a longer pause keeps two, where the movement
-       reaches and leaves it.
-    7. **Knees** (``knee_level > 0``, ``placement="onset"``). A stop that keeps two
+       reaches and leaves it. With ``"settle"``, before that, a boundary whose flank has
+       not come down to rest at the onset read from it -- its speed there above
+       :data:`SETTLE_LEVEL` (3, the noise factor of :func:`calibrate_rest`) times its
+       stop's median speed and above the local floor by more than :data:`SETTLE_RISE`
+       (1 %) of the flank's rise -- goes to the floor instead: the flank is not
+       minimum-jerk (a lognormal or skewed bell's long, slow tail, which the onset read
+       from its 20 % and 50 % points cuts off). Only where the stop is still (that level
+       below ``rest_speed``; a stop the joint creeps through is rule 7's) and not brief.
+    7. **Knees** (``knee_level > 0``, ``placement="onset"`` or ``"settle"``). A stop that keeps two
        boundaries and that the joint creeps through (mean speed between them at or above
        the ``pause_noise`` limit) has a level of its own, *c*: the median speed while
        below ``rest_speed``. Its arrival goes back to the last sample before the stop's
@@ -283,8 +303,16 @@ def find_extrema(
     crosses 20 % and 50 % of its rise above the local speed floor and extrapolates the
     minimum-jerk profile through them back to zero speed -- exact for a minimum-jerk
     movement (Flash & Hogan 1985) and read where the flank stands well above the noise;
-    never past the local floor. ``placement="floor"`` moves the boundary to the floor
-    itself (about 10 ms early: the zero-phase filter's spread). The median timing error
+    never past the local floor. A flank of another shape (a lognormal speed profile,
+    Plamondon 1995, decelerates over a long slow tail) is still moving at that onset:
+    there ``placement="settle"`` takes the local floor (rule 6). On the lognormal reaches
+    of ``benchmarks/foreign.py`` the onset alone ends them a median 83 ms early (F1 at
+    +-50 ms 0.50), settled +7 ms (0.95); on kinelab's own TRAIN families the two give the
+    same scores, on the labelled reaches of subject 1 settling moves two boundaries away
+    from the labels (annotators end a slow tail early, at its knee), so it is not the
+    default (``benchmarks/bench_accuracy.py``, candidate ``"settle"``).
+    ``placement="floor"`` moves every rest boundary to the floor itself (about 10 ms
+    early: the zero-phase filter's spread). The median timing error
     on held-out synthetic families is within a frame (``benchmarks/bench_accuracy.py``).
 
     **The paper's fixed defaults** (``rest_speed=0.05, min_distance=0.02,
@@ -756,6 +784,60 @@ def _onset_indices(
     return _collapse_brief(s, idx, out, kind, min_pause)
 
 
+def _settle_indices(
+    s: np.ndarray,
+    crossing: np.ndarray,
+    placed: np.ndarray,
+    kind: np.ndarray,
+    min_pause: float | np.ndarray = 0.0,
+    rest: float | np.ndarray = np.inf,
+) -> np.ndarray:
+    """Rest boundaries whose flank has not come down to rest at the onset: to the floor.
+
+    ``crossing``: the indices before placement, ``placed`` after :func:`_onset_indices`.
+    A rest boundary is moved to its local speed floor (:func:`_floor_indices`) when, at the
+    placed sample, speed is above :data:`SETTLE_LEVEL` times the median speed of its stop
+    (between its two threshold crossings, or to the run's end) *and* above the floor by
+    more than :data:`SETTLE_RISE` of the flank's rise (floor to the neighbouring extremum).
+    A stop whose placed boundaries are less than ``min_pause`` samples apart (a brief
+    stop, which has no rest level of its own: :func:`_collapse_brief` gives it one
+    boundary) is left alone, and so is a stop the joint creeps through: its level (the
+    same multiple of its median speed) at or above ``rest``, the rest speed (m/s; rule 7
+    places the boundaries of such a stop). ``min_pause`` and ``rest`` may be given per
+    candidate (arrays like ``kind``): runs of several joints at once, each run bounded by
+    its edges.
+    """
+    out = placed.copy()
+    pause = np.broadcast_to(np.asarray(min_pause, dtype=np.float64), kind.shape)
+    rests = np.broadcast_to(np.asarray(rest, dtype=np.float64), kind.shape)
+    ks = np.flatnonzero((kind == _REST_START) | (kind == _REST_END))
+    if ks.size == 0 or s.size < 3:
+        return out
+    n = s.size
+    floor = _floor_indices(s, crossing, kind)
+    arrive = kind[ks] == _REST_START
+    o, fl = out[ks], floor[ks]
+    beyond = np.where(arrive, fl > o, fl < o)  # the floor lies further into the stop
+    far = np.where(arrive, np.maximum(ks - 1, 0), np.minimum(ks + 1, kind.size - 1))
+    rise = s[crossing[far]] - s[fl]
+    high = beyond & (s[o] - s[fl] > SETTLE_RISE * rise)
+    for m in np.flatnonzero(high).tolist():
+        k = int(ks[m])
+        if arrive[m]:
+            hi = int(crossing[k + 1]) if k + 1 < crossing.size else n - 1
+            stop = s[int(crossing[k]) : hi + 1]
+        else:
+            lo = int(crossing[k - 1]) if k > 0 else 0
+            stop = s[lo : int(crossing[k]) + 1]
+        other = int(placed[k + 1] if arrive[m] and k + 1 < kind.size else placed[max(k - 1, 0)])
+        if abs(other - int(o[m])) < pause[k]:
+            continue  # a brief stop (placed), collapsed to one boundary later
+        level = SETTLE_LEVEL * float(np.median(stop))
+        if level < s[o[m]] and level < rests[k]:  # (a stop crept through: rule 7's)
+            out[k] = fl[m]
+    return out
+
+
 def _knee_indices(
     s: np.ndarray,
     crossing: np.ndarray,
@@ -1056,15 +1138,17 @@ def _batch_extrema(
         idx, kind, run = idx[alive], kind[alive], run[alive]
 
     # Rules 6 and 7: placement, in samples of each run's own step.
-    if floor == "onset":  # (a flank of a run of 1 or 2 samples is too short to read)
+    dt = np.ones(rs.size)
+    long = rlen > 1
+    dt[long] = times[rs[long] % n + 1] - times[rs[long] % n]
+    if floor in ("onset", "settle"):  # (a flank of a run of 1 or 2 samples is too short)
         placed = _onset_indices(s, idx, kind)
+        if floor == "settle":
+            placed = _settle_indices(s, idx, placed, kind, (min_pause / dt)[run], rest[rcol[run]])
     elif floor:
         placed = _floor_indices(s, idx, kind)
     else:
         placed = idx
-    dt = np.ones(rs.size)
-    long = rlen > 1
-    dt[long] = times[rs[long] % n + 1] - times[rs[long] % n]
     limits: dict[int, float] = {}  # of each joint of cols, read where a stop needs it
 
     def limit(k: int) -> float:
@@ -1075,7 +1159,7 @@ def _batch_extrema(
 
     if min_pause > 0 or floor:
         placed = _collapse_brief(s, idx, placed, kind, (min_pause / dt)[run], limit)
-    if knee[0] > 0 and floor == "onset":
+    if knee[0] > 0 and floor in ("onset", "settle"):
         placed = _knee_indices(
             s, idx, placed, kind, knee[0], (knee[1] / dt)[run], limit, rest[rcol[run]], knee[2]
         )

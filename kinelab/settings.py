@@ -44,7 +44,8 @@ class Settings:
     edges : bool
         Let the first/last valid samples bound bells (steps 3-4).
     placement : str
-        Where step 3 places a rest boundary (``"onset"``, ``"floor"``, ``"crossing"``).
+        Where step 3 places a rest boundary (``"onset"``, ``"floor"``, ``"crossing"``,
+        ``"settle"``).
     merge : str
         Over-detection criterion of step 3 (``"prominence"`` or ``"osaki"``).
     min_prominence : float

@@ -513,3 +513,22 @@ def test_knee_shape_leaves_a_minimum_jerk_flank_into_creep_at_its_onset():
 def test_bad_knee_settings_raise(kw):
     with pytest.raises(KinelabError, match="knee"):
         find_extrema(_braking_stop(60.0), **kw)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_lognormal_reach_ends_where_the_hand_comes_to_rest(seed):
+    """``placement="settle"`` (rule 6): a flank not minimum-jerk ends at its floor.
+
+    Plamondon's lognormal reaches of the foreign generator (benchmarks/foreign.py: 120-150
+    Hz, 28-32 markers, tremor, drift, 1/f noise), true end where the intended speed is zero.
+    The minimum-jerk onset read from the flank's 20 % and 50 % points ended them a median
+    86 ms early (F1 at +-50 ms 0.50); settled, measured: F1@50 0.95 / 1.0, median end
+    error +3 / -14 ms, starts -6 / -10 ms (seeds 0 / 1, 20 s).
+    """
+    from benchmarks.foreign import foreign_recording
+
+    rec = foreign_recording("plamondon", seed, duration=20.0)
+    flat = evaluate_family(rec, kinelab.segment(rec.positions, extrema={"placement": "settle"}))
+    assert flat["f1@100"] == 1.0
+    assert flat["f1@50"] >= 0.9
+    assert abs(flat["bias_end"]) <= 0.02 and abs(flat["bias_start"]) <= 0.015
