@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from kinelab._tables import frame_of_arrays
 from kinelab.errors import MissingMarkersError, ValidationError
 from kinelab.extrema import END_KINDS, EXTREMA_COLUMNS, START_KINDS
 from kinelab.model.contracts import BELL_COLUMNS, validate_speed
@@ -131,7 +132,7 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
     if parts:
         rows = np.concatenate([p[1] for p in parts])
         ja, jb, jc = a[rows], b[rows], c[rows]
-        table = pd.DataFrame(
+        table = frame_of_arrays(  # fresh arrays; the str columns objects from the start
             {
                 "joint": np.asarray(uniq, dtype=object)[np.concatenate([p[4] for p in parts])],
                 "start": times[ja],
@@ -149,8 +150,6 @@ def find_bells(extrema: pd.DataFrame, speed: xr.DataArray, /) -> pd.DataFrame:
         )
     else:
         table = pd.DataFrame({c: pd.Series([], dtype=_DTYPES[c]) for c in BELL_COLUMNS})
-    for c in ("start_kind", "end_kind", "joint"):
-        table[c] = table[c].astype(object)
     table.attrs = dict(extrema.attrs)
     return table
 

@@ -142,6 +142,15 @@ def test_degenerate_recordings_give_no_bells_and_no_crash(xyz):
     assert bells["start_index"].dtype == np.int64 and bells["distance"].dtype == np.float64
 
 
+def test_the_table_s_dtypes_are_the_same_with_and_without_bells():
+    # the text columns are Python objects (not a string dtype pandas 3 would infer)
+    empty, _ = bells_of(make_positions(np.zeros((2, 1, 3)), ["RHand"], rate=RATE, units="mm"))
+    bells, _ = bells_of(reach_positions([Reach(0.5, 1.0)], rate=RATE))
+    assert len(bells) == 1 and len(empty) == 0
+    assert bells.dtypes.astype(str).tolist() == empty.dtypes.astype(str).tolist()
+    assert bells[["joint", "start_kind", "end_kind"]].dtypes.tolist() == [np.dtype(object)] * 3
+
+
 def test_a_long_gap_splits_a_reach_and_no_bell_spans_it():
     reach = Reach(0.5, 1.0)
     ds = with_gaps(reach_positions([reach], rate=RATE), [("RHand", 1.05, 1.3)])
