@@ -1037,14 +1037,15 @@ def _batch_extrema(
     """
     n = times.size
     c = cols.size
-    x = np.ascontiguousarray(values[:, cols].T)  # (joint, time), one copy
+    x = np.ascontiguousarray(values.T[cols])  # (joint, time), one copy (rows of speed())
     s = x.reshape(-1)  # sample i: joint i // n, frame i % n; NaN between the runs
-    finite = np.isfinite(x)
-    whole = bool(finite.all())
+    # one pass, no temporary: a finite sum (speeds are >= 0, never inf) means no NaN
+    whole = bool(np.isfinite(x.sum()))
     if whole:  # one run per joint (most recordings)
         rs = np.arange(c, dtype=np.int64) * n
         re = rs + n
     else:
+        finite = np.isfinite(x)
         padded = np.zeros((c, n + 1), dtype=bool)
         padded[:, :n] = finite
         a, b = valid_runs(padded.reshape(-1))
@@ -1059,8 +1060,10 @@ def _batch_extrema(
 
     # Rule 1: rest transitions (those with a sample outside the run dropped).
     change = np.diff(flat_rest.view(np.int8))
-    rest_start = np.flatnonzero(change == 1) + 1  # first sample at rest
-    rest_end = np.flatnonzero(change == -1)  # last sample at rest
+    moves = np.flatnonzero(change)
+    up = change[moves] == 1
+    rest_start = moves[up] + 1  # first sample at rest
+    rest_end = moves[~up]  # last sample at rest
     if whole:
         rest_start = rest_start[rest_start % n != 0]
         rest_end = rest_end[rest_end % n != n - 1]

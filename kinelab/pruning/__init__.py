@@ -534,10 +534,11 @@ def _travelled(speed: xr.DataArray, joints: list[str]) -> Callable[..., np.ndarr
     names = [str(m) for m in speed["marker"].values]
     if len(set(names)) == len(names):  # columns by position: no xarray selection
         column_of = {name: i for i, name in enumerate(names)}
-        picked = np.asarray(speed.values, dtype=float)[:, [column_of[j] for j in joints]]
+        # (joint, time) rows picked straight from speed()'s (joint-major) memory
+        rows = np.asarray(speed.values, dtype=float).T[[column_of[j] for j in joints]]
     else:
-        picked = np.asarray(speed.sel(marker=joints).values, dtype=float)
-    values = np.ascontiguousarray(picked.T)  # (joint, time), a copy
+        rows = np.asarray(speed.sel(marker=joints).values, dtype=float).T
+    values = np.array(rows, order="C")  # a copy, written below
     values[np.isnan(values)] = 0.0
     cumulative = np.zeros_like(values)
     if time.size > 1:
