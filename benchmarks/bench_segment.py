@@ -14,7 +14,10 @@ For each duration, in a fresh process, a synthetic dancer (``kinelab.synthetic_d
   alternately with ``segment``; the ratio shown is the median of the per-repeat ratios,
   which is robust to the load of a shared machine;
 - each stage on its own (validate, joint_centres, speed, extrema, bells, prune), with the
-  previous stage's output as input;
+  previous stage's output as input, called as ``segment`` calls it: the extrema with the
+  joints' rest noise (``kinelab.speed.RestNoise``, estimated in the call), the default
+  pruning rule (``DEFAULTS.rule``; before 2026-12-22 the extrema had no noise and the
+  rule was ``"paper"``);
 - peak memory (tracemalloc, Python + numpy allocations, measured in separate runs so the
   tracing does not slow the timed ones) of ``segment`` and of each stage, against the
   size of the position array;
@@ -93,7 +96,8 @@ def worker(minutes: float, repeats: int) -> None:
     from kinelab.model.contracts import validate_positions
     from kinelab.pipeline import segment_chunked
     from kinelab.pruning import prune
-    from kinelab.speed import speed
+    from kinelab.settings import DEFAULTS
+    from kinelab.speed import RestNoise, speed
 
     started = time.perf_counter()
     ds = kinelab.synthetic_dancer(duration=minutes * 60.0, rate=RATE, seed=1).positions
@@ -124,15 +128,17 @@ def worker(minutes: float, repeats: int) -> None:
     joints = joint_centres(ds)
     sk = skeleton(joints)
     v = speed(joints)
-    extrema = find_extrema(v)
+    extrema = find_extrema(v, noise_speed=RestNoise(joints))
     bells = find_bells(extrema, v)
+    # as segment calls them: the extrema with the joints' rest noise (estimated afresh each
+    # call, for the joints with a brief stop), the default pruning rule
     stage_calls = {
         "validate": lambda: validate_positions(ds),
         "joint_centres": lambda: joint_centres(ds),
         "speed": lambda: speed(joints),
-        "extrema": lambda: find_extrema(v),
+        "extrema": lambda: find_extrema(v, noise_speed=RestNoise(joints)),
         "bells": lambda: find_bells(extrema, v),
-        "prune": lambda: prune(bells, v, rule="paper", skeleton=sk),
+        "prune": lambda: prune(bells, v, rule=DEFAULTS.rule, skeleton=sk),
     }
     stages = {}
     for name, call in stage_calls.items():
