@@ -24,7 +24,12 @@ from kinelab.joint_centres import (
     skipped_joints_unreported,
 )
 from kinelab.joint_centres.functional import InferredBody, auto_body, trial_body
-from kinelab.joint_centres.props import report_props, verdict_warning, without_markers
+from kinelab.joint_centres.props import (
+    motion_frames,
+    report_props,
+    verdict_warning,
+    without_markers,
+)
 from kinelab.model.contracts import is_dask, raise_if_inf
 from kinelab.settings import DEFAULTS
 from kinelab.speed import RestNoise, rest_noise_frames, speed_unchecked
@@ -180,7 +185,12 @@ def joints_speed_and_noise(
     import dask
     import dask.array as da
 
-    first = ds.isel(time=slice(0, 1)).compute()
+    # the probe: the frames find_props reads for its motion tests (all of a trial of up
+    # to 2000 frames), so that it leaves out the same empty, static and moving-alone
+    # markers as the trial in memory, and so computes the same joints
+    # (on an evenly spaced clock: the probe gives names and attributes, not times)
+    first = ds.isel(time=motion_frames(ds.sizes["time"])).compute()
+    first = first.assign_coords(time=ds["time"].values[: first.sizes["time"]])
     props = None  # the props left out before a body is inferred, to report
     if isinstance(model, str) and model == "inferred":
         # the body of the trial's motion (not of the probe's one frame): the frames
@@ -211,7 +221,7 @@ def joints_speed_and_noise(
     if isinstance(model, str) and model == "auto":  # (a rule fits: the labels decide)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", KinelabWarning)  # the probe has warned already
-            resolved = choose_model(ds, label_resolver(labels))
+            resolved = choose_model(first, label_resolver(labels))  # it sees the empties
     names = [str(m) for m in probe["marker"].values]
     needs = _joint_inputs(probe, labels, resolved)
     index = {label: i for i, label in enumerate(labels)}

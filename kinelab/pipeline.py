@@ -439,9 +439,12 @@ def segment_chunked(
     Notes
     -----
     1. The joint model, joint names, skeleton and warnings come from
-       :func:`kinelab.joint_centres.joint_centres` on the first frame alone (they depend
-       on the labels only); its ``joint_markers`` attribute tells which markers each joint
-       is computed from.
+       :func:`kinelab.joint_centres.joint_centres` on the frames
+       :func:`kinelab.joint_centres.props.motion_frames` gives (every frame of a trial of
+       up to 2000, else 2000 evenly spaced): the labels, and which markers are empty,
+       static or props, decide them, as in memory; its ``joint_markers`` attribute tells
+       which markers each joint is computed from. (A marker of a longer trial with samples
+       only between those frames counts as empty here.)
     2. Joints are split into groups of ``joints_per_chunk`` (in output order). Per group,
        one task selects the group's markers (over the whole time axis: trial constants
        such as the Plug-in Gait pelvis size and the filters need it), computes their joint

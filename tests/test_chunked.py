@@ -97,3 +97,54 @@ def test_rest_noise_at_frames_must_match_the_frames_it_reads():
     assert dict(noise.items()) == dict(RestNoise(ds).items())
     with pytest.raises(KinelabError, match="at_frames"):
         RestNoise(ds, at_frames=at[:-1])
+
+
+def _awkward_trial():
+    """Four hand reaches in descriptive labels, the Sternum missing for the first 0.4 s and
+    an empty marker: the chunked path's probe, once its first frame alone, left Thorax out
+    (the in-memory joints have it) and read no marker as empty."""
+    from kinelab.model.positions import make_positions
+    from kinelab.synthetic.reaches import Reach, reach_positions
+
+    arm = ("LateralEpicondyleR", "GloveR1", "GloveR2", "GloveR3")
+    names = ["Head1", "Head2", "Head3", "Sternum", *arm, "RFB"]
+    reaches = [Reach(0.5 + 1.5 * k, 0.8, (0.3 * (-1) ** k, 0.05, 0.0), arm) for k in range(4)]
+    ds = reach_positions(reaches, joints=names, noise=0.0005, duration=7.0, units="mm")
+    xyz = ds["position"].values.copy()
+    xyz[:40, names.index("Sternum")] = np.nan
+    xyz[:, names.index("RFB")] = np.nan
+    return make_positions(xyz, names, ds.attrs["rate"], units="mm")
+
+
+def test_chunked_equals_memory_with_missing_first_frames_and_an_empty_marker():
+    ds = _awkward_trial()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", KinelabWarning)
+        whole = segment(ds)
+        lazy = segment(ds.chunk({"time": 128}))
+    assert list(lazy.joints["marker"].values) == list(whole.joints["marker"].values)
+    assert "Thorax" in list(whole.joints["marker"].values)
+    assert lazy.skeleton == whole.skeleton
+    assert lazy.bells.equals(whole.bells)
+    assert lazy.params["rest_speed_by_joint"] == whole.params["rest_speed_by_joint"]
+
+
+@pytest.mark.parametrize(
+    "relative",
+    [
+        "UE_ADLdatabase/ADL001FR1.csv",  # empty markers a cluster joint falls back from
+        "kineticstoolkit/kinematics_racing_propulsion.c3d",  # Sternum missing at frame 0
+        "kineticstoolkit/c3d_test_suite/others/duplicate_labels.c3d",
+    ],
+)
+def test_chunked_equals_memory_on_real_recordings_it_once_misread(relative):
+    from kinelab import load
+    from tests.conftest import shared_file
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", KinelabWarning)
+        ds = load(shared_file(relative))
+        whole = segment(ds)
+        lazy = segment(ds.chunk({"time": 256}))
+    assert list(lazy.joints["marker"].values) == list(whole.joints["marker"].values)
+    assert lazy.bells.equals(whole.bells)
