@@ -185,12 +185,7 @@ def joints_speed_and_noise(
     import dask
     import dask.array as da
 
-    # the probe: the frames find_props reads for its motion tests (all of a trial of up
-    # to 2000 frames), so that it leaves out the same empty, static and moving-alone
-    # markers as the trial in memory, and so computes the same joints
-    # (on an evenly spaced clock: the probe gives names and attributes, not times)
-    first = ds.isel(time=motion_frames(ds.sizes["time"])).compute()
-    first = first.assign_coords(time=ds["time"].values[: first.sizes["time"]])
+    first = ds.isel(time=slice(0, 1)).compute()  # the labels' verdict: a rule fits or not
     props = None  # the props left out before a body is inferred, to report
     if isinstance(model, str) and model == "inferred":
         # the body of the trial's motion (not of the probe's one frame): the frames
@@ -208,6 +203,16 @@ def joints_speed_and_noise(
         first = without_markers(first, inferred.props)
         caught = [verdict_warning(ds, inferred)]
         probe = joint_centres(first, model=model)
+    elif ds.sizes["time"] > 1:
+        # a rule fits: the joints from the frames find_props reads for its motion tests
+        # (all of a trial of up to 2000 frames), so that the probe leaves out the same
+        # empty, static and moving-alone markers as the trial in memory, and so computes
+        # the same joints (on an evenly spaced clock: it gives names and attributes only)
+        first = ds.isel(time=motion_frames(ds.sizes["time"])).compute()
+        first = first.assign_coords(time=ds["time"].values[: first.sizes["time"]])
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            probe = joint_centres(first, model=model)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     if props is not None:
