@@ -540,6 +540,23 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     "onset, knee_shape 0.5": {"extrema": {"knee_shape": 0.5}},
     "onset, knee_shape 0.55": {"extrema": {"knee_shape": 0.55}},
     "onset, knee_shape 0.6": {"extrema": {"knee_shape": 0.6}},
+    # the two placement rules of issue 10's held-out error analysis (both on by default):
+    # knees_first (rule 7 before the brief-stop rule: a creeping stop measured between its
+    # knees) and moving_edges (a run that starts or ends with the joint moving bounds its
+    # bell at the edge); off, each and both (both off: the default before them)
+    "onset, knees_first off": {"extrema": {"knees_first": False}},
+    "onset, moving_edges off": {"extrema": {"moving_edges": False}},
+    "onset, knees_first + moving_edges off": {
+        "extrema": {"knees_first": False, "moving_edges": False}
+    },
+    # longer brief stops with the pause_noise test on (0.25/0.3 s above: with it off)
+    "onset, min_pause 0.25": {"extrema": {"min_pause": 0.25}},
+    "onset, min_pause 0.3": {"extrema": {"min_pause": 0.3}},
+    # and crossed with the shape test of rule 7
+    "onset, min_pause 0.25, knee_shape 0.5": {"extrema": {"min_pause": 0.25, "knee_shape": 0.5}},
+    "onset, min_pause 0.25, knee_shape 0.55": {"extrema": {"min_pause": 0.25, "knee_shape": 0.55}},
+    "onset, min_pause 0.3, knee_shape 0.5": {"extrema": {"min_pause": 0.3, "knee_shape": 0.5}},
+    "onset, min_pause 0.3, knee_shape 0.55": {"extrema": {"min_pause": 0.3, "knee_shape": 0.55}},
     "onset, pause_noise 0": {"extrema": {"pause_noise": 0.0}},  # every brief stop collapsed
     "onset, pause_noise 3": {"extrema": {"pause_noise": 3.0}},  # 3 x: bounds noise alone
     "onset, pause 0.1": {"extrema": {"min_pause": 0.1, "pause_noise": 0.0}},

@@ -113,6 +113,8 @@ def find_extrema(
     knee_level: float = DEFAULTS.knee_level,
     knee_tail: float = DEFAULTS.knee_tail,
     knee_shape: float = DEFAULTS.knee_shape,
+    knees_first: bool = DEFAULTS.knees_first,
+    moving_edges: bool = DEFAULTS.moving_edges,
 ) -> pd.DataFrame:
     """Velocity-based segmentation points of every joint's speed.
 
@@ -154,7 +156,8 @@ def find_extrema(
     min_pause : float, default 0.2
         Shortest stop, in s, that keeps two boundaries (an arrival and a departure); a
         shorter one -- a brief stop between two movements -- gives one boundary at its
-        middle, as a dip does. Measured between the placed boundaries; 0 keeps
+        middle, as a dip does. Measured between the placed boundaries (with
+        ``knees_first``, after rule 7 has moved a creeping stop's to its knees); 0 keeps
         every pause (the paper; ``placement="crossing"`` with 0 applies no such rule).
     pause_noise : float, default 4.75
         A brief stop (shorter than ``min_pause``) keeps its two boundaries when its mean
@@ -190,6 +193,21 @@ def find_extrema(
         peak to 50 %, a ratio (0.374 for a minimum-jerk flank, 0.6 for one braking at a
         constant rate; 0.5 lies between them). 0: off (the tail test alone; the protocol
         of ``benchmarks/bench_accuracy.py`` did not choose it, see the README).
+    knees_first : bool, default True
+        With ``placement="onset"`` or ``"settle"`` and ``knee_level > 0``: rule 7 (knees)
+        places a creeping stop's boundaries *before* ``min_pause`` decides whether the stop
+        is brief, so a stop is measured between where the movement reaches it and leaves it
+        as finally placed. False: the brief-stop rule first, on the onsets, and rule 7 only on the
+        stops it kept (kinelab's order before this setting). See Notes, rules 6-7.
+    moving_edges : bool, default True
+        With ``placement="onset"`` or ``"settle"``: a run that starts with the joint already
+        moving -- its speed rising from the run's first sample to the rest crossing, with no
+        speed floor between them, and at the first sample at or above the ``pause_noise`` limit (the
+        limit of a joint that creeps rather than rests) -- starts its first bell at that
+        sample, the run's edge, instead of at the onset read from the flank: the movement
+        began before the run, so its onset was not observed. The same for a run that ends
+        while the joint is still slowing down. False: the onset (kinelab's rule before this
+        setting). See Notes, rule 6.
 
     Returns
     -------
@@ -202,8 +220,9 @@ def find_extrema(
         numbers or ``"auto"``), ``rest_speed_by_joint``, ``min_distance_by_joint``
         (``{joint: value used}``, m/s and m), ``edges``, ``placement``, ``merge``,
         ``min_prominence``, ``min_pause``, ``pause_noise``, ``knee_level``, ``knee_tail``,
-        ``knee_shape``, ``pause_speed_by_joint`` (the brief-stop speed limit used, m/s;
-        None for a joint with no brief stop whose noise ``noise_speed`` did not estimate),
+        ``knee_shape``, ``knees_first``, ``moving_edges``, ``pause_speed_by_joint`` (the
+        brief-stop speed limit used, m/s; None for a joint with no brief stop whose noise
+        ``noise_speed`` did not estimate),
         ``rate``, ``source``.
 
     Raises
@@ -267,8 +286,19 @@ def find_extrema(
        minimum-jerk (a lognormal or skewed bell's long, slow tail, which the onset read
        from its 20 % and 50 % points cuts off). Only where the stop is still (that level
        below ``rest_speed``; a stop the joint creeps through is rule 7's) and not brief.
-    7. **Knees** (``knee_level > 0``, ``placement="onset"`` or ``"settle"``). A stop that keeps two
-       boundaries and that the joint creeps through (mean speed between them at or above
+       With ``knees_first`` (the default) rule 7 comes before this
+       brief-stop test, which then measures a creeping stop between its knees. With
+       ``moving_edges`` (the default) a rest that touches the run's start, whose flank
+       rises from the run's first sample with no floor before the crossing and whose
+       first sample is at or above the ``pause_noise`` limit, is not a rest the joint was
+       seen in: the movement was under way when the run began, and its bell starts at the
+       edge (the same for a run's end). An onset read from such a flank is read from a
+       floor that is the run's edge, not the joint's rest: on recordings trimmed to start
+       at a labelled movement (the vMCI reaches of subject 2 start at 28-50 mm/s, 12-24
+       times their noise speed, rising) it lands 50-200 ms into the movement.
+    7. **Knees** (``knee_level > 0``, ``placement="onset"`` or ``"settle"``). A stop (with
+       ``knees_first=False``: one that rule 6 left with two boundaries) that the joint
+       creeps through (mean speed between them at or above
        the ``pause_noise`` limit) has a level of its own, *c*: the median speed while
        below ``rest_speed``. Its arrival goes back to the last sample before the stop's
        slowest one where speed is above ``knee_level * c`` (never past the previous
@@ -434,6 +464,8 @@ def find_extrema(
             pause,
             limit,
             (knee, tail_s, shape_k),
+            bool(knees_first),
+            bool(moving_edges),
         )
         if not edges:
             keep = kind != _EDGE
@@ -486,6 +518,8 @@ def find_extrema(
         knee_level=float(knee),
         knee_tail=float(tail_s),
         knee_shape=float(shape_k),
+        knees_first=bool(knees_first),
+        moving_edges=bool(moving_edges),
         pause_speed_by_joint=used_pause,
         rate=float(speed.attrs.get("rate", np.nan)),
         source=str(speed.attrs.get("source", "")),
@@ -919,6 +953,49 @@ def _constant(value: float) -> Callable[[int], float]:
     return lambda k: float(value)
 
 
+def _moving_edges(
+    s: np.ndarray,
+    crossing: np.ndarray,
+    placed: np.ndarray,
+    kind: np.ndarray,
+    first: np.ndarray,
+    last: np.ndarray,
+    rest_limit: float | Callable[[int], float] = 0.0,
+) -> np.ndarray:
+    """Runs' first departures (last arrivals) at their edges where the joint moves there.
+
+    ``crossing``: the candidates' indices before placement, ``placed`` after it;
+    ``first``, ``last``: the first and last sample of each candidate's run. A rest-end
+    that follows its run's first edge (a rest touching the run's start) goes to the
+    run's first sample when speed rises at every sample from there to its crossing (no
+    floor before it: the flank's floor is the edge itself) and the first sample's speed
+    is at least ``rest_limit`` (m/s; a callable is called with the candidate's index,
+    only for such a flank); a rest-start before its run's last edge, to the last sample,
+    likewise.
+    """
+    out = placed.copy()
+    limit = rest_limit if callable(rest_limit) else _constant(rest_limit)
+    m = kind.size
+    if m < 3:
+        return out
+    same = first[1:] == first[:-1]  # candidates k and k + 1 in one run
+    starts = np.flatnonzero(
+        same & (kind[:-1] == _EDGE) & (crossing[:-1] == first[:-1]) & (kind[1:] == _REST_END)
+    )
+    for k in (starts + 1).tolist():
+        a, c = int(first[k]), int(crossing[k])
+        if c > a and bool(np.all(s[a + 1 : c + 1] > s[a:c])) and s[a] >= float(limit(k)):
+            out[k] = a
+    ends = np.flatnonzero(
+        same & (kind[1:] == _EDGE) & (crossing[1:] == last[1:]) & (kind[:-1] == _REST_START)
+    )
+    for k in ends.tolist():
+        c, e = int(crossing[k]), int(last[k])
+        if e > c and bool(np.all(s[c + 1 : e + 1] < s[c:e])) and s[e] >= float(limit(k)):
+            out[k] = e
+    return out
+
+
 def _flank_shape(flank: np.ndarray) -> float:
     """How slowly a flank's low part falls, next to its high part (rule 7's shape test).
 
@@ -1024,12 +1101,15 @@ def _batch_extrema(
     min_pause: float = 0.0,
     rest_limit: Callable[[int], float] | None = None,
     knee: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    knees_first: bool = False,
+    moving_edges: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Extrema of the joints ``cols`` of ``values`` (time, joint), all their runs at once.
 
     ``rest``, ``min_dist``: per joint of ``cols`` (m/s, m); ``rest_limit(j)``: the
     brief-stop speed limit of joint ``cols[j]``; ``knee``: (``knee_level``, ``knee_tail``
-    in s, ``knee_shape``) of rule 7. Every finite run of every joint is one stretch of a
+    in s, ``knee_shape``) of rule 7; ``knees_first``: rule 7 before the brief-stop rule;
+    ``moving_edges``: see :func:`_moving_edges`. Every finite run of every joint is one stretch of a
     single array, and each rule is applied to all of them in one pass: no rule looks across
     the end of a run, and every run's first and last candidates are edges that no rule
     removes or moves, so each run's extrema are those it has on its own. Returns (frame
@@ -1160,9 +1240,16 @@ def _batch_extrema(
             limits[j] = 0.0 if rest_limit is None else float(rest_limit(j))
         return limits[j]
 
+    if floor in ("onset", "settle") and moving_edges:
+        placed = _moving_edges(s, idx, placed, kind, rs[run], re[run] - 1, limit)
+    knees = knee[0] > 0 and floor in ("onset", "settle")
+    if knees and knees_first:
+        placed = _knee_indices(
+            s, idx, placed, kind, knee[0], (knee[1] / dt)[run], limit, rest[rcol[run]], knee[2]
+        )
     if min_pause > 0 or floor:
         placed = _collapse_brief(s, idx, placed, kind, (min_pause / dt)[run], limit)
-    if knee[0] > 0 and floor in ("onset", "settle"):
+    if knees and not knees_first:
         placed = _knee_indices(
             s, idx, placed, kind, knee[0], (knee[1] / dt)[run], limit, rest[rcol[run]], knee[2]
         )

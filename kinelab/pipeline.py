@@ -42,6 +42,8 @@ _EXTREMA_RULES = (
     "knee_level",
     "knee_tail",
     "knee_shape",
+    "knees_first",
+    "moving_edges",
 )
 
 #: Columns of :meth:`Segmentation.to_csv`, in this order.

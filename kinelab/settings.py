@@ -67,6 +67,12 @@ class Settings:
         A creeping stop's boundary also moves to the knee, by any amount, when its flank
         takes at least this many times as long from 50 % to 20 % of its rise as from its
         peak to 50 % (0.374 for a minimum-jerk flank; 0: off), a ratio.
+    knees_first : bool
+        The knees of creeping stops are placed before ``min_pause`` decides which stops
+        are brief (False: after, on the stops it kept).
+    moving_edges : bool
+        A run that starts (ends) with the joint moving, its speed rising from (falling to)
+        the run's edge above the ``pause_noise`` limit, starts (ends) its bell at the edge.
     extrema : str
         Extrema settings of :func:`kinelab.segment` (``"auto"``: these; ``"paper"``:
         :data:`PAPER`'s).
@@ -282,6 +288,8 @@ class Settings:
     knee_level: float = 2.0
     knee_tail: float = 0.15
     knee_shape: float = 0.0
+    knees_first: bool = True
+    moving_edges: bool = True
     extrema: str = "auto"
     level: str = "bells"
     rule: str = "lineage"

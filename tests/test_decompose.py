@@ -466,5 +466,5 @@ def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
             gap = scores["bells"][tol] - scores["subs"][tol]
             assert gap <= MAX_GAP_TO_BELLS, (subject, tol, f1)
     # the numbers measured (see above), so that a change shows
-    assert f1[1]["subs"][0.1] == pytest.approx(0.597, abs=0.005), f1
+    assert f1[1]["subs"][0.1] == pytest.approx(0.620, abs=0.005), f1
     assert f1[2]["subs"][0.2] == pytest.approx(0.929, abs=0.005), f1

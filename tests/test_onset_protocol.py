@@ -532,3 +532,69 @@ def test_a_lognormal_reach_ends_where_the_hand_comes_to_rest(seed):
     assert flat["f1@100"] == 1.0
     assert flat["f1@50"] >= 0.9
     assert abs(flat["bias_end"]) <= 0.02 and abs(flat["bias_start"]) <= 0.015
+
+
+@pytest.mark.parametrize("rate", [50.0, 60.0, 100.0, 240.0])
+def test_knees_first_measures_a_creeping_stop_between_its_knees(rate):
+    # the braking stop: onsets 0.44 s apart, knees ~1.06 s apart (measured at every rate);
+    # with min_pause between the two, the order of the rules decides
+    v = _braking_stop(rate)
+    creeping = {"RHand": 0.002}
+    kw = {"rest_speed": 0.05, "noise_speed": creeping, "knee_level": 2.0, "min_pause": 0.6}
+
+    def stop(**more):
+        ex = find_extrema(v, **kw, **more)
+        return ex[(ex.time > 1.0) & (ex.time < 4.5)]
+
+    first = stop(knees_first=True)
+    assert first["kind"].tolist() == ["rest-start", "rest-end"]
+    arrive, depart = first["time"].tolist()
+    assert -0.045 < arrive - 2.2 < -0.015 and -0.045 < 3.2 - depart < -0.015  # the knees
+    after = stop(knees_first=False)  # measured between the onsets: brief, one boundary
+    assert after["time"].nunique() == 1 and 2.4 < after["time"].iloc[0] < 3.0
+    assert first.attrs["knees_first"] is True and after.attrs["knees_first"] is False
+    # a stop longer than min_pause either way: the order does not matter
+    kw["min_pause"] = 0.2
+    assert stop(knees_first=True)["time"].tolist() == stop(knees_first=False)["time"].tolist()
+
+
+def _moving_start(rate: float, lead: float = 0.03, dip: bool = False) -> xr.DataArray:
+    """A run that starts with the hand creeping forward at ``lead`` m/s, speeding up
+    (+0.02 m/s per s), into a 1 s minimum-jerk reach at 0.4 s, then still; with ``dip``
+    the lead-in slows to a floor at 0.1 s first."""
+    t = np.arange(0.0, 3.0, 1.0 / rate)
+    u = np.clip(t - 0.4, 0.0, 1.0)
+    s = 0.6 * 16 * u**2 * (1 - u) ** 2 + np.where(t < 1.4, lead + 0.02 * t, 0.0)
+    s = np.where(t < 1.4, s, 0.001)
+    if dip:
+        s = s - np.where(t < 0.2, 0.01 * (1 - np.abs(t - 0.1) / 0.1), 0.0)
+    return xr.DataArray(
+        s[:, None], dims=("time", "marker"), coords={"time": t, "marker": ["RHand"]}
+    )
+
+
+@pytest.mark.parametrize("rate", [50.0, 60.0, 100.0, 240.0])
+def test_moving_edges_start_a_bell_the_joint_was_already_moving_in_at_the_edge(rate):
+    def first_start(v, **kw):
+        ex = find_extrema(v, rest_speed=0.05, noise_speed={"RHand": 0.002}, **kw)
+        return float(ex[ex["kind"] == "rest-end"]["time"].iloc[0])
+
+    v = _moving_start(rate)
+    # the onset read from the reach's flank: near the reach's onset (0.4 s), not the edge
+    onset = first_start(v, moving_edges=False)
+    assert 0.3 < onset < 0.5
+    # creeping at 30 mm/s (15 x the noise speed) and speeding up from the first sample:
+    # the movement was under way when the run began
+    assert first_start(v) == 0.0
+    # a joint whose first sample is below the pause_noise limit (4.75 x 10 mm/s) rests
+    slow = find_extrema(v, rest_speed=0.05, noise_speed={"RHand": 0.01})
+    assert float(slow[slow["kind"] == "rest-end"]["time"].iloc[0]) == onset
+    # a floor before the crossing: the joint was seen slowing down, the onset stays
+    assert first_start(_moving_start(rate, dip=True)) == pytest.approx(onset, abs=1.5 / rate)
+    assert first_start(_moving_start(rate, dip=True)) > 0.25
+    # the same at a run's end: the reversed signal ends at its last sample
+    back = v.copy(data=v.values[::-1])
+    ex = find_extrema(back, rest_speed=0.05, noise_speed={"RHand": 0.002})
+    last = ex[ex["kind"] == "rest-start"]["index"].iloc[-1]
+    assert last == v.sizes["time"] - 1
+    assert find_extrema(v, moving_edges=False).attrs["moving_edges"] is False

@@ -274,6 +274,8 @@ def test_params_are_complete_and_json_serialisable(seg):
             "knee_level": 2.0,
             "knee_tail": 0.15,
             "knee_shape": 0.0,
+            "knees_first": True,
+            "moving_edges": True,
         },
         "pause_speed_by_joint": seg.extrema.attrs["pause_speed_by_joint"],
         "edges": True,
