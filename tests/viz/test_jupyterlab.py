@@ -301,9 +301,12 @@ def test_a_live_stream_is_drawn_in_jupyterlab(lab, browser):
     page.on("pageerror", lambda e: errors.append(str(e)))
     try:
         page.goto(f"{base}/lab/tree/live.ipynb?token={token}")
+        # the workspace may restore notebook 05 (the other test's) too: wait until this one is
+        # the current widget, and its kernel idle, before running its cells
         page.wait_for_function(
             "window.jupyterapp && window.jupyterapp.shell.currentWidget"
             " && window.jupyterapp.shell.currentWidget.context"
+            " && window.jupyterapp.shell.currentWidget.context.path === 'live.ipynb'"
             " && window.jupyterapp.shell.currentWidget.context.sessionContext.session"
             " && window.jupyterapp.shell.currentWidget.context.sessionContext.session.kernel"
             " && window.jupyterapp.shell.currentWidget.context.sessionContext.session"
