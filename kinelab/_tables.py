@@ -5,20 +5,12 @@ A package-internal helper module: every unit may import it.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
 
 __all__ = ["frame_of_arrays"]
-
-try:  # pandas >= 2.1: object arrays of str are read as a string dtype where this is on
-    pd.get_option("future.infer_string")
-    _KEEP_OBJECTS: tuple[str, bool] | None = ("future.infer_string", False)
-except (KeyError, pd.errors.OptionError):  # older pandas: object arrays stay objects
-    _KEEP_OBJECTS = None
-
 
 def frame_of_arrays(columns: Mapping[str, np.ndarray], /) -> pd.DataFrame:
     """A DataFrame of ``columns`` (equal-length arrays, in order), taken without copying.
@@ -47,6 +39,10 @@ def frame_of_arrays(columns: Mapping[str, np.ndarray], /) -> pd.DataFrame:
     >>> t.dtypes.astype(str).tolist()
     ['object', 'float64']
     """
-    keep = pd.option_context(*_KEEP_OBJECTS) if _KEEP_OBJECTS else contextlib.nullcontext()
-    with keep:
-        return pd.DataFrame(dict(columns), copy=False)
+    # an object array as an object Series: pandas 3 infers a string dtype from a bare one
+    # (and its future.infer_string option, which would turn that off, is deprecated)
+    data = {
+        name: pd.Series(a, dtype=object, copy=False) if a.dtype == object else a
+        for name, a in columns.items()
+    }
+    return pd.DataFrame(data, copy=False)
