@@ -12,6 +12,7 @@ import pandas as pd
 
 __all__ = ["frame_of_arrays"]
 
+
 def frame_of_arrays(columns: Mapping[str, np.ndarray], /) -> pd.DataFrame:
     """A DataFrame of ``columns`` (equal-length arrays, in order), taken without copying.
 
