@@ -9,7 +9,10 @@ The protocol (default): every decision measured out of sample.
 
 - Synthetic gate, first: :mod:`kinelab.synthetic.families`, TRAIN families/seeds only. A
   candidate passes when its median timing error is within one frame, its worst F1 at
-  +-100 ms within 0.005 of the best candidate's and its worst F1 at +-50 ms >= 0.85.
+  +-100 ms within 0.005 of the best candidate's and its worst F1 at +-50 ms >= 0.85; and,
+  on the independent generator's FOREIGN_TRAIN recordings (:mod:`benchmarks.foreign`,
+  seeds 0-3), when its worst F1 at +-100 ms there is within 0.005 of the best candidate's
+  (no candidate meets the absolute targets there, see :func:`synthetic_protocol`).
 - Real labelled reaches (every ``vMCI_segmentation/subject*_run*.tsv`` with labels), among
   the candidates that passed: **leave-one-subject-out** -- the one with the best pooled F1
   at +-200 ms (then +-100 ms) on the other subject(s) is scored on the held-out one (a tie,
@@ -62,6 +65,8 @@ if __package__ in (None, ""):  # run as a script: make `benchmarks` and `kinelab
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks._common import RESULTS, ROOT, table  # noqa: E402
+from benchmarks.foreign import FAMILIES as FOREIGN_FAMILIES  # noqa: E402
+from kinelab.settings import DEFAULTS  # noqa: E402
 
 RULES = ("paper", "chain", "peak_speed", "none")
 DANCER_TOLS = (0.05, 0.1)
@@ -524,7 +529,7 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     # the joint's own position noise gives at rest, kinelab.speed.rest_noise). On TRAIN
     # still+dense seeds 0-3 the true >= 0.1 s rests average 1.0-4.7 times it, the
     # labelled reaches' brief stops 4.9-45 times
-    "onset": {},
+    "onset": {"extrema": {"placement": "onset"}},
     # onset, then a still stop's boundary whose flank is still moving there (its speed
     # above 3 x the stop's median and 1 % of the flank's rise over the floor) at the floor
     # (kinelab.extrema rule 6; the lognormal tails of benchmarks/foreign.py)
@@ -532,41 +537,57 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     # without rule 7 of find_extrema (knee_level 2, the default since issue 10's placement
     # work: a creeping stop's boundaries at the knee where the flank meets twice the stop's
     # own median speed, when that is >= knee_tail 0.15 s from the onset)
-    "onset, knee 0": {"extrema": {"knee_level": 0.0}},
+    "onset, knee 0": {"extrema": {"placement": "onset", "knee_level": 0.0}},
     # rule 7's shape test (knee_shape; 0, off, is the default): a creeping stop's boundary
     # also goes to the knee when its flank takes >= knee_shape times as long from 50 % to
     # 20 % of its rise as from the peak to 50 % (minimum-jerk 0.374, constant braking 0.6):
     # the midpoint 0.5, 0.55 and the constant-braking ratio
-    "onset, knee_shape 0.5": {"extrema": {"knee_shape": 0.5}},
-    "onset, knee_shape 0.55": {"extrema": {"knee_shape": 0.55}},
-    "onset, knee_shape 0.6": {"extrema": {"knee_shape": 0.6}},
+    "onset, knee_shape 0.5": {"extrema": {"placement": "onset", "knee_shape": 0.5}},
+    "onset, knee_shape 0.55": {"extrema": {"placement": "onset", "knee_shape": 0.55}},
+    "onset, knee_shape 0.6": {"extrema": {"placement": "onset", "knee_shape": 0.6}},
     # the two placement rules of issue 10's held-out error analysis (both on by default):
     # knees_first (rule 7 before the brief-stop rule: a creeping stop measured between its
     # knees) and moving_edges (a run that starts or ends with the joint moving bounds its
     # bell at the edge); off, each and both (both off: the default before them)
-    "onset, knees_first off": {"extrema": {"knees_first": False}},
-    "onset, moving_edges off": {"extrema": {"moving_edges": False}},
+    "onset, knees_first off": {"extrema": {"placement": "onset", "knees_first": False}},
+    "onset, moving_edges off": {"extrema": {"placement": "onset", "moving_edges": False}},
     "onset, knees_first + moving_edges off": {
-        "extrema": {"knees_first": False, "moving_edges": False}
+        "extrema": {"placement": "onset", "knees_first": False, "moving_edges": False}
     },
     # longer brief stops with the pause_noise test on (0.25/0.3 s above: with it off)
-    "onset, min_pause 0.25": {"extrema": {"min_pause": 0.25}},
-    "onset, min_pause 0.3": {"extrema": {"min_pause": 0.3}},
+    "onset, min_pause 0.25": {"extrema": {"placement": "onset", "min_pause": 0.25}},
+    "onset, min_pause 0.3": {"extrema": {"placement": "onset", "min_pause": 0.3}},
     # and crossed with the shape test of rule 7
-    "onset, min_pause 0.25, knee_shape 0.5": {"extrema": {"min_pause": 0.25, "knee_shape": 0.5}},
-    "onset, min_pause 0.25, knee_shape 0.55": {"extrema": {"min_pause": 0.25, "knee_shape": 0.55}},
-    "onset, min_pause 0.3, knee_shape 0.5": {"extrema": {"min_pause": 0.3, "knee_shape": 0.5}},
-    "onset, min_pause 0.3, knee_shape 0.55": {"extrema": {"min_pause": 0.3, "knee_shape": 0.55}},
-    "onset, pause_noise 0": {"extrema": {"pause_noise": 0.0}},  # every brief stop collapsed
-    "onset, pause_noise 3": {"extrema": {"pause_noise": 3.0}},  # 3 x: bounds noise alone
-    "onset, pause 0.1": {"extrema": {"min_pause": 0.1, "pause_noise": 0.0}},
-    "onset, pause 0.15": {"extrema": {"min_pause": 0.15, "pause_noise": 0.0}},
-    "onset, pause 0.25": {"extrema": {"min_pause": 0.25, "pause_noise": 0.0}},
-    "onset, pause 0.3": {"extrema": {"min_pause": 0.3, "pause_noise": 0.0}},
+    "onset, min_pause 0.25, knee_shape 0.5": {
+        "extrema": {"placement": "onset", "min_pause": 0.25, "knee_shape": 0.5}
+    },
+    "onset, min_pause 0.25, knee_shape 0.55": {
+        "extrema": {"placement": "onset", "min_pause": 0.25, "knee_shape": 0.55}
+    },
+    "onset, min_pause 0.3, knee_shape 0.5": {
+        "extrema": {"placement": "onset", "min_pause": 0.3, "knee_shape": 0.5}
+    },
+    "onset, min_pause 0.3, knee_shape 0.55": {
+        "extrema": {"placement": "onset", "min_pause": 0.3, "knee_shape": 0.55}
+    },
+    "onset, pause_noise 0": {
+        "extrema": {"placement": "onset", "pause_noise": 0.0}
+    },  # every brief stop collapsed
+    "onset, pause_noise 3": {
+        "extrema": {"placement": "onset", "pause_noise": 3.0}
+    },  # 3 x: bounds noise alone
+    "onset, pause 0.1": {"extrema": {"placement": "onset", "min_pause": 0.1, "pause_noise": 0.0}},
+    "onset, pause 0.15": {"extrema": {"placement": "onset", "min_pause": 0.15, "pause_noise": 0.0}},
+    "onset, pause 0.25": {"extrema": {"placement": "onset", "min_pause": 0.25, "pause_noise": 0.0}},
+    "onset, pause 0.3": {"extrema": {"placement": "onset", "min_pause": 0.3, "pause_noise": 0.0}},
     # the lineage rule's plain comparison
-    "onset, distal_margin 0": {"distal_margin": 0.0, "extrema": {"pause_noise": 0.0}},
+    "onset, distal_margin 0": {
+        "distal_margin": 0.0,
+        "extrema": {"placement": "onset", "pause_noise": 0.0},
+    },
 }
-DEFAULT = "onset"
+#: The candidate that is kinelab's default (named after its placement).
+DEFAULT = DEFAULTS.placement
 #: Synthetic families and seeds the defaults may be chosen on ...
 TRAIN = (("still", "dense"), range(0, 4))
 #: ... and those they are scored on (never used to choose; seeds disjoint from TRAIN's).
@@ -576,6 +597,10 @@ HELD_OUT = (
     ("still", "dense", "creep", "small", "large", "noisy"),
     (*range(100, 104), *range(300, 304)),
 )
+#: The independent generator's families and seeds in the gate too (benchmarks/foreign.py;
+#: since 2026-12-22, after placement="settle" was written looking at them); its seeds 100
+#: and up are held out (benchmarks/bench_foreign.py --first-seed 100).
+FOREIGN_TRAIN = (FOREIGN_FAMILIES, range(0, 4))
 PROTOCOL_TOLS = (0.05, 0.1, 0.2)
 #: The synthetic gate on TRAIN: median timing error within this many frames, worst F1 at
 #: +-100 ms within this much of the best candidate's, worst F1 at +-50 ms at least this.
@@ -775,6 +800,24 @@ def family_scores(families: tuple[str, ...], seeds: Any, kw: dict[str, Any], dur
     return out
 
 
+def foreign_scores(families: tuple[str, ...], seeds: Any, kw: dict[str, Any], duration: float):
+    """:func:`family_scores` on :mod:`benchmarks.foreign`'s independent generator."""
+    from benchmarks.foreign import foreign_recording
+    from kinelab import segment
+    from kinelab.evaluation import evaluate_family
+
+    out = []
+    for fam in families:
+        for seed in seeds:
+            rec = foreign_recording(fam, seed, duration=duration)
+            with warnings.catch_warnings():  # (its inferred bodies say so once each)
+                warnings.simplefilter("ignore")
+                e = evaluate_family(rec, segment(rec.positions, **kw))
+            e.update(family=fam, seed=seed, rate=rec.params["rate"])
+            out.append(e)
+    return out
+
+
 def synthetic_protocol(duration: float) -> dict[str, Any]:
     """Choose on TRAIN families/seeds; report on HELD_OUT."""
     fams, seeds = TRAIN
@@ -784,6 +827,12 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         f"{', '.join(map(str, HELD_OUT[1]))} ({duration:g} s each)"
     )
     train = {n: family_scores(fams, seeds, kw, duration) for n, kw in CANDIDATES.items()}
+    ffams, fseeds = FOREIGN_TRAIN
+    print(
+        f"   and on benchmarks/foreign.py's {'+'.join(ffams)} seeds "
+        f"{fseeds.start}-{fseeds.stop - 1} (its seeds 100+ held out: bench_foreign.py)"
+    )
+    foreign = {n: foreign_scores(ffams, fseeds, kw, duration) for n, kw in CANDIDATES.items()}
 
     def worst(evs: list[dict[str, Any]], key: str) -> float:
         return float(np.nanmin([e[key] for e in evs]))
@@ -794,22 +843,30 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
 
     # The gate (issue 10's synthetic targets, on the training recordings only): median
     # start and end errors within one frame, worst F1 at +-100 ms within 0.005 of the best
-    # candidate's, worst F1 at +-50 ms >= 0.85. The real labelled reaches then choose among
-    # the candidates that pass (real_protocol); without them, the best worst F1 at +-100 ms.
+    # candidate's, worst F1 at +-50 ms >= 0.85. On the foreign training recordings, the
+    # worst F1 at +-100 ms within 0.005 of the best candidate's there: their absolute
+    # targets are met by no candidate (the 1/f noise and tremor of the "noisy" family;
+    # a start read where a lognormal profile's speed is exactly 0), and a bar nobody
+    # passes would empty the gate. The real labelled reaches then choose among the
+    # candidates that pass (real_protocol); without them, the best worst F1 at +-100 ms.
     best100 = max(worst(train[n], "f1@100") for n in CANDIDATES)
+    best_foreign = max(worst(foreign[n], "f1@100") for n in CANDIDATES)
     eligible = [
         n
         for n in CANDIDATES
         if bias_frames(train[n]) <= GATE_BIAS_FRAMES
         and worst(train[n], "f1@100") >= best100 - GATE_F1_100_SLACK
         and worst(train[n], "f1@50") >= GATE_F1_50
+        and worst(foreign[n], "f1@100") >= best_foreign - GATE_F1_100_SLACK
     ] or list(CANDIDATES)
     chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == DEFAULT))
     print(
-        "training (worst F1@100, worst F1@50, |median bias| in frames): "
+        "training (worst F1@100, worst F1@50, |median bias| in frames; foreign worst F1@100, "
+        "F1@50, bias): "
         + ", ".join(
             f"{n} {f(worst(train[n], 'f1@100'))}, {f(worst(train[n], 'f1@50'))}, "
-            f"{bias_frames(train[n]):.1f}"
+            f"{bias_frames(train[n]):.1f}; {f(worst(foreign[n], 'f1@100'))}, "
+            f"{f(worst(foreign[n], 'f1@50'))}, {bias_frames(foreign[n]):.1f}"
             for n in CANDIDATES
         )
         + f"\n-> passed the gate: {', '.join(eligible)}; best on synthetic alone: {chosen}"
@@ -818,6 +875,9 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         "chosen": chosen,
         "eligible": eligible,
         "train_f1_50": {n: worst(train[n], "f1@50") for n in CANDIDATES},
+        "foreign_train": {
+            n: {k: worst(foreign[n], k) for k in ("f1@50", "f1@100")} for n in CANDIDATES
+        },
         "held_out": {},
     }
     rows = []
