@@ -9,10 +9,11 @@ The protocol (default): every decision measured out of sample.
 
 - Synthetic gate, first: :mod:`kinelab.synthetic.families`, TRAIN families/seeds only. A
   candidate passes when its median timing error is within one frame, its worst F1 at
-  +-100 ms within 0.005 of the best candidate's and its worst F1 at +-50 ms >= 0.85; and,
-  on the independent generator's FOREIGN_TRAIN recordings (:mod:`benchmarks.foreign`,
-  seeds 0-3), when its worst F1 at +-100 ms there is within 0.005 of the best candidate's
-  (no candidate meets the absolute targets there, see :func:`synthetic_protocol`).
+  +-100 ms within 0.005 of the best candidate's and its worst F1 at +-50 ms >= 0.85; then,
+  among those, on the independent generator's FOREIGN_TRAIN recordings
+  (:mod:`benchmarks.foreign`, seeds 0-3), when its worst F1 at +-100 ms there is within
+  0.005 of the best of them (no candidate meets the absolute targets there, see
+  :func:`synthetic_protocol`).
 - Real labelled reaches (every ``vMCI_segmentation/subject*_run*.tsv`` with labels), among
   the candidates that passed: **leave-one-subject-out** -- the one with the best pooled F1
   at +-200 ms (then +-100 ms) on the other subject(s) is scored on the held-out one (a tie,
@@ -843,21 +844,24 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
 
     # The gate (issue 10's synthetic targets, on the training recordings only): median
     # start and end errors within one frame, worst F1 at +-100 ms within 0.005 of the best
-    # candidate's, worst F1 at +-50 ms >= 0.85. On the foreign training recordings, the
-    # worst F1 at +-100 ms within 0.005 of the best candidate's there: their absolute
-    # targets are met by no candidate (the 1/f noise and tremor of the "noisy" family;
-    # a start read where a lognormal profile's speed is exactly 0), and a bar nobody
-    # passes would empty the gate. The real labelled reaches then choose among the
-    # candidates that pass (real_protocol); without them, the best worst F1 at +-100 ms.
+    # candidate's, worst F1 at +-50 ms >= 0.85. Then, among those, on the foreign training
+    # recordings: worst F1 at +-100 ms within 0.005 of the best of them there. Not their
+    # absolute targets, which no candidate meets there (the 1/f noise and tremor of the
+    # "noisy" family), nor the best of every candidate (the floor's, which fails the bias
+    # on kinelab's families): a bar no candidate passes would empty the gate. The real
+    # labelled reaches then choose among the candidates that pass (real_protocol);
+    # without them, the best worst F1 at +-100 ms.
     best100 = max(worst(train[n], "f1@100") for n in CANDIDATES)
-    best_foreign = max(worst(foreign[n], "f1@100") for n in CANDIDATES)
-    eligible = [
+    passed = [
         n
         for n in CANDIDATES
         if bias_frames(train[n]) <= GATE_BIAS_FRAMES
         and worst(train[n], "f1@100") >= best100 - GATE_F1_100_SLACK
         and worst(train[n], "f1@50") >= GATE_F1_50
-        and worst(foreign[n], "f1@100") >= best_foreign - GATE_F1_100_SLACK
+    ]
+    best_foreign = max((worst(foreign[n], "f1@100") for n in passed), default=np.nan)
+    eligible = [
+        n for n in passed if worst(foreign[n], "f1@100") >= best_foreign - GATE_F1_100_SLACK
     ] or list(CANDIDATES)
     chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == DEFAULT))
     print(
@@ -869,10 +873,12 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
             f"{f(worst(foreign[n], 'f1@50'))}, {bias_frames(foreign[n]):.1f}"
             for n in CANDIDATES
         )
+        + f"\n-> passed on kinelab's families: {', '.join(passed)}"
         + f"\n-> passed the gate: {', '.join(eligible)}; best on synthetic alone: {chosen}"
     )
     report: dict[str, Any] = {
         "chosen": chosen,
+        "passed_kinelab_families": passed,
         "eligible": eligible,
         "train_f1_50": {n: worst(train[n], "f1@50") for n in CANDIDATES},
         "foreign_train": {
