@@ -136,16 +136,16 @@ def find_extrema(
         Report the first and last valid samples of every run as ``"edge"`` boundaries, so
         that movements cut by the start or end of the recording, or by a long gap, still
         form bells.
-    placement : {"onset", "floor", "crossing", "settle"}, default "onset"
+    placement : {"settle", "onset", "floor", "crossing"}, default "settle"
         Where a rest boundary goes. ``"crossing"`` (the paper): at the sample where speed
         crosses ``rest_speed`` -- late for departures, early for arrivals, by the time a
         movement takes to rise through the threshold. ``"onset"`` and ``"floor"``: the
         threshold only *detects* the rest; the departure is moved back from the crossing,
         and the arrival forward, to the movement's onset read from its flank
         (``"onset"``, see Notes) or to the local speed floor (``"floor"``,
-        :func:`place_at_floor`). ``"settle"``: as ``"onset"``, but a boundary whose flank
-        is still moving at the onset read from it goes to the floor (rule 6; not the
-        default: see Notes).
+        :func:`place_at_floor`). ``"settle"`` (the default): as ``"onset"``, but a
+        boundary whose flank is still moving at the onset read from it goes to the floor
+        (rule 6, see Notes).
     merge : {"prominence", "osaki"}, default "prominence"
         The over-detection criterion of rule 4 (see Notes). ``"osaki"``: the spatial
         criterion of Osaki et al. (a dip/peak pair travelling less than ``min_distance``).
@@ -328,19 +328,21 @@ def find_extrema(
     ``16 V (t/T)^2 (1 - t/T)^2``, so it takes ``T * sqrt(rest_speed / 16 V)`` to climb
     to the threshold -- about 60 ms for a 0.8 s, 0.6 m/s reach at 0.05 m/s, and longer
     for slow or small movements. The threshold crossing is where the movement is
-    *detected*, not where it began. ``placement="onset"`` (the default) keeps the
+    *detected*, not where it began. ``placement="onset"`` keeps the
     detection and estimates the onset from the flank: it reads the times where the flank
     crosses 20 % and 50 % of its rise above the local speed floor and extrapolates the
     minimum-jerk profile through them back to zero speed -- exact for a minimum-jerk
     movement (Flash & Hogan 1985) and read where the flank stands well above the noise;
     never past the local floor. A flank of another shape (a lognormal speed profile,
     Plamondon 1995, decelerates over a long slow tail) is still moving at that onset:
-    there ``placement="settle"`` takes the local floor (rule 6). On the lognormal reaches
-    of ``benchmarks/foreign.py`` the onset alone ends them a median 83 ms early (F1 at
-    +-50 ms 0.50), settled +7 ms (0.95); on kinelab's own TRAIN families the two give the
-    same scores, on the labelled reaches of subject 1 settling moves two boundaries away
-    from the labels (annotators end a slow tail early, at its knee), so it is not the
-    default (``benchmarks/bench_accuracy.py``, candidate ``"settle"``).
+    there ``placement="settle"`` (the default) takes the local floor (rule 6). On the
+    lognormal reaches of ``benchmarks/foreign.py`` the onset alone ends them a median 83 ms
+    early (F1 at +-50 ms 0.50), settled +7 ms (0.95); on kinelab's own TRAIN families the
+    two give the same scores; on the labelled reaches of subject 1 settling moves two
+    boundaries away from the labels (a departure after a slow creep and an arrival whose
+    labellers end the braking before the stop: both stops crept through), subject 2's are
+    the same. The accuracy protocol, whose synthetic gate includes the foreign generator's
+    training seeds, chooses it (``benchmarks/bench_accuracy.py``, candidate ``"settle"``).
     ``placement="floor"`` moves every rest boundary to the floor itself (about 10 ms
     early: the zero-phase filter's spread). The median timing error
     on held-out synthetic families is within a frame (``benchmarks/bench_accuracy.py``).

@@ -795,7 +795,7 @@ class OnlineSegmenter:
         min_distance: float | None = None,
         rule: str = PAPER.rule,
         min_overlap: float | None = None,
-        placement: str = DEFAULTS.placement,
+        placement: str = DEFAULTS.online_placement,
         history: float = DEFAULTS.online_history,
         t0: float = 0.0,
         kind: str | None = None,

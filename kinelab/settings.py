@@ -44,8 +44,8 @@ class Settings:
     edges : bool
         Let the first/last valid samples bound bells (steps 3-4).
     placement : str
-        Where step 3 places a rest boundary (``"onset"``, ``"floor"``, ``"crossing"``,
-        ``"settle"``).
+        Where step 3 places a rest boundary (``"settle"``, ``"onset"``, ``"floor"``,
+        ``"crossing"``).
     merge : str
         Over-detection criterion of step 3 (``"prominence"`` or ``"osaki"``).
     min_prominence : float
@@ -204,6 +204,9 @@ class Settings:
         Resolution of MP4 animations, dots per inch.
     online_history : float
         Speed history the online segmenter keeps per joint, s.
+    online_placement : str
+        Where the online segmenter places a bell's boundaries (``"onset"``, ``"crossing"``,
+        ``"flank"``; see :class:`kinelab.OnlineSegmenter`).
     stream_timeout : float
         ``kinelab stream --lsl``: wait this long for the stream to appear, and stop after
         this long without data, s.
@@ -280,7 +283,7 @@ class Settings:
     rest_speed: float | str = "auto"
     min_distance: float | str = "auto"
     edges: bool = True
-    placement: str = "onset"
+    placement: str = "settle"
     merge: str = "prominence"
     min_prominence: float = 0.15
     min_pause: float = 0.2
@@ -341,6 +344,7 @@ class Settings:
     mp4_fps: float = 25.0
     mp4_dpi: float = 100.0
     online_history: float = 4.0
+    online_placement: str = "onset"
     stream_timeout: float = 10.0
     publish_speed: float = 1.0
     online_calibration: float = 10.0

@@ -193,7 +193,7 @@ def test_the_stream_replay_and_animate_commands_read_the_settings():
     args = parser.parse_args(["stream", "--lsl", "mocap"])
     assert (args.timeout, args.placement, args.rule, args.joints) == (
         DEFAULTS.stream_timeout,
-        DEFAULTS.placement,
+        DEFAULTS.online_placement,
         PAPER.rule,
         DEFAULTS.model,
     )

@@ -120,7 +120,7 @@ def add_online_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-distance", type=float, metavar="M", help="smallest movement kept, m")
     p.add_argument(
         "--placement",
-        default=DEFAULTS.placement,
+        default=DEFAULTS.online_placement,
         choices=("onset", "crossing", "flank"),
         help="boundaries at the fitted onset/end (default), at the rest-speed crossing, or "
         "by the offline onset rule on the flanks (starts emitted at the peak)",
