@@ -833,7 +833,6 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         f"   and on benchmarks/foreign.py's {'+'.join(ffams)} seeds "
         f"{fseeds.start}-{fseeds.stop - 1} (its seeds 100+ held out: bench_foreign.py)"
     )
-    foreign = {n: foreign_scores(ffams, fseeds, kw, duration) for n, kw in CANDIDATES.items()}
 
     def worst(evs: list[dict[str, Any]], key: str) -> float:
         return float(np.nanmin([e[key] for e in evs]))
@@ -859,18 +858,25 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         and worst(train[n], "f1@100") >= best100 - GATE_F1_100_SLACK
         and worst(train[n], "f1@50") >= GATE_F1_50
     ]
+    # (the foreign recordings only for those: the others cannot pass)
+    foreign = {n: foreign_scores(ffams, fseeds, CANDIDATES[n], duration) for n in passed}
     best_foreign = max((worst(foreign[n], "f1@100") for n in passed), default=np.nan)
     eligible = [
         n for n in passed if worst(foreign[n], "f1@100") >= best_foreign - GATE_F1_100_SLACK
     ] or list(CANDIDATES)
     chosen = max(eligible, key=lambda n: (worst(train[n], "f1@100"), n == DEFAULT))
     print(
-        "training (worst F1@100, worst F1@50, |median bias| in frames; foreign worst F1@100, "
-        "F1@50, bias): "
+        "training (worst F1@100, worst F1@50, |median bias| in frames; of those passing on "
+        "kinelab's families, the same on the foreign ones): "
         + ", ".join(
             f"{n} {f(worst(train[n], 'f1@100'))}, {f(worst(train[n], 'f1@50'))}, "
-            f"{bias_frames(train[n]):.1f}; {f(worst(foreign[n], 'f1@100'))}, "
-            f"{f(worst(foreign[n], 'f1@50'))}, {bias_frames(foreign[n]):.1f}"
+            f"{bias_frames(train[n]):.1f}"
+            + (
+                f"; {f(worst(foreign[n], 'f1@100'))}, {f(worst(foreign[n], 'f1@50'))}, "
+                f"{bias_frames(foreign[n]):.1f}"
+                if n in foreign
+                else ""
+            )
             for n in CANDIDATES
         )
         + f"\n-> passed on kinelab's families: {', '.join(passed)}"
@@ -882,7 +888,7 @@ def synthetic_protocol(duration: float) -> dict[str, Any]:
         "eligible": eligible,
         "train_f1_50": {n: worst(train[n], "f1@50") for n in CANDIDATES},
         "foreign_train": {
-            n: {k: worst(foreign[n], k) for k in ("f1@50", "f1@100")} for n in CANDIDATES
+            n: {k: worst(foreign[n], k) for k in ("f1@50", "f1@100")} for n in foreign
         },
         "held_out": {},
     }
