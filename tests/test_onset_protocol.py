@@ -121,7 +121,7 @@ def test_auto_settings_are_recorded_and_overridable():
     assert fixed.attrs["min_distance_by_joint"] == {"RHand": 0.03}
     seg = kinelab.segment(ds, model="markers")
     assert seg.params["rest_speed"] == "auto" and "RHand" in seg.params["rest_speed_by_joint"]
-    assert seg.params["extrema"]["placement"] == "onset"
+    assert seg.params["extrema"]["placement"] == "settle"
     assert kinelab.segment(ds, model="markers", extrema="paper").params["rest_speed"] == 0.05
 
 

@@ -266,7 +266,7 @@ def test_params_are_complete_and_json_serialisable(seg):
         "rest_speed_by_joint": seg.extrema.attrs["rest_speed_by_joint"],
         "min_distance_by_joint": seg.extrema.attrs["min_distance_by_joint"],
         "extrema": {
-            "placement": "onset",
+            "placement": "settle",
             "merge": "prominence",
             "min_prominence": 0.15,
             "min_pause": 0.2,

@@ -112,7 +112,7 @@ READERS = [
         {
             "model": "model",
             "calibration": "online_calibration",
-            "placement": "placement",
+            "placement": "online_placement",
             "history": "online_history",
         },
     ),
@@ -153,7 +153,7 @@ def test_signature_defaults_are_the_settings(func, fields):
 def test_the_defaults_are_the_accuracy_protocols_and_paper_is_the_published_method():
     assert (DEFAULTS.rest_speed, DEFAULTS.min_distance) == ("auto", "auto")
     assert (DEFAULTS.placement, DEFAULTS.merge, DEFAULTS.rule) == (
-        "onset",
+        "settle",
         "prominence",
         "lineage",
     )
