@@ -5,8 +5,9 @@ Usage::
     python benchmarks/bench_foreign.py [--seeds 4] [--first-seed 0] [--duration 60]
                                        [--families plamondon,skewed,...]
 
-For every family of :mod:`benchmarks.foreign` and seed: the default ``kinelab.segment``,
-the same with ``extrema={"placement": "settle"}`` (a setting), the paper's method
+For every family of :mod:`benchmarks.foreign` and seed: the default ``kinelab.segment``
+(``placement="settle"``), the same with ``extrema={"placement": "onset"}`` (the default
+before it), the paper's method
 (``extrema="paper", rule="paper"``) and the speed-minima baseline (every local minimum
 of the 6 Hz filtered RHand speed plus the recording's ends, consecutive minima as
 segments, as ``benchmarks/bench_accuracy.py`` has it), scored by
@@ -17,9 +18,10 @@ that never move on their own (all but RHand, RWrist, Head, LHand, LWrist), and t
 fraction of head nods and left-hand reaches kept as attention points of their own joint.
 The table gives median / worst over the seeds of each family and over all recordings.
 
-No default of kinelab was chosen on these recordings: every number is held out (seeds
-0-3 were looked at while the generator and ``placement="settle"`` were written; the
-README's table is seeds 100-107, first run after both were fixed). A JSON
+Seeds 0-3 were looked at while the generator and ``placement="settle"`` were written, and
+are in the synthetic gate of ``benchmarks/bench_accuracy.py`` (since 2026-12-22), which
+chose ``settle`` as the default; seeds 100 and up are held out (the README's table is seeds
+100-107, first run after the generator and ``settle`` were fixed). A JSON
 copy goes to benchmarks/_results/bench_foreign.json.
 """
 
@@ -46,8 +48,8 @@ from benchmarks.foreign import FAMILIES, ForeignRecording, foreign_recording  # 
 #: Methods compared: ``segment()`` keywords, or None for the speed-minima baseline.
 METHODS: dict[str, dict[str, Any] | None] = {
     "kinelab (defaults)": {},
-    # a setting, not the default: see kinelab.extrema rule 6 and the README
-    "placement='settle'": {"extrema": {"placement": "settle"}},
+    # the default before the protocol's gate included these families' seeds 0-3 (settle)
+    "placement='onset'": {"extrema": {"placement": "onset"}},
     "paper's method": {"extrema": "paper", "rule": "paper"},
     "speed minima": None,
 }
