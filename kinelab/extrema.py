@@ -868,7 +868,7 @@ def _settle_indices(
         other = int(placed[k + 1] if arrive[m] and k + 1 < kind.size else placed[max(k - 1, 0)])
         if abs(other - int(o[m])) < pause[k]:
             continue  # a brief stop (placed), collapsed to one boundary later
-        level = SETTLE_LEVEL * float(np.median(stop))
+        level = SETTLE_LEVEL * _median(stop)
         if level < s[o[m]] and level < rests[k]:  # (a stop crept through: rule 7's)
             out[k] = fl[m]
     return out
