@@ -466,5 +466,8 @@ def test_real_reaches_submovement_level_against_the_bell_level(vmci_scores):
             gap = scores["bells"][tol] - scores["subs"][tol]
             assert gap <= MAX_GAP_TO_BELLS, (subject, tol, f1)
     # the numbers measured (see above), so that a change shows
-    assert f1[1]["subs"][0.1] == pytest.approx(0.620, abs=0.005), f1
+    # (placement "settle", the default since 2026-12-22: subject 1 segments 0.611 / 0.833,
+    # bells 0.608 / 0.829, subject 2 both 0.889 / 0.929; with "onset" subject 1 0.620 at
+    # +-100 ms: settle moves two of its boundaries away from the labels, see the README)
+    assert f1[1]["subs"][0.1] == pytest.approx(0.611, abs=0.005), f1
     assert f1[2]["subs"][0.2] == pytest.approx(0.929, abs=0.005), f1

@@ -10,6 +10,7 @@ import pytest
 
 import kinelab
 from kinelab.errors import KinelabError
+from kinelab.settings import DEFAULTS
 from kinelab.viz import webgl
 from kinelab.viz.scene import display_frame
 from kinelab.viz.webgl import (
@@ -297,7 +298,8 @@ def test_predictions_are_sent_with_their_numbers_on_synthetic_reaches(reaches):
         pred["position"], [matrix @ e["predicted_position"] for e in peaks], atol=1e-4
     )
     assert pred["params"]["cutoff"] == seg.params["cutoff"]
-    assert pred["params"]["placement"] == seg.params["extrema"]["placement"]
+    # (the online segmenter's own placement setting: it has no "settle")
+    assert pred["params"]["placement"] == DEFAULTS.online_placement
 
 
 def test_only_attention_points_get_a_prediction():
