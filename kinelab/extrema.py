@@ -772,15 +772,20 @@ def _onset_indices(
     kind: np.ndarray,
     levels: tuple[float, float] | None = None,
     min_pause: float = 0.0,
+    floor: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Rest boundaries at the onset extrapolated from the flank (see :func:`place_at_onset`)."""
+    """Rest boundaries at the onset extrapolated from the flank (see :func:`place_at_onset`).
+
+    ``floor``: :func:`_floor_indices` of the same candidates, when the caller has it.
+    """
     f1, f2 = ONSET_LEVELS if levels is None else levels
     tau1, tau2 = _mj_phase(f1), _mj_phase(f2)
     n = s.size
     out = idx.copy()
     if n < 3 or idx.size == 0:
         return out
-    floor = _floor_indices(s, idx, kind)
+    if floor is None:
+        floor = _floor_indices(s, idx, kind)
     ks = np.flatnonzero((kind == _REST_START) | (kind == _REST_END))
     if ks.size == 0:
         return out
@@ -827,6 +832,7 @@ def _settle_indices(
     kind: np.ndarray,
     min_pause: float | np.ndarray = 0.0,
     rest: float | np.ndarray = np.inf,
+    floor: np.ndarray | None = None,
 ) -> np.ndarray:
     """Rest boundaries whose flank has not come down to rest at the onset: to the floor.
 
@@ -841,7 +847,7 @@ def _settle_indices(
     same multiple of its median speed) at or above ``rest``, the rest speed (m/s; rule 7
     places the boundaries of such a stop). ``min_pause`` and ``rest`` may be given per
     candidate (arrays like ``kind``): runs of several joints at once, each run bounded by
-    its edges.
+    its edges. ``floor``: :func:`_floor_indices` of ``crossing``, when the caller has it.
     """
     out = placed.copy()
     pause = np.broadcast_to(np.asarray(min_pause, dtype=np.float64), kind.shape)
@@ -850,7 +856,8 @@ def _settle_indices(
     if ks.size == 0 or s.size < 3:
         return out
     n = s.size
-    floor = _floor_indices(s, crossing, kind)
+    if floor is None:
+        floor = _floor_indices(s, crossing, kind)
     arrive = kind[ks] == _REST_START
     o, fl = out[ks], floor[ks]
     beyond = np.where(arrive, fl > o, fl < o)  # the floor lies further into the stop
@@ -1227,9 +1234,11 @@ def _batch_extrema(
     long = rlen > 1
     dt[long] = times[rs[long] % n + 1] - times[rs[long] % n]
     if floor in ("onset", "settle"):  # (a flank of a run of 1 or 2 samples is too short)
-        placed = _onset_indices(s, idx, kind)
+        floors = _floor_indices(s, idx, kind)  # each flank's floor, found once for both
+        placed = _onset_indices(s, idx, kind, floor=floors)
         if floor == "settle":
-            placed = _settle_indices(s, idx, placed, kind, (min_pause / dt)[run], rest[rcol[run]])
+            pause, rest_k = (min_pause / dt)[run], rest[rcol[run]]
+            placed = _settle_indices(s, idx, placed, kind, pause, rest_k, floor=floors)
     elif floor:
         placed = _floor_indices(s, idx, kind)
     else:
